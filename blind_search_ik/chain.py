@@ -1,0 +1,227 @@
+"""The frozen serial-chain model: joints, axes, fixed transforms and limits."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import kinematics as kin
+
+ROTARY, SLIDING = "rotary", "sliding"
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    """A serial chain from ``base_link`` to ``tip_link``.
+
+    The chain has ``n`` independent joint variables (the search variables) and
+    ``m >= n`` moving elements: mimic joints are elements that follow a leader.
+
+    Attributes:
+        joint_names: ``n`` URDF names of the independent joints, base to tip.
+        joint_types: ``n`` entries, ``"rotary"`` or ``"sliding"``.
+        lower: ``(n,)`` lower limits [rad] or [m]; ``-inf`` for continuous joints.
+        upper: ``(n,)`` upper limits; ``+inf`` for continuous joints.
+        velocity: ``(n,)`` velocity limits [rad/s] or [m/s]; ``inf`` if unknown.
+        F: ``(m, 4, 4)`` fixed transform in front of each element.
+        axes: ``(m, 3)`` unit axis of each element, in its own frame.
+        prismatic: ``(m,)`` True for sliding elements.
+        src: ``(m,)`` index of the joint variable that drives each element.
+        mult: ``(m,)`` mimic multiplier (1 for ordinary joints).
+        offset: ``(m,)`` mimic offset (0 for ordinary joints).
+        T_tail: ``(4, 4)`` fixed transform from the last element to the tip.
+        element_names: ``m`` URDF names of the elements (mimic joints included).
+        base_link: name of the base frame.
+        tip_link: name of the tip frame.
+    """
+
+    joint_names: tuple
+    joint_types: tuple
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    F: np.ndarray
+    axes: np.ndarray
+    prismatic: np.ndarray
+    src: np.ndarray
+    mult: np.ndarray
+    offset: np.ndarray
+    T_tail: np.ndarray
+    element_names: tuple
+    base_link: str = "base"
+    tip_link: str = "tip"
+    _K: np.ndarray = field(init=False, repr=False)
+    _K2: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        n, m = len(self.joint_names), len(self.element_names)
+        if n == 0:
+            raise ValueError(f"chain {self.base_link} -> {self.tip_link} has no movable joints")
+        for name, arr, shape in (("lower", self.lower, (n,)), ("upper", self.upper, (n,)),
+                                 ("velocity", self.velocity, (n,)), ("F", self.F, (m, 4, 4)),
+                                 ("axes", self.axes, (m, 3)), ("T_tail", self.T_tail, (4, 4))):
+            if np.shape(arr) != shape:
+                raise ValueError(f"Chain.{name}: expected shape {shape}, got {np.shape(arr)}")
+        bad = [self.joint_names[i] for i in range(n) if not self.lower[i] <= self.upper[i]]
+        if bad:
+            raise ValueError(f"joint limits have lower > upper (or NaN) for joints {bad}")
+        if not (np.all(np.isfinite(self.F)) and np.all(np.isfinite(self.T_tail))
+                and np.all(np.isfinite(self.axes))):
+            raise ValueError("chain transforms or axes contain NaN or inf")
+        for arr in (self.lower, self.upper, self.velocity, self.F, self.axes, self.prismatic,
+                    self.src, self.mult, self.offset, self.T_tail):
+            arr.setflags(write=False)
+        K = kin.skew(self.axes)
+        object.__setattr__(self, "_K", K)
+        object.__setattr__(self, "_K2", K @ K)
+
+    # ------------------------------------------------------------------ builders
+    @classmethod
+    def from_urdf(cls, urdf, base_link: str, tip_link: str) -> "Chain":
+        """Cut the chain ``base_link -> tip_link`` out of a URDF.
+
+        Args:
+            urdf: a file path, or the URDF XML text.
+            base_link: the link the targets are expressed in.
+            tip_link: the link that is driven to the target.
+
+        Raises:
+            ValueError: for an empty or malformed URDF, an unknown link, a
+                floating or planar joint in the chain, or bad limits.
+        """
+        from .urdf import RobotModel
+
+        return RobotModel.load(urdf).chain(base_link, tip_link)
+
+    @classmethod
+    def from_dh(cls, rows, base_link: str = "base", tip_link: str = "tip") -> "Chain":
+        """Build a chain from a standard Denavit-Hartenberg table.
+
+        Each row gives ``A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)``, the paper's
+        convention. The joint variable is ``theta`` (rotary) or ``d`` (sliding),
+        and the row's own ``theta`` or ``d`` is a constant offset for the other.
+
+        Args:
+            rows: dicts with keys ``a`` [m], ``alpha`` [rad], ``d`` [m],
+                ``theta`` [rad], ``type`` (``"rotary"`` or ``"sliding"``),
+                ``lower`` and ``upper`` (limits), and optional ``name`` and
+                ``velocity``.
+        """
+        rows = list(rows)
+        if not rows:
+            raise ValueError("from_dh: expected at least one D-H row, got none")
+        F, names, types, lower, upper, vel = [], [], [], [], [], []
+        prev = np.eye(4)
+        for i, row in enumerate(rows):
+            missing = {"a", "alpha", "d", "theta", "type", "lower", "upper"} - set(row)
+            if missing:
+                raise ValueError(f"D-H row {i}: missing keys {sorted(missing)}")
+            if row["type"] not in (ROTARY, SLIDING):
+                raise ValueError(f"D-H row {i}: type must be 'rotary' or 'sliding', got {row['type']!r}")
+            if row["type"] == ROTARY:  # Rz(theta + q) commutes with Tz(d)
+                F.append(prev @ kin.make_transform(xyz=[0, 0, row["d"]]))
+            else:  # Tz(d + q) follows the constant Rz(theta)
+                F.append(prev @ kin.make_transform(R=_rot_z(row["theta"])))
+            names.append(row.get("name", f"joint{i + 1}"))
+            types.append(row["type"])
+            lower.append(float(row["lower"]))
+            upper.append(float(row["upper"]))
+            vel.append(float(row.get("velocity", np.inf)))
+            prev = kin.make_transform(xyz=[row["a"], 0, 0]) @ kin.make_transform(R=_rot_x(row["alpha"]))
+        m = len(rows)
+        offs = np.array([r["theta"] if r["type"] == ROTARY else r["d"] for r in rows], float)
+        return cls(tuple(names), tuple(types), np.array(lower), np.array(upper), np.array(vel),
+                   np.array(F), np.tile([0.0, 0.0, 1.0], (m, 1)),
+                   np.array([t == SLIDING for t in types]), np.arange(m), np.ones(m), offs,
+                   prev, tuple(names), base_link, tip_link)
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def n(self) -> int:
+        """Number of independent joint variables."""
+        return len(self.joint_names)
+
+    @property
+    def is_sliding(self) -> np.ndarray:
+        """``(n,)`` True for sliding (prismatic) joint variables."""
+        return np.array([t == SLIDING for t in self.joint_types])
+
+    @property
+    def mid(self) -> np.ndarray:
+        """``(n,)`` mid-limit configuration (0 for unbounded joints)."""
+        lo = np.where(np.isfinite(self.lower), self.lower, -np.pi)
+        hi = np.where(np.isfinite(self.upper), self.upper, np.pi)
+        both_inf = ~np.isfinite(self.lower) & ~np.isfinite(self.upper)
+        return np.where(both_inf, 0.0, 0.5 * (lo + hi))
+
+    def clamp(self, q: np.ndarray) -> np.ndarray:
+        """Clamp joint values to the limits; works on any ``(..., n)`` array."""
+        return np.clip(q, self.lower, self.upper)
+
+    def element_values(self, q: np.ndarray) -> np.ndarray:
+        """Map ``(..., n)`` joint values to ``(..., m)`` element values."""
+        return q[..., self.src] * self.mult + self.offset
+
+    def reach(self) -> float:
+        """Upper bound [m] on the distance from the first joint to the tip."""
+        lengths = np.linalg.norm(self.F[1:, :3, 3], axis=-1).sum()
+        lengths += np.linalg.norm(self.T_tail[:3, 3])
+        slide = np.maximum(np.abs(self.lower), np.abs(self.upper))[self.src] * np.abs(self.mult)
+        slide = np.where(self.prismatic, slide + np.abs(self.offset), 0.0).sum()
+        return float(lengths + slide)
+
+    def first_joint_origin(self) -> np.ndarray:
+        """``(3,)`` origin of the first element's frame, in the base frame [m]."""
+        return self.F[0, :3, 3].copy()
+
+    # ------------------------------------------------------------------ FK
+    def fk(self, q) -> np.ndarray:
+        """Forward kinematics for one configuration.
+
+        Args:
+            q: ``(n,)`` joint values [rad] or [m].
+
+        Returns:
+            ``(4, 4)`` ``T_base_tip``.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise ValueError(f"fk: expected q of shape ({self.n},), got {q.shape}")
+        return self.fk_batch(q[None])[0]
+
+    def fk_batch(self, q) -> np.ndarray:
+        """Forward kinematics for a batch of configurations.
+
+        Args:
+            q: ``(B, n)`` joint values [rad] or [m].
+
+        Returns:
+            ``(B, 4, 4)`` ``T_base_tip``.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[1] != self.n:
+            raise ValueError(f"fk_batch: expected q of shape (B, {self.n}), got {q.shape}")
+        J = self.joint_transforms(self.element_values(q))
+        return kin.chain_product(self.F, J, self.T_tail)
+
+    def joint_transforms(self, values: np.ndarray) -> np.ndarray:
+        """``(..., m)`` element values -> ``(..., m, 4, 4)`` moving transforms."""
+        return kin.joint_transforms(values, self._K, self._K2, self.axes, self.prismatic)
+
+    def element_transforms(self, values: np.ndarray, elements) -> np.ndarray:
+        """``F_e @ J_e(v)`` for chosen elements: ``(..., k)`` values -> ``(..., k, 4, 4)``."""
+        idx = np.asarray(elements, dtype=int)
+        J = kin.joint_transforms(values, self._K[idx], self._K2[idx], self.axes[idx],
+                                 self.prismatic[idx])
+        return self.F[idx] @ J
+
+
+def _rot_z(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+def _rot_x(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])

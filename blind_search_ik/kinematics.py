@@ -1,0 +1,198 @@
+"""Batched joint transforms and forward kinematics, with no ROS import.
+
+A chain is a product of *elements*: ``F_e @ J_e(v_e)`` for every moving
+element ``e`` (base to tip), then a constant tail transform ``T_tail``.
+``F_e`` holds every fixed joint folded in, ``J_e`` is a rotation about (or a
+translation along) the unit axis ``axis_e``, and ``v_e = mult_e * q[src_e] +
+offset_e`` maps the independent joint values onto the element (mimic joints
+have ``mult != 1`` or ``offset != 0`` and share ``src`` with their leader).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def skew(axes: np.ndarray) -> np.ndarray:
+    """Return the cross-product matrices of ``axes``.
+
+    Args:
+        axes: ``(..., 3)`` vectors.
+
+    Returns:
+        ``(..., 3, 3)`` matrices ``K`` with ``K @ v == cross(axis, v)``.
+    """
+    x, y, z = axes[..., 0], axes[..., 1], axes[..., 2]
+    zero = np.zeros_like(x)
+    return np.stack(
+        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1),
+         np.stack([-y, x, zero], -1)], -2)
+
+
+def joint_transforms(values: np.ndarray, K: np.ndarray, K2: np.ndarray,
+                     axes: np.ndarray, prismatic: np.ndarray) -> np.ndarray:
+    """Build the moving part ``J_e(v)`` of every element, batched.
+
+    Args:
+        values: ``(..., m)`` element values [rad] or [m].
+        K: ``(m, 3, 3)`` skew matrices of the axes.
+        K2: ``(m, 3, 3)`` ``K @ K``.
+        axes: ``(m, 3)`` unit axes.
+        prismatic: ``(m,)`` True where the element slides.
+
+    Returns:
+        ``(..., m, 4, 4)`` homogeneous transforms.
+    """
+    rot = np.where(prismatic, 0.0, values)
+    slide = np.where(prismatic, values, 0.0)
+    s = np.sin(rot)[..., None, None]
+    c = (1.0 - np.cos(rot))[..., None, None]
+    out = np.zeros(values.shape + (4, 4))
+    out[..., :3, :3] = np.eye(3) + s * K + c * K2
+    out[..., :3, 3] = slide[..., None] * axes
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def chain_product(F: np.ndarray, J: np.ndarray, T_tail: np.ndarray) -> np.ndarray:
+    """Multiply ``F_0 J_0 F_1 J_1 ... T_tail`` for a batch.
+
+    Args:
+        F: ``(m, 4, 4)`` fixed transforms before each element.
+        J: ``(B, m, 4, 4)`` joint transforms.
+        T_tail: ``(4, 4)`` fixed transform after the last element.
+
+    Returns:
+        ``(B, 4, 4)`` ``T_base_tip``.
+    """
+    B, m = J.shape[0], J.shape[1]
+    T = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
+    for e in range(m):
+        T = T @ F[e] @ J[:, e]
+    return T @ T_tail
+
+
+def rotation_angle(R: np.ndarray) -> np.ndarray:
+    """Return the angle of rotation matrices, robust near 0 and pi.
+
+    Args:
+        R: ``(..., 3, 3)`` rotation matrices.
+
+    Returns:
+        ``(...,)`` angles [rad] in ``[0, pi]``.
+    """
+    vee = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
+                    R[..., 1, 0] - R[..., 0, 1]], -1)
+    trace = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
+    return np.arctan2(0.5 * np.linalg.norm(vee, axis=-1), 0.5 * (trace - 1.0))
+
+
+def rpy_to_matrix(rpy) -> np.ndarray:
+    """Return the rotation of URDF roll-pitch-yaw angles (fixed axes x, y, z).
+
+    Args:
+        rpy: ``(3,)`` roll, pitch, yaw [rad].
+
+    Returns:
+        ``(3, 3)`` ``Rz(yaw) @ Ry(pitch) @ Rx(roll)``.
+    """
+    r, p, y = (float(a) for a in rpy)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def quat_xyzw_to_matrix(quat_xyzw) -> np.ndarray:
+    """Return the rotation matrix of a unit quaternion in ROS order (x, y, z, w).
+
+    Args:
+        quat_xyzw: ``(4,)`` quaternion; it is normalised here.
+
+    Returns:
+        ``(3, 3)`` rotation matrix.
+
+    Raises:
+        ValueError: if the quaternion is not finite or has zero length.
+    """
+    q = np.asarray(quat_xyzw, dtype=float).reshape(-1)
+    if q.shape != (4,) or not np.all(np.isfinite(q)):
+        raise ValueError(f"expected a finite (4,) quaternion x y z w, got {q.tolist()}")
+    norm = np.linalg.norm(q)
+    if norm < 1e-12:
+        raise ValueError("quaternion has zero length")
+    x, y, z, w = q / norm
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def matrix_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
+    """Return the unit quaternion (x, y, z, w) of a rotation matrix, with w >= 0.
+
+    Args:
+        R: ``(3, 3)`` rotation matrix.
+
+    Returns:
+        ``(4,)`` quaternion in ROS order.
+    """
+    m = np.asarray(R, dtype=float)
+    t = np.trace(m)
+    if t > 0:
+        s = 2.0 * np.sqrt(t + 1.0)
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    else:
+        i = int(np.argmax(np.diag(m)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
+        q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
+        q[i] = 0.25 * s
+        q[j] = (m[j, i] + m[i, j]) / s
+        q[k] = (m[k, i] + m[i, k]) / s
+    q = np.array(q)
+    q = q / np.linalg.norm(q)
+    return -q if q[3] < 0 else q
+
+
+def make_transform(R=None, xyz=None) -> np.ndarray:
+    """Return a ``(4, 4)`` homogeneous transform from a rotation and a translation [m]."""
+    T = np.eye(4)
+    if R is not None:
+        T[:3, :3] = R
+    if xyz is not None:
+        T[:3, 3] = xyz
+    return T
+
+
+def matrix_to_rotvec(R: np.ndarray) -> np.ndarray:
+    """Return the rotation vector (axis times angle [rad]) of a ``(3, 3)`` rotation."""
+    angle = float(rotation_angle(R))
+    vee = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-9:
+        return 0.5 * vee
+    if angle < np.pi - 1e-6:
+        return vee * (angle / (2.0 * np.sin(angle)))
+    # Near pi: the axis is the dominant column of (R + I) / 2.
+    B = 0.5 * (R + np.eye(3))
+    i = int(np.argmax(np.diag(B)))
+    axis = B[:, i] / np.sqrt(max(B[i, i], 1e-300))
+    if axis @ vee < 0:
+        axis = -axis
+    return axis / np.linalg.norm(axis) * angle
+
+
+def rotvec_to_matrix(rotvec) -> np.ndarray:
+    """Return the ``(3, 3)`` rotation of a rotation vector [rad] (Rodrigues)."""
+    w = np.asarray(rotvec, dtype=float)
+    angle = np.linalg.norm(w)
+    if angle < 1e-12:
+        return np.eye(3) + skew(w)
+    K = skew(w / angle)
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+def interpolate_pose(T_a: np.ndarray, T_b: np.ndarray, s: float) -> np.ndarray:
+    """Pose a fraction ``s`` of the way from ``T_a`` to ``T_b``: lerp and slerp."""
+    R_a = T_a[:3, :3]
+    w = matrix_to_rotvec(R_a.T @ T_b[:3, :3])
+    return make_transform(R_a @ rotvec_to_matrix(s * w), (1 - s) * T_a[:3, 3] + s * T_b[:3, 3])

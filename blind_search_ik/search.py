@@ -1,0 +1,298 @@
+"""The blind search (Algorithm 1), extended to far targets and long chains."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kinematics as kin
+from . import pose_error as pe
+from .chain import Chain
+from .config import SearchConfig
+from .grid import BlockGrid
+
+CONVERGED = "converged"
+NOT_CONVERGED = "not converged"
+OUT_OF_REACH = "out of reach"
+AT_LIMITS = "held at the joint limits"
+INVALID_TARGET = "invalid target"
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The outcome of one solve; never None, ``q`` always finite and within limits.
+
+    Attributes:
+        q: ``(n,)`` best joint values found [rad] or [m].
+        success: True when both tolerances were met (the error flag is clear).
+        position_error: distance [m] from the tip to the target at ``q``.
+        orientation_error: angle [rad] between tip and target axes at ``q``.
+        iterations: search iterations spent (all increments and restarts).
+        reason: ``"converged"``, or why not: ``"not converged"``,
+            ``"out of reach"``, ``"held at the joint limits"`` or
+            ``"invalid target"``, followed by details.
+        solve_time: wall time of the solve [s].
+        restarts: restarts from other seeds that were used.
+        seed_clamped: True if the seed was outside the limits and was clamped.
+    """
+
+    q: np.ndarray
+    success: bool
+    position_error: float
+    orientation_error: float
+    iterations: int
+    reason: str
+    solve_time: float = 0.0
+    restarts: int = 0
+    seed_clamped: bool = False
+
+    @property
+    def error_flag(self) -> bool:
+        """The paper's error flag ``ef``: True when no solution was found."""
+        return not self.success
+
+
+class _Budget:
+    def __init__(self, config: SearchConfig):
+        self.left = config.max_iterations
+        self.deadline = time.perf_counter() + config.timeout
+        self.used = 0
+
+    def spend(self) -> bool:
+        if self.left <= 0 or time.perf_counter() > self.deadline:
+            return False
+        self.left -= 1
+        self.used += 1
+        return True
+
+
+class _Problem:
+    """One target: the weighted total error plus optional posture terms."""
+
+    def __init__(self, solver: "BlindSearchSolver", T_target, q_seed):
+        cfg, L = solver.config, solver.length
+        self.solver, self.T, self.q_seed = solver, T_target, q_seed
+        paper = cfg.metric == "paper"
+        self.paper = paper
+        self.w_pos = cfg.Kp if paper else cfg.Kp / L ** 2
+        self.w_ang = 0.0 if cfg.position_only else cfg.Ka
+        self.regs = [(w, ref) for w, ref in ((cfg.posture_weight, solver.q_preferred),
+                                             (cfg.displacement_weight, q_seed)) if w > 0]
+        self.reg = self._reg_joint if self.regs else None
+
+    def _reg_joint(self, v: int, values: np.ndarray) -> np.ndarray:
+        scale = self.solver.joint_scale[v]
+        return sum(w * ((values - ref[v]) / scale) ** 2 for w, ref in self.regs)
+
+    def evaluate(self, qs: np.ndarray):
+        """``(B, n)`` -> total error, position error [m], orientation error [rad], each ``(B,)``."""
+        T = self.solver.chain.fk_batch(qs)
+        p_err = pe.position_error(T, self.T)
+        o_err = pe.orientation_error(T, self.T)
+        e_ax, e_ay = pe.axis_errors(T, self.T)
+        total = self.w_pos * (p_err if self.paper else p_err ** 2) + self.w_ang * (e_ax + e_ay)
+        for w, ref in self.regs:
+            total = total + w * (((qs - ref) / self.solver.joint_scale) ** 2).sum(1)
+        return total, p_err, o_err
+
+
+class BlindSearchSolver:
+    """Cubero's blind search IK over a chain: FK only, every combination per step."""
+
+    def __init__(self, chain: Chain, config: SearchConfig | None = None, q_preferred=None):
+        """Precompute the per-block combination grids.
+
+        Args:
+            chain: the serial chain.
+            config: tuning values; ``SearchConfig()`` if None.
+            q_preferred: ``(n,)`` preferred posture for ``posture_weight``;
+                the mid-limit configuration if None.
+        """
+        self.chain = chain
+        self.config = config or SearchConfig()
+        self.length = max(chain.reach(), 1e-3)
+        self.q_preferred = chain.mid if q_preferred is None else self._check_q(q_preferred, "q_preferred")
+        self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
+        self._sweeps = self._make_sweeps(self.config.block_size)
+
+    def _make_sweeps(self, size: int):
+        """Block partitions; long chains alternate two offset partitions."""
+        n = self.chain.n
+        if n <= size:
+            return [[BlockGrid(self.chain, range(n))]]
+        cuts_a = list(range(0, n, size)) + [n]
+        cuts_b = [0] + list(range(size // 2 or 1, n, size)) + [n]
+        return [[BlockGrid(self.chain, range(a, b)) for a, b in zip(c[:-1], c[1:]) if b > a]
+                for c in (cuts_a, cuts_b)]
+
+    def _check_q(self, q, name: str) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.chain.n,):
+            raise ValueError(f"{name}: expected shape ({self.chain.n},) for joints "
+                             f"{list(self.chain.joint_names)}, got {q.shape}")
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"{name} contains NaN or inf: {q.tolist()}")
+        return q
+
+    # ------------------------------------------------------------------ public
+    def solve(self, T_base_target, q_seed=None, extra_seeds=None) -> SearchResult:
+        """Solve IK for one target pose.
+
+        Args:
+            T_base_target: ``(4, 4)`` target pose of the tip in the base frame.
+            q_seed: ``(n,)`` start configuration; mid-limits if None. A seed
+                outside the limits is clamped (``result.seed_clamped``).
+            extra_seeds: optional ``(k, n)`` further starts (for example a
+                tracking extrapolation); the one with the lowest error is used.
+
+        Returns:
+            A SearchResult; on failure ``success`` is False and ``reason`` says why.
+
+        Raises:
+            ValueError: for wrong shapes, or a NaN or inf seed.
+        """
+        t0 = time.perf_counter()
+        T = np.asarray(T_base_target, dtype=float)
+        if T.shape != (4, 4):
+            raise ValueError(f"T_base_target: expected (4, 4), got {T.shape}")
+        q0 = self.chain.mid if q_seed is None else self._check_q(q_seed, "q_seed")
+        clamped = bool(np.any(self.chain.clamp(q0) != q0))
+        q0 = self.chain.clamp(q0)
+        invalid = _target_problem(T)
+        if invalid:
+            return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
+        prob = _Problem(self, T, q0)
+        if extra_seeds is not None:
+            starts = self.chain.clamp(np.vstack([q0[None], np.asarray(extra_seeds, float)]))
+            starts = starts[np.all(np.isfinite(starts), axis=1)]
+            q0 = starts[int(np.argmin(prob.evaluate(starts)[0]))]
+        budget = _Budget(self.config)
+        far = self._beyond_reach(T)
+        if far:
+            q = self._descend(prob, q0, self.config.etol, self.config.orientation_tolerance, budget)
+            return self._result(q, T, False, f"{OUT_OF_REACH}: {far}", budget.used, t0, 0, clamped)
+        q, restarts = self._search_with_restarts(prob, q0, budget)
+        ok = self._meets(prob, q, self.config.etol, self.config.orientation_tolerance)
+        reason = CONVERGED if ok else self._failure_reason(q, budget)
+        return self._result(q, T, ok, reason, budget.used, t0, restarts, clamped)
+
+    # ------------------------------------------------------------------ far targets
+    def _search_with_restarts(self, prob: _Problem, q0, budget: _Budget):
+        cfg = self.config
+        rng = np.random.default_rng(cfg.random_seed)
+        lo = np.where(np.isfinite(self.chain.lower), self.chain.lower, -np.pi)
+        hi = np.where(np.isfinite(self.chain.upper), self.chain.upper, np.pi)
+        best, best_err, used = q0, np.inf, 0
+        for attempt in range(cfg.restarts + 1):
+            start = q0 if attempt == 0 else rng.uniform(lo, hi)
+            q = self._approach(prob, start, budget)
+            err = prob.evaluate(q[None])[0][0]
+            if err < best_err:
+                best, best_err = q, err
+            used = attempt
+            if self._meets(prob, best, cfg.etol, cfg.orientation_tolerance) or budget.left <= 0 \
+                    or time.perf_counter() > budget.deadline:
+                break
+        return best, used
+
+    def _approach(self, prob: _Problem, q, budget: _Budget):
+        """Step toward the target in increments of at most max_step / max_rotation_step."""
+        cfg = self.config
+        T_start = self.chain.fk(q)
+        dist = np.linalg.norm(prob.T[:3, 3] - T_start[:3, 3])
+        angle = 0.0 if cfg.position_only else float(
+            pe.orientation_error(T_start[None], prob.T)[0])
+        pieces = max(1, math.ceil(dist / cfg.max_step), math.ceil(angle / cfg.max_rotation_step))
+        T_final = prob.T
+        wp_tol = cfg.waypoint_tolerance
+        for i in range(1, pieces):
+            prob.T = kin.interpolate_pose(T_start, T_final, i / pieces)
+            q = self._descend(prob, q, wp_tol, wp_tol / self.length, budget)
+        prob.T = T_final
+        return self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget)
+
+    # ------------------------------------------------------------------ Algorithm 1
+    def _descend(self, prob: _Problem, q, pos_tol: float, ori_tol: float, budget: _Budget):
+        """Steps 4-7 of Algorithm 1 from ``q`` until the tolerances, cmax or the budget."""
+        cfg = self.config
+        err, p_err, o_err = (a[0] for a in prob.evaluate(q[None]))
+        scale = 1.0
+        for c in range(cfg.cmax):
+            if p_err <= pos_tol and (cfg.position_only or o_err <= ori_tol):
+                break
+            step = self._step(p_err, o_err) * scale
+            if step.max() < 1e-14 or not budget.spend():
+                break
+            q_try = q
+            for grid in self._sweeps[c % len(self._sweeps)]:
+                q_try, _ = grid.search(q_try, step, prob.T, prob.w_pos, prob.w_ang,
+                                       prob.paper, prob.reg)
+            cand = q_try[None]
+            if cfg.pattern_moves:
+                move = q_try - q
+                cand = self.chain.clamp(q_try + np.array([0.0, 1.0, 3.0])[:, None] * move)
+            errs, p_errs, o_errs = prob.evaluate(cand)
+            k = int(np.argmin(errs))
+            if errs[k] < err:
+                q, err, p_err, o_err = cand[k], errs[k], p_errs[k], o_errs[k]
+            else:
+                scale *= cfg.step_reduction
+        return q
+
+    def _step(self, p_err: float, o_err: float) -> np.ndarray:
+        """Per-joint step: rotary [rad] and sliding [m], from the current error."""
+        cfg, L = self.config, self.length
+        o_err = 0.0 if cfg.position_only else o_err
+        if cfg.step_mode == "auto":
+            delta = cfg.step_gain * math.hypot(p_err / L, o_err)
+            rot, slide = min(delta, cfg.rotary_step), min(delta * L, cfg.sliding_step)
+        else:
+            e = p_err + L * o_err
+            rot, slide = min(cfg.k * e, cfg.rotary_step), min(e, cfg.sliding_step)
+        return np.where(self.chain.is_sliding, slide, rot)
+
+    # ------------------------------------------------------------------ helpers
+    def _meets(self, prob: _Problem, q, pos_tol, ori_tol) -> bool:
+        _, p_err, o_err = prob.evaluate(q[None])
+        return bool(p_err[0] <= pos_tol and (self.config.position_only or o_err[0] <= ori_tol))
+
+    def _beyond_reach(self, T) -> str:
+        dist = float(np.linalg.norm(T[:3, 3] - self.chain.first_joint_origin()))
+        reach = self.chain.reach()
+        if dist > reach + self.config.etol:
+            return f"the target is {dist:.4g} m from the first joint, the chain reaches {reach:.4g} m"
+        return ""
+
+    def _failure_reason(self, q, budget: _Budget) -> str:
+        ch = self.chain
+        at = [ch.joint_names[i] for i in range(ch.n)
+              if np.isclose(q[i], ch.lower[i], atol=1e-9) or np.isclose(q[i], ch.upper[i], atol=1e-9)]
+        if at:
+            return f"{AT_LIMITS}: {', '.join(at)}"
+        why = "time budget" if time.perf_counter() > budget.deadline else "iteration budget"
+        return f"{NOT_CONVERGED}: {why} spent after {budget.used} iterations"
+
+    def _result(self, q, T, ok, reason, iterations, t0, restarts, clamped) -> SearchResult:
+        q = self.chain.clamp(np.asarray(q, dtype=float))
+        assert np.all(np.isfinite(q)), "internal error: non-finite joints"
+        T_tip = self.chain.fk(q)[None]
+        p_err = float(pe.position_error(T_tip, T)[0]) if np.all(np.isfinite(T)) else math.inf
+        o_err = float(pe.orientation_error(T_tip, T)[0]) if np.all(np.isfinite(T)) else math.inf
+        q.setflags(write=False)
+        return SearchResult(q, bool(ok), p_err, o_err, int(iterations), reason,
+                            time.perf_counter() - t0, int(restarts), clamped)
+
+
+def _target_problem(T: np.ndarray) -> str:
+    """Why ``T`` is not a rigid transform, or "" if it is one."""
+    if not np.all(np.isfinite(T)):
+        return "the matrix contains NaN or inf"
+    if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-9):
+        return f"the last row must be [0, 0, 0, 1], got {T[3].tolist()}"
+    R = T[:3, :3]
+    if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+        return "the upper-left 3x3 block is not a rotation matrix"
+    return ""

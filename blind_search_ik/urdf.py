@@ -1,0 +1,237 @@
+"""URDF loading (yourdfpy) and cutting a serial chain out of the link tree."""
+
+from __future__ import annotations
+
+import io
+import os
+
+import numpy as np
+
+from . import kinematics as kin
+from .chain import ROTARY, SLIDING, Chain
+
+_MOVING = {"revolute": ROTARY, "continuous": ROTARY, "prismatic": SLIDING}
+
+
+class URDFError(ValueError):
+    """The URDF cannot be used: empty, malformed, or a chain that cannot be cut."""
+
+
+class RobotModel:
+    """A parsed URDF: the link tree, and chains cut out of it.
+
+    Attributes:
+        urdf_xml: the URDF text.
+        links: names of all links.
+        joints: URDF joint objects by name (yourdfpy).
+    """
+
+    def __init__(self, robot, urdf_xml: str):
+        self.urdf_xml = urdf_xml
+        self.links = [link.name for link in robot.links]
+        self.joints = {j.name: j for j in robot.joints}
+        self._parent_joint = {j.child: j for j in robot.joints}
+        if not self.links:
+            raise URDFError("URDF has no links")
+
+    @classmethod
+    def load(cls, urdf) -> "RobotModel":
+        """Parse a URDF given as a path or as XML text.
+
+        Raises:
+            URDFError: if the text is empty or malformed, or the file is missing.
+        """
+        import yourdfpy
+        from lxml import etree
+
+        if urdf is None or (isinstance(urdf, str) and not urdf.strip()):
+            raise URDFError("URDF is empty: give a file path or the URDF XML text")
+        text = str(urdf)
+        if "<" not in text:
+            if not os.path.isfile(text):
+                raise URDFError(f"URDF file not found: {text!r}")
+            with open(text, "r", encoding="utf-8") as f:
+                text = f.read()
+            if not text.strip():
+                raise URDFError(f"URDF file {urdf!r} is empty")
+        try:  # yourdfpy falls back to lxml's recover mode, which hides broken XML
+            etree.fromstring(text.encode("utf-8"))
+        except etree.XMLSyntaxError as exc:
+            raise URDFError(f"malformed URDF XML: {exc}") from exc
+        try:
+            robot = yourdfpy.URDF.load(io.BytesIO(text.encode("utf-8")),
+                                       build_scene_graph=False, load_meshes=False)
+        except Exception as exc:  # yourdfpy raises many kinds for bad XML
+            raise URDFError(f"malformed URDF ({type(exc).__name__}: {exc})") from exc
+        return cls(robot.robot, text)
+
+    # ------------------------------------------------------------------ tree
+    def path_to_root(self, link: str) -> list:
+        """Joints from ``link`` up to the root, tip first."""
+        self._check_link(link)
+        path, seen = [], {link}
+        while link in self._parent_joint:
+            joint = self._parent_joint[link]
+            path.append(joint)
+            link = joint.parent
+            if link in seen:
+                raise URDFError(f"URDF link tree has a cycle through {link!r}")
+            seen.add(link)
+        return path
+
+    def _check_link(self, link: str) -> None:
+        if link not in self.links:
+            raise URDFError(f"unknown link {link!r}; the URDF has links: {', '.join(self.links)}")
+
+    def joint_transform(self, joint, value: float) -> np.ndarray:
+        """``(4, 4)`` parent->child transform of one URDF joint at ``value``."""
+        T = _origin(joint)
+        kind = _MOVING.get(joint.type)
+        if kind is None or value == 0.0:
+            return T
+        axis = _axis(joint)
+        if kind == ROTARY:
+            J = kin.joint_transforms(np.array([value]), kin.skew(axis[None]),
+                                     kin.skew(axis[None]) @ kin.skew(axis[None]),
+                                     axis[None], np.array([False]))[0]
+        else:
+            J = kin.make_transform(xyz=axis * value)
+        return T @ J
+
+    def T_root_link(self, link: str, positions: dict | None = None) -> np.ndarray:
+        """``(4, 4)`` transform of ``link`` in the root frame; unnamed joints are at 0."""
+        positions = positions or {}
+        T = np.eye(4)
+        for joint in self.path_to_root(link):
+            T = self.joint_transform(joint, self._value(joint, positions)) @ T
+        return T
+
+    def T_link_link(self, frame: str, link: str, positions: dict | None = None) -> np.ndarray:
+        """``(4, 4)`` transform of ``link`` expressed in ``frame`` (``T_frame_link``)."""
+        return np.linalg.inv(self.T_root_link(frame, positions)) @ self.T_root_link(link, positions)
+
+    def _value(self, joint, positions: dict) -> float:
+        if joint.mimic is not None:  # multiplier 0 is valid: test for None, not falsiness
+            k = 1.0 if joint.mimic.multiplier is None else float(joint.mimic.multiplier)
+            c = 0.0 if joint.mimic.offset is None else float(joint.mimic.offset)
+            return k * float(positions.get(joint.mimic.joint, 0.0)) + c
+        return float(positions.get(joint.name, 0.0))
+
+    # ------------------------------------------------------------------ chain
+    def chain(self, base_link: str, tip_link: str) -> Chain:
+        """Cut the serial chain ``base_link -> tip_link``, walking from the tip up.
+
+        Raises:
+            URDFError: for unknown links, a tip not below the base, a floating
+                or planar joint, a mimic joint whose leader is outside the
+                chain, or invalid limits, origins or axes.
+        """
+        self._check_link(base_link)
+        self._check_link(tip_link)
+        if base_link == tip_link:
+            raise URDFError(f"base_link and tip_link are both {base_link!r}; they must differ")
+        path = []
+        for joint in self.path_to_root(tip_link):
+            if joint.child == base_link:
+                break
+            path.append(joint)
+        if not path or path[-1].parent != base_link:
+            above = [j.parent for j in self.path_to_root(tip_link)]
+            raise URDFError(f"tip {tip_link!r} is not below base {base_link!r}; "
+                            f"the links above the tip are: {', '.join(above) or '(none)'}")
+        return self._build(list(reversed(path)), base_link, tip_link)
+
+    def _build(self, joints: list, base_link: str, tip_link: str) -> Chain:
+        independent = [j for j in joints if j.type in _MOVING and j.mimic is None]
+        names = [j.name for j in independent]
+        index = {name: i for i, name in enumerate(names)}
+        F, axes, prism, src, mult, offs, elem = [], [], [], [], [], [], []
+        T = np.eye(4)
+        for j in joints:
+            if j.type in ("floating", "planar"):
+                raise URDFError(f"joint {j.name!r} is {j.type}: only revolute, continuous, "
+                                "prismatic, fixed and mimic joints can be in the chain")
+            if j.type not in _MOVING and j.type != "fixed":
+                raise URDFError(f"joint {j.name!r} has unknown type {j.type!r}")
+            T = T @ _origin(j)
+            if j.type == "fixed":
+                continue
+            leader, k, c = j.name, 1.0, 0.0
+            if j.mimic is not None:
+                leader, k, c = j.mimic.joint, j.mimic.multiplier, j.mimic.offset
+                k = 1.0 if k is None else float(k)
+                c = 0.0 if c is None else float(c)
+                if leader not in index:
+                    raise URDFError(f"mimic joint {j.name!r} follows {leader!r}, which is not an "
+                                    f"independent joint of this chain ({', '.join(names)})")
+            F.append(T)
+            T = np.eye(4)
+            axes.append(_axis(j))
+            prism.append(j.type == "prismatic")
+            src.append(index[leader])
+            mult.append(k)
+            offs.append(c)
+            elem.append(j.name)
+        if not names:
+            raise URDFError(f"chain {base_link} -> {tip_link} has no movable joints "
+                            f"(joints: {', '.join(j.name for j in joints)})")
+        lower, upper, vel = _limits(independent)
+        _narrow_by_mimics(joints, index, lower, upper)
+        return Chain(tuple(names), tuple(_MOVING[j.type] for j in independent), lower, upper,
+                     vel, np.array(F), np.array(axes), np.array(prism), np.array(src),
+                     np.array(mult), np.array(offs), T, tuple(elem), base_link, tip_link)
+
+
+def _origin(joint) -> np.ndarray:
+    T = np.eye(4) if joint.origin is None else np.array(joint.origin, dtype=float)
+    if not np.all(np.isfinite(T)):
+        raise URDFError(f"joint {joint.name!r} has a NaN or inf in its <origin>")
+    return T
+
+
+def _axis(joint) -> np.ndarray:
+    axis = np.array([1.0, 0.0, 0.0] if joint.axis is None else joint.axis, dtype=float)
+    norm = np.linalg.norm(axis)
+    if not np.isfinite(norm) or norm < 1e-9:
+        raise URDFError(f"joint {joint.name!r} has an invalid axis {axis.tolist()}")
+    return axis / norm
+
+
+def _limits(joints: list):
+    lower, upper, vel = [], [], []
+    for j in joints:
+        lim = j.limit
+        if j.type == "continuous":
+            lo, hi = -np.inf, np.inf
+        elif lim is None or lim.lower is None or lim.upper is None:
+            raise URDFError(f"{j.type} joint {j.name!r} needs <limit lower= upper=>")
+        else:
+            lo, hi = float(lim.lower), float(lim.upper)
+        if not lo <= hi:
+            raise URDFError(f"joint {j.name!r}: lower limit {lo} is above upper limit {hi}")
+        v = float(lim.velocity) if lim is not None and lim.velocity else np.inf
+        if not v > 0:
+            raise URDFError(f"joint {j.name!r}: velocity limit must be > 0, got {v}")
+        lower.append(lo)
+        upper.append(hi)
+        vel.append(v)
+    return np.array(lower), np.array(upper), np.array(vel)
+
+
+def _narrow_by_mimics(joints, index, lower, upper) -> None:
+    """Shrink a leader's limits so that each of its mimic joints stays inside its own."""
+    for j in joints:
+        if j.mimic is None or j.type == "continuous" or j.limit is None:
+            continue
+        if j.limit.lower is None or j.limit.upper is None:
+            continue
+        k = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
+        c = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
+        if k == 0.0:
+            continue
+        a, b = sorted(((j.limit.lower - c) / k, (j.limit.upper - c) / k))
+        i = index[j.mimic.joint]
+        lower[i], upper[i] = max(lower[i], a), min(upper[i], b)
+        if not lower[i] <= upper[i]:
+            raise URDFError(f"mimic joint {j.name!r}: its limits leave no valid range for "
+                            f"its leader {j.mimic.joint!r}")
