@@ -32,14 +32,29 @@ def combination_table(n: int) -> np.ndarray:
 
 
 class BlockGrid:
-    """Evaluates every step combination of the joints ``block`` of a chain."""
+    """Evaluates every step combination of the joints ``block`` of a chain.
+
+    Everything that depends only on the chain's structure (which elements
+    move with the block, the split, and the digit of each variable in every
+    prefix and suffix variant) is computed once here.
+    """
 
     def __init__(self, chain: Chain, block):
         self.chain = chain
-        self.block = tuple(int(v) for v in block)
-        active = [e for e in range(len(chain.src)) if chain.src[e] in self.block]
+        self.block = np.array(sorted(int(v) for v in block))
+        src = chain.src
+        active = [e for e in range(len(src)) if src[e] in self.block]
         self.first, self.last = active[0], active[-1]
         self.split = self._choose_split(active)
+        self.active = np.array(active)
+        self._slot = {v: i for i, v in enumerate(self.block)}
+        # Elements of the block's range: index into the batch of transforms
+        # built per call (active ones have 3 variants, inactive ones 1).
+        self.pre_plan, self.pre_vars = self._plan(range(self.first, self.split), forward=True)
+        self.suf_plan, self.suf_vars = self._plan(range(self.last, self.split - 1, -1),
+                                                  forward=False)
+        self.pre_digits = _digits(len(self.pre_vars), forward=True)
+        self.suf_digits = _digits(len(self.suf_vars), forward=False)
 
     def _choose_split(self, active) -> int:
         """Pick the element where the suffix starts: variables disjoint, sizes balanced."""
@@ -55,8 +70,22 @@ class BlockGrid:
                 best, best_cost = s, cost
         return best
 
+    def _plan(self, elements, forward: bool):
+        """Steps of a variant tree: ('const', e), ('branch', e, k) or ('follow', e, k)."""
+        plan, order = [], []
+        for e in elements:
+            v = self.chain.src[e]
+            if v not in self._slot:
+                plan.append(("const", e, -1))
+            elif v in order:
+                plan.append(("follow", e, order.index(v)))
+            else:
+                order.append(v)
+                plan.append(("branch", e, len(order) - 1))
+        return plan, order
+
     def search(self, q, step, T_target, w_pos, w_ang, paper_metric, reg):
-        """Return the best combination for the block.
+        """Return the best combination of ``+step / -step / 0`` for the block.
 
         Args:
             q: ``(n,)`` current joint values.
@@ -72,94 +101,99 @@ class BlockGrid:
             ``(q_best (n,), e_best)``: the clamped test values of the best
             combination and its (grid-computed) total error.
         """
-        ch = self.chain
-        tv = {v: np.clip(q[v] + DIGITS * step[v], ch.lower[v], ch.upper[v]) for v in self.block}
-        vals = ch.element_values(q)
-        M = ch.element_transforms(vals, np.arange(len(vals)))
+        ch, b = self.chain, self.block
+        tv = np.clip(q[b][:, None] + DIGITS * step[b][:, None], ch.lower[b][:, None],
+                     ch.upper[b][:, None])
+        M, A = self._transforms(q, tv)
         left = np.eye(4)
         for e in range(self.first):
             left = left @ M[e]
         right = ch.T_tail
-        for e in range(len(vals) - 1, self.last, -1):
+        for e in range(len(M) - 1, self.last, -1):
             right = M[e] @ right
-        P, dig_pre = self._prefix(left, M, tv)
-        S, dig_suf = self._suffix(right, M, tv)
-        E = self._errors(P, S, T_target, w_pos, w_ang, paper_metric)
+        P = self._tree(left, M, A, self.pre_plan, self.pre_digits, True)
+        S = self._tree(right, M, A, self.suf_plan, self.suf_digits, False)
+        E = _pair_errors(P, S, T_target, w_pos, w_ang, paper_metric)
         if reg is not None:
-            E = E + self._reg(dig_pre, tv, reg)[:, None] + self._reg(dig_suf, tv, reg)[None, :]
-        i, j = np.unravel_index(np.argmin(E), E.shape)
+            E = E + self._reg(self.pre_vars, self.pre_digits, tv, reg)[:, None] \
+                + self._reg(self.suf_vars, self.suf_digits, tv, reg)[None, :]
+        i, j = divmod(int(np.argmin(E)), E.shape[1])
         q_new = np.array(q, dtype=float)
-        for dig in (dig_pre, dig_suf):
-            for v, d in dig.items():
-                q_new[v] = tv[v][d[i if dig is dig_pre else j]]
+        for names, digits, k in ((self.pre_vars, self.pre_digits, i),
+                                 (self.suf_vars, self.suf_digits, j)):
+            for col, v in enumerate(names):
+                q_new[v] = tv[self._slot[v], digits[k, col]]
         return q_new, float(E[i, j])
 
-    def _variants(self, elements, tv):
-        """Element transforms at the three test values of their variable: ``(k, 3, 4, 4)``."""
+    def _transforms(self, q, tv):
+        """``F_e J_e`` of every element at ``q`` ``(m, 4, 4)``, and of the active ones
+        at their three test values ``(k, 3, 4, 4)``, in one batched call."""
         ch = self.chain
-        values = np.stack([tv[ch.src[e]] * ch.mult[e] + ch.offset[e] for e in elements])
-        return ch.element_transforms(values, np.repeat(np.array(elements)[:, None], 3, 1))
-
-    def _prefix(self, left, M, tv):
-        src, block = self.chain.src, self.block
-        elements = [e for e in range(self.first, self.split) if src[e] in block]
-        A = self._variants(elements, tv) if elements else None
-        T, dig = left[None], {}
-        for e in range(self.first, self.split):
-            if src[e] not in block:
-                T = T @ M[e]
-                continue
-            Ae = A[elements.index(e)]
-            v = src[e]
-            if v in dig:
-                T = T @ Ae[dig[v]]
-            else:
-                N = T.shape[0]
-                dig = {u: np.repeat(d, 3) for u, d in dig.items()}
-                dig[v] = np.tile(np.arange(3), N)
-                T = (T[:, None] @ Ae[None]).reshape(-1, 4, 4)
-        return T, dig
-
-    def _suffix(self, right, M, tv):
-        src, block = self.chain.src, self.block
-        elements = [e for e in range(self.split, self.last + 1) if src[e] in block]
-        A = self._variants(elements, tv) if elements else None
-        S, dig = right[None], {}
-        for e in range(self.last, self.split - 1, -1):
-            if src[e] not in block:
-                S = M[e] @ S
-                continue
-            Ae = A[elements.index(e)]
-            v = src[e]
-            if v in dig:
-                S = Ae[dig[v]] @ S
-            else:
-                N = S.shape[0]
-                dig = {u: np.tile(d, 3) for u, d in dig.items()}
-                dig[v] = np.repeat(np.arange(3), N)
-                S = (Ae[:, None] @ S[None]).reshape(-1, 4, 4)
-        return S, dig
+        m, act = len(ch.src), self.active
+        slots = np.array([self._slot[ch.src[e]] for e in act])
+        test = tv[slots] * ch.mult[act][:, None] + ch.offset[act][:, None]
+        values = np.concatenate([ch.element_values(q), test.reshape(-1)])
+        idx = np.concatenate([np.arange(m), np.repeat(act, 3)])
+        T = ch.element_transforms(values, idx)
+        pos = {e: i for i, e in enumerate(act)}
+        A = {e: T[m + 3 * pos[e]: m + 3 * pos[e] + 3] for e in act}
+        return T[:m], A
 
     @staticmethod
-    def _errors(P, S, T_target, w_pos, w_ang, paper_metric):
-        """``(Np, Ns)`` total errors of every (prefix, suffix) pair."""
-        p_T, x_T, y_T = T_target[:3, 3], T_target[:3, 0], T_target[:3, 1]
-        R, d = P[:, :3, :3], P[:, :3, 3] - p_T
-        u = np.einsum("nji,nj->ni", R, d)
-        s = S[:, :3, 3]
-        D2 = (d * d).sum(1)[:, None] + (s * s).sum(1)[None, :] + 2.0 * (u @ s.T)
-        E = w_pos * np.sqrt(np.maximum(D2, 0.0)) if paper_metric else w_pos * D2
-        if w_ang:
-            a = np.einsum("j,nji->ni", x_T, R)
-            b = np.einsum("j,nji->ni", y_T, R)
-            E = E + w_ang * (2.0 - a @ S[:, :3, 0].T - b @ S[:, :3, 1].T)
-        return E
+    def _tree(end, M, A, plan, digits, forward: bool) -> np.ndarray:
+        """Build all variants: prefix ``end @ ...`` (forward) or suffix ``... @ end``."""
+        T = end[None]
+        for kind, e, col in plan:
+            if kind == "const":
+                T = T @ M[e] if forward else M[e] @ T
+            elif kind == "follow":
+                n_before = T.shape[0]
+                d = digits[:: digits.shape[0] // n_before, col] if forward else \
+                    digits[:n_before, col]
+                T = T @ A[e][d] if forward else A[e][d] @ T
+            elif forward:
+                T = (T[:, None] @ A[e][None]).reshape(-1, 4, 4)
+            else:
+                T = (A[e][:, None] @ T[None]).reshape(-1, 4, 4)
+        return T
 
-    @staticmethod
-    def _reg(dig, tv, reg):
-        total = 0.0
-        for v, d in dig.items():
-            total = total + reg(v, tv[v])[d]
-        if isinstance(total, float):
-            return np.zeros(1)
+    def _reg(self, names, digits, tv, reg) -> np.ndarray:
+        total = np.zeros(digits.shape[0])
+        for col, v in enumerate(names):
+            total += reg(v, tv[self._slot[v]])[digits[:, col]]
         return total
+
+
+def _digits(k: int, forward: bool) -> np.ndarray:
+    """``(3^k, k)`` digit (0, 1, 2 for -, 0, +) of each variable in each variant.
+
+    Forward (prefix) trees append the newest variable as the fastest-varying
+    digit; backward (suffix) trees prepend it as the slowest-varying one.
+    """
+    if k == 0:
+        return np.zeros((1, 0), dtype=int)
+    grid = np.stack(np.meshgrid(*([np.arange(3)] * k), indexing="ij"), -1).reshape(-1, k)
+    return grid if forward else grid[:, ::-1]
+
+
+def _pair_errors(P, S, T_target, w_pos, w_ang, paper_metric) -> np.ndarray:
+    """``(Np, Ns)`` total errors of every (prefix variant, suffix variant) pair."""
+    p_T = T_target[:3, 3]
+    R, d = P[:, :3, :3], P[:, :3, 3] - p_T
+    s, rx, ry = S[:, :3, 3], S[:, :3, 0], S[:, :3, 1]
+    W = np.empty((P.shape[0], 3, 3))
+    W[:, 0], W[:, 1], W[:, 2] = d, T_target[:3, 0], T_target[:3, 1]
+    UAB = W @ R  # rows: R^T d, R^T x_T, R^T y_T
+    base_pre = (d * d).sum(1)
+    base_suf = (s * s).sum(1)
+    if paper_metric:
+        D2 = base_pre[:, None] + base_suf[None, :] + 2.0 * (UAB[:, 0] @ s.T)
+        E = w_pos * np.sqrt(np.maximum(D2, 0.0))
+        if w_ang:
+            E += w_ang * (2.0 - UAB[:, 1] @ rx.T - UAB[:, 2] @ ry.T)
+        return E
+    feats_pre = np.concatenate([2.0 * w_pos * UAB[:, 0], -w_ang * UAB[:, 1],
+                                -w_ang * UAB[:, 2]], 1)
+    feats_suf = np.concatenate([s, rx, ry], 1)
+    return (w_pos * base_pre + 2.0 * w_ang)[:, None] + (w_pos * base_suf)[None, :] \
+        + feats_pre @ feats_suf.T

@@ -65,10 +65,10 @@ def chain_product(F: np.ndarray, J: np.ndarray, T_tail: np.ndarray) -> np.ndarra
     Returns:
         ``(B, 4, 4)`` ``T_base_tip``.
     """
-    B, m = J.shape[0], J.shape[1]
-    T = np.broadcast_to(np.eye(4), (B, 4, 4)).copy()
-    for e in range(m):
-        T = T @ F[e] @ J[:, e]
+    FJ = F @ J
+    T = FJ[:, 0]
+    for e in range(1, J.shape[1]):
+        T = T @ FJ[:, e]
     return T @ T_tail
 
 

@@ -1,0 +1,119 @@
+"""``blind-search-ik``: solve from the shell, and the ROS tools (demo, echo, load).
+
+Exit status of ``solve``: 0 solved, 1 error flag raised (reason on stderr),
+2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+ROS_TOOLS = {
+    "demo": ("blind_search_ik.demo", "start the node on a bundled arm plus a client that "
+             "streams targets and prints a summary"),
+    "echo": ("blind_search_ik.echo", "print the messages of a topic (ros2 topic echo without "
+             "ros2cli)"),
+    "load": ("blind_search_ik.load", "stream targets at a high rate at a node and report "
+             "latency, drops and memory"),
+}
+
+
+def _solve_parser(sub) -> None:
+    p = sub.add_parser("solve", help="solve IK for one pose and print the joints")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--urdf", help="URDF file")
+    src.add_argument("--robot", help="bundled robot name")
+    p.add_argument("--base", help="base link (default: the bundled robot's)")
+    p.add_argument("--tip", help="tip link (default: the bundled robot's)")
+    p.add_argument("--xyz", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
+                   help="target position in the base frame [m]")
+    rot = p.add_mutually_exclusive_group()
+    rot.add_argument("--quat", nargs=4, type=float, metavar=("X", "Y", "Z", "W"),
+                     help="target orientation quaternion (ROS order x y z w)")
+    rot.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"),
+                     help="target orientation roll pitch yaw [rad]")
+    p.add_argument("--seed", nargs="+", type=float, help="seed joint values (default: mid-limits)")
+    p.add_argument("--position-only", action="store_true", help="ignore the orientation")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _run_solve(args) -> int:
+    from . import kinematics as kin
+    from .chain import Chain
+    from .config import SearchConfig
+    from .robots import ROBOTS, robot_path
+    from .search import BlindSearchSolver
+
+    try:
+        if args.robot is not None:
+            if args.robot not in ROBOTS:
+                raise ValueError(f"unknown robot {args.robot!r}; bundled: {', '.join(ROBOTS)}")
+            spec = ROBOTS[args.robot]
+            urdf, base, tip = robot_path(args.robot), spec.base_link, spec.tip_link
+        else:
+            urdf, base, tip = args.urdf, None, None
+        base, tip = args.base or base, args.tip or tip
+        if base is None or tip is None:
+            raise ValueError("--base and --tip are required with --urdf")
+        chain = Chain.from_urdf(urdf, base, tip)
+        if args.quat is not None:
+            R = kin.quat_xyzw_to_matrix(args.quat)
+        elif args.rpy is not None:
+            R = kin.rpy_to_matrix(args.rpy)
+        elif args.position_only:
+            R = np.eye(3)
+        else:
+            raise ValueError("give --quat or --rpy, or --position-only")
+        if not np.all(np.isfinite(args.xyz)) or (args.rpy is not None and
+                                                  not np.all(np.isfinite(args.rpy))):
+            raise ValueError("the target contains NaN or inf")
+        solver = BlindSearchSolver(chain, SearchConfig(position_only=args.position_only))
+        result = solver.solve(kin.make_transform(R, args.xyz), args.seed)
+    except ValueError as exc:
+        print(f"blind-search-ik: error: {exc}", file=sys.stderr)
+        return 2
+    _print_result(chain, result, args.json)
+    if not result.success:
+        print(f"blind-search-ik: error flag: {result.reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _print_result(chain, result, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps({
+            "joint_names": list(chain.joint_names), "positions": result.q.tolist(),
+            "success": result.success, "reason": result.reason,
+            "position_error": result.position_error,
+            "orientation_error": result.orientation_error, "iterations": result.iterations,
+            "solve_time": result.solve_time}))
+        return
+    for name, value in zip(chain.joint_names, result.q):
+        print(f"{name}: {value:.9f}")
+    print(f"# {result.reason}; position error {result.position_error:.3g} m, orientation "
+          f"error {result.orientation_error:.3g} rad, {result.iterations} iterations, "
+          f"{result.solve_time * 1e3:.1f} ms")
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``blind-search-ik`` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ROS_TOOLS:
+        import importlib
+
+        return int(importlib.import_module(ROS_TOOLS[argv[0]][0]).main(argv[1:]) or 0)
+    parser = argparse.ArgumentParser(prog="blind-search-ik", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    _solve_parser(sub)
+    for name, (_, help_text) in ROS_TOOLS.items():
+        sub.add_parser(name, help=help_text, add_help=False)
+    args = parser.parse_args(argv)
+    return _run_solve(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,48 @@
+"""Tracking: solve a stream of nearby targets, each seeded from the last answer."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .search import BlindSearchSolver, SearchResult
+
+
+class Tracker:
+    """Seeds each solve from the previous solution plus its last joint change.
+
+    Along a smooth path the next solution is close to ``q_last + (q_last -
+    q_before)``; that extrapolation is offered to the solver as an extra seed,
+    and the solver starts from whichever of the two has the lower error.
+    """
+
+    def __init__(self, solver: BlindSearchSolver):
+        self.solver = solver
+        self._last: np.ndarray | None = None
+        self._move: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the history (for example after a jump of the robot)."""
+        self._last = self._move = None
+
+    def solve(self, T_base_target, q_seed=None) -> SearchResult:
+        """Solve like ``BlindSearchSolver.solve``; ``q_seed`` defaults to the last solution.
+
+        Args:
+            T_base_target: ``(4, 4)`` target pose in the base frame.
+            q_seed: ``(n,)`` measured or commanded joints; the last solution
+                if None.
+        """
+        if q_seed is None:
+            q_seed = self._last
+        extra = None
+        if self._last is not None and self._move is not None and q_seed is not None \
+                and np.allclose(q_seed, self._last, atol=1e-9):
+            extra = (np.asarray(q_seed, float) + self._move)[None]
+        result = self.solver.solve(T_base_target, q_seed, extra_seeds=extra)
+        if result.success:
+            base = self._last if self._last is not None else result.q
+            self._move = result.q - base if self._last is not None else None
+            self._last = result.q.copy()
+        else:
+            self.reset()
+        return result
