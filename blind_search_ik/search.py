@@ -89,6 +89,13 @@ class _Problem:
                                              (cfg.displacement_weight, q_seed)) if w > 0]
         self.reg = self._reg_joint if self.regs else None
 
+    def pose_only(self) -> "_Problem":
+        """A copy of this problem without the posture and displacement terms."""
+        other = object.__new__(_Problem)
+        other.__dict__.update(self.__dict__)
+        other.regs, other.reg = [], None
+        return other
+
     def _reg_joint(self, v: int, values: np.ndarray) -> np.ndarray:
         scale = self.solver.joint_scale[v]
         return sum(w * ((values - ref[v]) / scale) ** 2 for w, ref in self.regs)
@@ -225,6 +232,11 @@ class BlindSearchSolver:
             prob.T = kin.interpolate_pose(T_start, T_final, i / pieces)
             q = self._descend(prob, q, wp_tol, wp_tol / self.length, budget)
         prob.T = T_final
+        if prob.regs:
+            # Posture terms move the minimum off the target: settle with them
+            # first, then finish on the pose error alone (a continuation).
+            q = self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget)
+            prob = prob.pose_only()
         return self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget)
 
     # ------------------------------------------------------------------ Algorithm 1

@@ -1,0 +1,107 @@
+"""Conversions between ROS messages and the numpy types of the core."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Pose, PoseStamped
+from sensor_msgs.msg import JointState
+
+from . import kinematics as kin
+from .frames import pose_matrix, pose_problem
+
+
+def pose_arrays(pose: Pose):
+    """``(position (3,) [m], quaternion (4,) x y z w)`` of a geometry_msgs/Pose."""
+    p, q = pose.position, pose.orientation
+    return np.array([p.x, p.y, p.z], float), np.array([q.x, q.y, q.z, q.w], float)
+
+
+def target_matrix(msg: PoseStamped):
+    """Check and convert a target.
+
+    Returns:
+        ``(T_frame_target (4, 4) or None, problem)``; ``problem`` is ``""`` when
+        the pose is valid, else why it is not (NaN, zero or non-unit quaternion).
+    """
+    position, quat = pose_arrays(msg.pose)
+    problem = pose_problem(position, quat)
+    return (None, problem) if problem else (pose_matrix(position, quat), "")
+
+
+def pose_stamped(T: np.ndarray, frame_id: str = "", stamp=None) -> PoseStamped:
+    """geometry_msgs/PoseStamped of a ``(4, 4)`` transform [m]."""
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    x, y, z = (float(v) for v in T[:3, 3])
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
+    qx, qy, qz, qw = (float(v) for v in kin.matrix_to_quat_xyzw(T[:3, :3]))
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = qx, qy, qz, qw
+    return msg
+
+
+def joint_state(names, q, stamp) -> JointState:
+    """sensor_msgs/JointState with names, positions [rad or m] and a stamp."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(names)
+    msg.position = [float(v) for v in q]
+    return msg
+
+
+def joint_positions(msg: JointState, required) -> tuple:
+    """Read a measured JointState, matching by name.
+
+    Args:
+        msg: the message.
+        required: joint names that must be present (the chain's).
+
+    Returns:
+        ``(positions dict or None, problem)``: None and the reason when the
+        message is unusable (lengths differ, duplicate or missing names, NaN).
+        Names the chain does not use are kept (they move other links).
+    """
+    if len(msg.name) != len(msg.position):
+        return None, (f"{len(msg.name)} names but {len(msg.position)} positions; the lengths "
+                      "must match")
+    if len(set(msg.name)) != len(msg.name):
+        return None, f"duplicate joint names in {list(msg.name)}"
+    positions = dict(zip(msg.name, (float(v) for v in msg.position)))
+    missing = [n for n in required if n not in positions]
+    if missing:
+        return None, f"missing joints {missing} (got {list(msg.name)})"
+    bad = [n for n in required if not math.isfinite(positions[n])]
+    if bad:
+        return None, f"NaN or inf positions for joints {bad}"
+    return positions, ""
+
+
+def stamp_text(stamp) -> str:
+    """``sec.nanosec`` text of a builtin_interfaces/Time."""
+    return f"{stamp.sec}.{stamp.nanosec:09d}"
+
+
+def diagnostics(stamp, name: str, hardware_id: str, level: bytes, message: str,
+                values: dict) -> DiagnosticArray:
+    """A DiagnosticArray with one status; ``values`` become KeyValue pairs."""
+    status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id)
+    status.values = [KeyValue(key=k, value=_text(v)) for k, v in values.items()]
+    out = DiagnosticArray(status=[status])
+    out.header.stamp = stamp
+    return out
+
+
+def diagnostic_values(status: DiagnosticStatus) -> dict:
+    """key -> value text of a DiagnosticStatus."""
+    return {kv.key: kv.value for kv in status.values}
+
+
+def _text(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)

@@ -1,0 +1,207 @@
+"""Targets, frames and robot sources for the node, with no ROS import.
+
+* :func:`pose_problem` / :func:`pose_matrix`: check and convert a target pose
+  (position [m], quaternion x y z w).
+* :func:`frame_transform`: ``T_base_frame`` of a URDF link at given joint values.
+* :func:`load_robot_setup`: pick the robot model from the node's parameters
+  (URDF text, URDF file, bundled robot, a ``robot_description`` message, or the
+  default bundled robot) and cut the chain out of it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kinematics as kin
+from .chain import Chain
+from .robots import DEFAULT_ROBOT, ROBOTS, robot_path, robot_spec
+from .urdf import RobotModel, URDFError
+
+# A target quaternion whose norm differs from 1 by more than this is rejected;
+# smaller deviations (rounding in other tools) are normalised away.
+QUAT_NORM_TOLERANCE = 1e-3
+
+
+class UnknownFrame(ValueError):
+    """A target's frame_id is neither empty, the base link, nor a link of the URDF."""
+
+
+def pose_problem(position, quat_xyzw, tolerance: float = QUAT_NORM_TOLERANCE) -> str:
+    """Why a target pose cannot be used, or ``""`` if it can.
+
+    Args:
+        position: ``(3,)`` position [m].
+        quat_xyzw: ``(4,)`` orientation quaternion in ROS order.
+        tolerance: largest accepted ``|norm - 1|`` of the quaternion [-].
+    """
+    p = np.asarray(position, dtype=float)
+    q = np.asarray(quat_xyzw, dtype=float)
+    if not np.all(np.isfinite(p)):
+        return f"the position contains NaN or inf: {p.tolist()}"
+    if not np.all(np.isfinite(q)):
+        return f"the orientation contains NaN or inf: {q.tolist()}"
+    norm = float(np.linalg.norm(q))
+    if norm < 1e-9:
+        return "the orientation is a zero quaternion (x = y = z = w = 0)"
+    if abs(norm - 1.0) > tolerance:
+        return (f"the orientation quaternion has norm {norm:.6g}; it must be a unit "
+                f"quaternion (|norm - 1| <= {tolerance:g})")
+    return ""
+
+
+def pose_matrix(position, quat_xyzw) -> np.ndarray:
+    """``(4, 4)`` transform of a position [m] and a quaternion (normalised here)."""
+    return kin.make_transform(kin.quat_xyzw_to_matrix(quat_xyzw), np.asarray(position, float))
+
+
+def frame_transform(model: RobotModel, base_link: str, frame_id: str,
+                    positions: dict) -> np.ndarray:
+    """``(4, 4)`` ``T_base_frame``: where a target's frame is, in the chain's base frame.
+
+    Args:
+        model: the robot's link tree.
+        base_link: the chain's base link.
+        frame_id: the target's frame; ``""`` or the base link (a leading ``/``
+            is ignored) mean the base frame itself.
+        positions: joint name -> value [rad] or [m]; joints not named are at 0.
+
+    Raises:
+        UnknownFrame: if ``frame_id`` is not a link of the model.
+    """
+    frame = frame_id.lstrip("/")
+    if frame in ("", base_link):
+        return np.eye(4)
+    if frame not in model.links:
+        raise UnknownFrame(f"unknown frame {frame_id!r}; known frames: '' (the base), "
+                           f"{', '.join(model.links)}")
+    return model.T_link_link(base_link, frame, positions)
+
+
+def root_link(model: RobotModel) -> str:
+    """The link that is no joint's child (the URDF root)."""
+    children = {j.child for j in model.joints.values()}
+    roots = [link for link in model.links if link not in children]
+    if len(roots) != 1:
+        raise URDFError(f"the URDF must have exactly one root link, found {roots}")
+    return roots[0]
+
+
+def default_tip(model: RobotModel, base_link: str) -> str:
+    """The last link below ``base_link`` before the tree branches or the joints end.
+
+    Walks down from ``base_link`` while exactly one child subtree holds a
+    movable joint (mimic joints count). For example a UR arm gives its last
+    wrist link, a Panda-like arm its hand (where the two fingers branch off).
+    """
+    kids = {}
+    for j in model.joints.values():
+        kids.setdefault(j.parent, []).append(j)
+
+    def moves(link: str) -> bool:
+        return any(j.type != "fixed" or moves(j.child) for j in kids.get(link, []))
+
+    link = base_link
+    while True:
+        moving = [j for j in kids.get(link, []) if j.type != "fixed" or moves(j.child)]
+        if len(moving) != 1:
+            return link
+        link = moving[0].child
+
+
+@dataclass(frozen=True)
+class RobotSetup:
+    """A robot model, the chain cut out of it, and where they came from.
+
+    Attributes:
+        model: the parsed URDF.
+        chain: the serial chain ``base_link -> tip_link``.
+        label: short text for logs and diagnostics (robot name and chain ends).
+        source: ``"robot_description"``, ``"urdf_path"``, ``"robot"``,
+            ``"topic"`` or ``"default"``.
+    """
+
+    model: RobotModel
+    chain: Chain
+    label: str
+    source: str
+
+
+def load_robot_setup(robot: str = "", robot_description: str = "", urdf_path: str = "",
+                     base_link: str = "", tip_link: str = "",
+                     topic_xml: str | None = None) -> RobotSetup:
+    """Load the robot the node's parameters ask for.
+
+    The first of these that is set wins: ``robot_description`` (URDF XML),
+    ``urdf_path``, ``robot`` (a bundled robot), ``topic_xml`` (the last
+    ``robot_description`` message), and else the default bundled robot
+    (``DEFAULT_ROBOT``). ``base_link`` / ``tip_link`` override the chain ends;
+    when empty, a bundled robot uses its own ends and a URDF uses its root and
+    :func:`default_tip`. For the default robot the given ends are used only if
+    both are links of it (they are meant for the URDF still to come).
+
+    Raises:
+        URDFError: for an unreadable URDF or chain ends that do not form a chain.
+        ValueError: for an unknown bundled robot.
+    """
+    if robot_description.strip():
+        xml, source = robot_description, "robot_description"
+    elif urdf_path.strip():
+        xml, source = urdf_path, "urdf_path"
+    elif robot.strip():
+        return _bundled(robot.strip(), base_link, tip_link, "robot")
+    elif topic_xml:
+        xml, source = topic_xml, "topic"
+    else:
+        setup = _bundled(DEFAULT_ROBOT, "", "", "default")
+        if base_link and tip_link and {base_link, tip_link} <= set(setup.model.links):
+            setup = _bundled(DEFAULT_ROBOT, base_link, tip_link, "default")
+        return setup
+    model = RobotModel.load(xml)
+    base = base_link or root_link(model)
+    tip = tip_link or default_tip(model, base)
+    chain = model.chain(base, tip)
+    return RobotSetup(model, chain, f"{robot_name(model)} ({base} -> {tip})", source)
+
+
+def _bundled(name: str, base_link: str, tip_link: str, source: str) -> RobotSetup:
+    spec = robot_spec(name)
+    model = RobotModel.load(robot_path(name))
+    base, tip = base_link or spec.base_link, tip_link or spec.tip_link
+    return RobotSetup(model, model.chain(base, tip), f"{name} ({base} -> {tip})", source)
+
+
+def robot_name(model: RobotModel) -> str:
+    """The ``<robot name=...>`` of a model's URDF (``"robot"`` if missing)."""
+    from lxml import etree
+
+    return etree.fromstring(model.urdf_xml.encode("utf-8")).get("name") or "robot"
+
+
+def initial_joints(chain: Chain, values) -> np.ndarray:
+    """The start configuration: ``values`` if given (checked), else mid-limits.
+
+    Args:
+        chain: the chain.
+        values: ``n`` joint values [rad] or [m], or None / empty for mid-limits.
+
+    Raises:
+        ValueError: for a wrong length, NaN, or values outside the limits.
+    """
+    if values is None or len(values) == 0:
+        return chain.mid.copy()
+    q = np.asarray(list(values), dtype=float)
+    if q.shape != (chain.n,):
+        raise ValueError(f"initial_positions: expected {chain.n} values for joints "
+                         f"{list(chain.joint_names)}, got {len(q)}")
+    if not all(math.isfinite(v) for v in q) or np.any(q < chain.lower) or np.any(q > chain.upper):
+        raise ValueError(f"initial_positions {q.tolist()} must be finite and within the joint "
+                         f"limits {chain.lower.tolist()} .. {chain.upper.tolist()}")
+    return q
+
+
+__all__ = ["QUAT_NORM_TOLERANCE", "UnknownFrame", "pose_problem", "pose_matrix",
+           "frame_transform", "root_link", "default_tip", "RobotSetup", "load_robot_setup",
+           "robot_name", "initial_joints", "ROBOTS"]

@@ -1,0 +1,172 @@
+"""Servo motion and setpoint checks for the node, with no ROS import.
+
+The paper's loop (Steps 3-9) approaches a far target in increments, and each
+increment's solution is a setpoint. :class:`ServoRun` does that along a straight
+Cartesian line: one waypoint every control period (at most ``linear_step`` [m]
+and ``angular_step`` [rad] apart), one local IK solve per waypoint, and joint
+steps capped by the velocity limits (:func:`cap_step`). When the cap binds, the
+run stays on a waypoint for several periods until the setpoints reach its
+solution, so the setpoints never jump and still follow the line.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import kinematics as kin
+from .chain import Chain
+from .pose_error import orientation_error
+from .search import SearchResult
+
+# Slack of the setpoint checks: limits [rad or m], and relative for the velocity.
+LIMIT_SLACK = 1e-9
+VELOCITY_SLACK = 1e-9
+
+
+def step_caps(chain: Chain, period: float, scale: float) -> np.ndarray | None:
+    """Largest joint change per setpoint: ``scale * velocity * period``.
+
+    Args:
+        chain: the chain (``chain.velocity`` [rad/s] or [m/s], inf if unknown).
+        period: time between setpoints [s].
+        scale: fraction of the URDF velocity limits; 0 turns the cap off.
+
+    Returns:
+        ``(n,)`` caps [rad] or [m] (inf for joints without a limit), or None
+        when capping is off.
+    """
+    if scale <= 0.0:
+        return None
+    return np.asarray(chain.velocity, dtype=float) * (scale * period)
+
+
+def cap_step(q_from: np.ndarray, q_to: np.ndarray, caps: np.ndarray | None):
+    """Move from ``q_from`` toward ``q_to``, all joints scaled by one factor.
+
+    Args:
+        q_from: ``(n,)`` last setpoint.
+        q_to: ``(n,)`` where to go.
+        caps: ``(n,)`` largest change per joint, or None for no cap.
+
+    Returns:
+        ``(q_next, reached)``: the next setpoint, and whether it is ``q_to``.
+    """
+    q_to = np.asarray(q_to, dtype=float)
+    if caps is None:
+        return q_to.copy(), True
+    dq = q_to - q_from
+    finite = np.isfinite(caps)
+    ratio = float(np.max(np.abs(dq[finite]) / caps[finite], initial=0.0))
+    if ratio <= 1.0:
+        return q_to.copy(), True
+    return q_from + dq / ratio, False
+
+
+def setpoint_problem(chain: Chain, q, q_prev=None, caps=None) -> str:
+    """Why a setpoint must not be published, or ``""`` if it is safe.
+
+    Args:
+        chain: the chain the setpoint is for.
+        q: ``(n,)`` setpoint.
+        q_prev: ``(n,)`` previous setpoint, for the velocity check.
+        caps: ``(n,)`` largest change per setpoint; None skips the velocity check.
+    """
+    q = np.asarray(q, dtype=float)
+    if q.shape != (chain.n,):
+        return f"expected {chain.n} joint values, got shape {q.shape}"
+    if not np.all(np.isfinite(q)):
+        return f"the setpoint contains NaN or inf: {q.tolist()}"
+    out = [chain.joint_names[i] for i in range(chain.n)
+           if not chain.lower[i] - LIMIT_SLACK <= q[i] <= chain.upper[i] + LIMIT_SLACK]
+    if out:
+        return f"joints {out} are outside their limits: {q.tolist()}"
+    if q_prev is not None and caps is not None:
+        step = np.abs(q - np.asarray(q_prev, dtype=float))
+        over = [chain.joint_names[i] for i in range(chain.n)
+                if step[i] > caps[i] * (1.0 + VELOCITY_SLACK) + 1e-12]
+        if over:
+            return f"joints {over} would move faster than their velocity limits"
+    return ""
+
+
+def line_pieces(T_a: np.ndarray, T_b: np.ndarray, linear_step: float, angular_step: float,
+                position_only: bool = False) -> int:
+    """Number of waypoints from ``T_a`` to ``T_b`` with steps of at most
+    ``linear_step`` [m] and ``angular_step`` [rad] (at least 1)."""
+    dist = float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]))
+    angle = 0.0 if position_only else float(orientation_error(T_a[None], T_b)[0])
+    return max(1, math.ceil(dist / linear_step - 1e-9), math.ceil(angle / angular_step - 1e-9))
+
+
+@dataclass
+class ServoStep:
+    """One control period of a servo run.
+
+    Attributes:
+        q: the setpoint to publish, or None (on failure).
+        done: True when ``q`` is the solution of the target itself.
+        failed: True when a waypoint could not be solved; the run is over.
+        result: the solve of this period, or None if the period only moved.
+    """
+
+    q: np.ndarray | None
+    done: bool
+    failed: bool
+    result: SearchResult | None
+
+
+class ServoRun:
+    """A velocity-limited straight-line approach to one target (Steps 3-9)."""
+
+    def __init__(self, chain: Chain, solve: Callable[[np.ndarray, np.ndarray], SearchResult],
+                 T_goal: np.ndarray, q_start, linear_step: float, angular_step: float,
+                 caps: np.ndarray | None, waypoint_tolerance: float, position_only: bool):
+        """Plan the line from the tip's pose at ``q_start`` to ``T_goal``.
+
+        Args:
+            chain: the chain.
+            solve: ``solve(T_base_target, q_seed) -> SearchResult``, a local solve.
+            T_goal: ``(4, 4)`` target in the base frame.
+            q_start: ``(n,)`` last setpoint (the run starts here).
+            linear_step: largest waypoint spacing [m].
+            angular_step: largest waypoint rotation [rad].
+            caps: ``(n,)`` largest joint change per setpoint, or None.
+            waypoint_tolerance: position tolerance of intermediate waypoints [m];
+                the orientation tolerance is this divided by the chain's reach [rad].
+            position_only: ignore orientation.
+        """
+        self.chain, self._solve, self.caps = chain, solve, caps
+        self.q = np.array(q_start, dtype=float)
+        self.T_start, self.T_goal = chain.fk(self.q), np.asarray(T_goal, dtype=float)
+        self.pieces = line_pieces(self.T_start, self.T_goal, linear_step, angular_step,
+                                  position_only)
+        self.index = 0
+        self.q_waypoint: np.ndarray | None = None
+        self.wp_tol = waypoint_tolerance
+        self.wp_ori_tol = waypoint_tolerance / max(chain.reach(), 1e-3)
+        self.position_only = position_only
+        self.solves: list = []
+
+    def step(self) -> ServoStep:
+        """Advance one control period; solve the next waypoint once the last is reached."""
+        result = None
+        if self.q_waypoint is None:
+            self.index += 1
+            final = self.index >= self.pieces
+            T = self.T_goal if final else kin.interpolate_pose(
+                self.T_start, self.T_goal, self.index / self.pieces)
+            result = self._solve(T, self.q)
+            self.solves.append(result)
+            near = result.position_error <= self.wp_tol and (
+                self.position_only or result.orientation_error <= self.wp_ori_tol)
+            if not (result.success or (near and not final)):
+                return ServoStep(None, False, True, result)
+            self.q_waypoint = np.array(result.q, dtype=float)
+        self.q, reached = cap_step(self.q, self.q_waypoint, self.caps)
+        if reached:
+            self.q_waypoint = None
+        return ServoStep(self.q.copy(), reached and self.index >= self.pieces, False, result)

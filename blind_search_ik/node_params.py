@@ -1,0 +1,152 @@
+"""The node's ROS parameters: declarations, descriptors, MoveIt aliases, validation.
+
+Every :class:`~blind_search_ik.config.SearchConfig` field is a parameter whose
+descriptor (description with units, FloatingPointRange / IntegerRange) comes
+from ``config.SPEC``; :data:`NODE_SPEC` adds the node's own parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType)
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.parameter import Parameter
+
+from .config import CHOICES, SPEC, SearchConfig
+from .robots import DEFAULT_ROBOT, ROBOTS
+
+MODES = ("direct", "servo")
+
+# name -> (default, lower, upper, unit, description); lower None for str/bool.
+NODE_SPEC = {
+    "robot": ("", None, None, "-", f"bundled robot ({', '.join(ROBOTS)}); used when "
+              "robot_description and urdf_path are empty. All three empty: start on "
+              f"{DEFAULT_ROBOT} and switch to the robot_description topic's robot"),
+    "robot_description": ("", None, None, "-", "URDF XML text, as robot_state_publisher "
+                          "takes it; wins over urdf_path and robot"),
+    "urdf_path": ("", None, None, "-", "URDF file path; used when robot_description is empty"),
+    "base_link": ("", None, None, "-", "chain base link, the frame targets are solved in; "
+                  "empty: the bundled robot's, or the URDF root"),
+    "tip_link": ("", None, None, "-", "chain tip link driven to the target; empty: the "
+                 "bundled robot's, or the last link before the URDF tree branches"),
+    "mode": ("direct", None, None, "-", "'direct': publish only the final solution; "
+             "'servo': stream velocity-limited setpoints along a straight line at "
+             "control_rate"),
+    "control_rate": (50.0, 1.0, 1000.0, "Hz", "servo setpoint rate; the period is the dt "
+                     "of the velocity cap"),
+    "velocity_limit_scale": (1.0, 0.0, 1.0, "-", "servo: fraction of the URDF velocity "
+                             "limits a joint may use per setpoint; 0 turns the cap off"),
+    "servo_linear_speed": (0.25, 1e-4, 10.0, "m/s", "servo: tip speed along the line"),
+    "servo_angular_speed": (1.0, 1e-4, 50.0, "rad/s", "servo: tip rotation speed"),
+    "use_joint_states": (False, None, None, "-", "seed solves and frame transforms from the "
+                         "joint_states topic (matched by joint name)"),
+    "initial_positions": (Parameter.Type.DOUBLE_ARRAY, None, None, "rad or m",
+                          "joints before the first setpoint, base to tip; unset or []: "
+                          "mid-limits"),
+}
+# MoveIt's names -> SearchConfig fields; both names stay equal (the pre-set hook).
+ALIASES = {"kinematics_solver_timeout": "timeout", "position_only_ik": "position_only"}
+MODEL_PARAMS = ("robot", "robot_description", "urdf_path", "base_link", "tip_link")
+CONFIG_DEFAULTS = {f.name: f.default for f in fields(SearchConfig)}
+
+
+def all_specs() -> dict:
+    """name -> (default, lower, upper, unit, description, choices) of every parameter."""
+    out = {}
+    for name, (lo, hi, unit, text) in SPEC.items():
+        out[name] = (CONFIG_DEFAULTS[name], lo, hi, unit, text, CHOICES.get(name))
+    for alias, field in ALIASES.items():
+        _, lo, hi, unit, _, choices = out[field]
+        out[alias] = (CONFIG_DEFAULTS[field], lo, hi, unit, f"MoveIt name of {field}; "
+                      f"setting either sets both", choices)
+    for name, (default, lo, hi, unit, text) in NODE_SPEC.items():
+        out[name] = (default, lo, hi, unit, text, MODES if name == "mode" else None)
+    return out
+
+
+def descriptor(name: str, default, lower, upper, unit: str, text: str,
+               choices=None) -> ParameterDescriptor:
+    """ParameterDescriptor with the unit, the range and the choices in it."""
+    d = ParameterDescriptor(name=name, description=f"{text} [{unit}]")
+    if isinstance(default, bool) or default is Parameter.Type.DOUBLE_ARRAY:
+        return d
+    if isinstance(default, int):
+        d.integer_range = [IntegerRange(from_value=int(lower), to_value=int(upper), step=1)]
+        d.description += f"; range [{lower}, {upper}]"
+    elif isinstance(default, float):
+        d.floating_point_range = [FloatingPointRange(from_value=float(lower),
+                                                     to_value=float(upper), step=0.0)]
+        d.description += f"; range [{lower:g}, {upper:g}]"
+    elif choices:
+        d.additional_constraints = f"one of: {', '.join(choices)}"
+        d.description += f"; one of {', '.join(choices)}"
+    return d
+
+
+def declare(node) -> None:
+    """Declare every parameter on ``node`` (overrides and --params-file apply)."""
+    for name, (default, lo, hi, unit, text, choices) in all_specs().items():
+        d = descriptor(name, default, lo, hi, unit, text, choices)
+        if default is Parameter.Type.DOUBLE_ARRAY:
+            d.type = ParameterType.PARAMETER_DOUBLE_ARRAY
+        node.declare_parameter(name, default, d)
+
+
+def current_values(node) -> dict:
+    """name -> value of every declared parameter (None when unset)."""
+    out = {}
+    for name in all_specs():
+        try:
+            out[name] = node.get_parameter(name).value
+        except ParameterUninitializedException:
+            out[name] = None
+    return out
+
+
+def mirror_aliases(params: list) -> list:
+    """Pre-set hook: setting ``timeout`` also sets ``kinematics_solver_timeout`` and back."""
+    names = {p.name for p in params}
+    pairs = dict(ALIASES)
+    pairs.update({field: alias for alias, field in ALIASES.items()})
+    extra = [Parameter(pairs[p.name], p.type_, p.value) for p in params
+             if p.name in pairs and pairs[p.name] not in names]
+    return list(params) + extra
+
+
+def startup_aliases(values: dict) -> dict:
+    """Changes that make the two names of an aliased field equal at startup.
+
+    A MoveIt name given a non-default value (in a parameter file or an
+    override) wins over the default of the field; if both were changed, the
+    field's own name wins.
+    """
+    changes = {}
+    for alias, field in ALIASES.items():
+        if values[alias] == values[field]:
+            continue
+        if values[field] == CONFIG_DEFAULTS[field]:
+            changes[field] = values[alias]
+        else:
+            changes[alias] = values[field]
+    return changes
+
+
+def search_config(values: dict) -> SearchConfig:
+    """Build the SearchConfig from parameter values (raises ValueError naming the field)."""
+    return SearchConfig(**{name: values[name] for name in SPEC})
+
+
+def check_node_values(values: dict) -> None:
+    """Validate the node's own parameters that descriptors cannot check.
+
+    Raises:
+        ValueError: naming the parameter and what is allowed.
+    """
+    if values["mode"] not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {values['mode']!r}")
+    robot = values["robot"].strip()
+    if robot and robot not in ROBOTS:
+        raise ValueError(f"robot: unknown bundled robot {robot!r}; known robots: "
+                         f"{', '.join(ROBOTS)}")

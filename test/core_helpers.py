@@ -1,0 +1,69 @@
+"""Shared helpers for the core (ROS-free) tests."""
+
+import os
+
+import numpy as np
+
+from blind_search_ik import Chain, load_robot
+from blind_search_ik.kinematics import make_transform
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+MIMIC_ARM = os.path.join(HERE, "urdf", "mimic_arm.urdf")
+POS_TOL, ORI_TOL = 2e-5, 1e-4
+
+
+def robot(name):
+    """The chain of a bundled robot."""
+    return load_robot(name)[0]
+
+
+def sample_q(chain, rng, size=None, margin=0.0):
+    """Random joint values within the limits (unbounded joints in [-pi, pi])."""
+    lo = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
+    hi = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * (1.0 - margin)
+    shape = (chain.n,) if size is None else (size, chain.n)
+    return rng.uniform(mid - half, mid + half, shape)
+
+
+def assert_within_limits(chain, q):
+    """Every joint value is finite and inside its limits."""
+    q = np.asarray(q)
+    assert np.all(np.isfinite(q)), q
+    assert np.all(q >= chain.lower) and np.all(q <= chain.upper), (q, chain.lower, chain.upper)
+
+
+def snake(n, link=0.08):
+    """An ``n``-joint snake from D-H rows with alternating twists."""
+    rows = [{"a": link, "alpha": (np.pi / 2 if i % 2 else -np.pi / 2), "d": 0.0, "theta": 0.0,
+             "type": "rotary", "lower": -1.5, "upper": 1.5} for i in range(n)]
+    return Chain.from_dh(rows)
+
+
+def smooth_path(chain, rng, poses, max_move=1e-3, max_rot=np.radians(0.5)):
+    """Joint-space random walk whose tip moves at most ``max_move`` [m] and ``max_rot`` [rad]
+    per pose; returns ``(q_start, [T_base_tip, ...])``."""
+    from blind_search_ik.pose_error import orientation_error
+
+    q = sample_q(chain, rng, margin=0.2)
+    q0, T_prev, out = q.copy(), chain.fk(q), []
+    d = rng.normal(size=chain.n)
+    for i in range(poses):
+        if i % 50 == 0:
+            d = rng.normal(size=chain.n)
+            d *= 2e-3 / np.linalg.norm(d)
+        for _ in range(30):
+            q_next = chain.clamp(q + d)
+            T = chain.fk(q_next)
+            if np.linalg.norm(T[:3, 3] - T_prev[:3, 3]) <= max_move and \
+                    orientation_error(T[None], T_prev)[0] <= max_rot:
+                break
+            d *= 0.5
+        q, T_prev = q_next, T
+        out.append(T)
+    return q0, out
+
+
+def translate(T, dxyz):
+    """``T`` moved by ``dxyz`` [m] in the base frame."""
+    return make_transform(T[:3, :3], T[:3, 3] + np.asarray(dxyz))

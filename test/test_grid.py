@@ -1,0 +1,103 @@
+"""The combination table and the split grid: every combination, exactly as brute force."""
+
+import numpy as np
+import pytest
+
+from blind_search_ik import Chain, combination_table
+from blind_search_ik.grid import BlockGrid
+from blind_search_ik.pose_error import total_error
+from core_helpers import MIMIC_ARM, robot, sample_q, snake
+
+
+def test_combination_table_is_the_papers_table_1():
+    """For n joints the table has all 3^n - 1 distinct +/-/0 rows and leaves out 'no change'."""
+    for n in range(1, 7):
+        table = combination_table(n)
+        assert table.shape == (3 ** n - 1, n)
+        assert len({tuple(r) for r in table}) == 3 ** n - 1
+        assert set(np.unique(table)) <= {-1.0, 0.0, 1.0}
+        assert not np.any(np.all(table == 0, axis=1))
+
+
+def test_combination_table_rejects_zero_joints():
+    """A table for zero joints is an error, not an empty array."""
+    with pytest.raises(ValueError, match="n >= 1"):
+        combination_table(0)
+
+
+def brute_force(chain, q, step, T, Kp, Ka, metric, position_only, length):
+    """Minimum total error over the paper's table and 'no change', by flat FK."""
+    combos = np.vstack([np.zeros(chain.n), combination_table(chain.n)])
+    qs = chain.clamp(q + combos * step)
+    E = total_error(chain.fk_batch(qs), T, Kp, Ka, metric, length, position_only)
+    return qs, E
+
+
+CHAINS = {
+    "ur5": lambda: robot("ur5"),
+    "panda": lambda: robot("panda"),
+    "gantry": lambda: robot("gantry"),
+    "paper_leg": lambda: robot("paper_leg"),
+    "mimic_arm": lambda: Chain.from_urdf(MIMIC_ARM, "base", "tip"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CHAINS))
+@pytest.mark.parametrize("metric,position_only", [("squared", False), ("paper", False),
+                                                  ("squared", True)])
+def test_grid_equals_brute_force(name, metric, position_only):
+    """The split grid finds the same best combination and error as FK of all 3^n rows."""
+    chain = CHAINS[name]()
+    rng = np.random.default_rng(11)
+    grid = BlockGrid(chain, range(chain.n))
+    L = 0.7
+    for _ in range(5):
+        q = sample_q(chain, rng)
+        T = chain.fk(sample_q(chain, rng))
+        step = rng.uniform(0.01, 0.4, chain.n)
+        w_pos = 1.0 if metric == "paper" else 1.0 / L ** 2
+        q_best, e_best = grid.search(q, step, T, w_pos, 0.0 if position_only else 1.0,
+                                     metric == "paper", None)
+        qs, E = brute_force(chain, q, step, T, 1.0, 1.0, metric, position_only, L)
+        assert e_best == pytest.approx(E.min(), abs=1e-9)
+        assert total_error(chain.fk(q_best)[None], T, 1.0, 1.0, metric, L, position_only)[0] \
+            == pytest.approx(E.min(), abs=1e-9)
+
+
+def test_grid_clamps_every_test_value_to_the_limits():
+    """Steps that would cross a limit are evaluated, and returned, at the limit."""
+    chain = robot("panda")
+    grid = BlockGrid(chain, range(chain.n))
+    q = chain.upper - 1e-3
+    T = chain.fk(chain.clamp(q + 0.5))  # pushes every joint past its upper limit
+    q_best, _ = grid.search(q, np.full(chain.n, 0.5), T, 1.0, 1.0, False, None)
+    assert np.all(q_best <= chain.upper) and np.all(q_best >= chain.lower)
+
+
+def test_grid_blocks_of_a_long_chain_match_brute_force_over_the_block():
+    """A block in the middle of a 12-joint chain is searched exactly, other joints held."""
+    chain = snake(12)
+    rng = np.random.default_rng(5)
+    block = range(4, 9)
+    grid = BlockGrid(chain, block)
+    q, T = sample_q(chain, rng), chain.fk(sample_q(chain, rng))
+    step = np.full(chain.n, 0.2)
+    q_best, e_best = grid.search(q, step, T, 1.0, 1.0, False, None)
+    combos = np.zeros((3 ** 5, chain.n))
+    combos[:, 4:9] = np.vstack([np.zeros(5), combination_table(5)])
+    E = total_error(chain.fk_batch(chain.clamp(q + combos * step)), T)
+    assert e_best == pytest.approx(E.min(), abs=1e-9)
+    assert np.array_equal(q_best[:4], q[:4]) and np.array_equal(q_best[9:], q[9:])
+
+
+def test_grid_adds_a_per_joint_regulariser_exactly():
+    """A posture term per joint is added to every combination's error, as brute force does."""
+    chain = robot("ur5")
+    rng = np.random.default_rng(2)
+    grid = BlockGrid(chain, range(chain.n))
+    q, T = sample_q(chain, rng), chain.fk(sample_q(chain, rng))
+    step, ref = np.full(chain.n, 0.1), sample_q(chain, rng)
+    _, e_best = grid.search(q, step, T, 1.0, 1.0, False, lambda v, x: 0.3 * (x - ref[v]) ** 2)
+    qs, E = brute_force(chain, q, step, T, 1.0, 1.0, "squared", False, 1.0)
+    E = E + 0.3 * ((qs - ref) ** 2).sum(1)
+    assert e_best == pytest.approx(E.min(), abs=1e-9)
