@@ -51,8 +51,8 @@ class Chain:
     element_names: tuple
     base_link: str = "base"
     tip_link: str = "tip"
-    _K: np.ndarray = field(init=False, repr=False)
-    _K2: np.ndarray = field(init=False, repr=False)
+    _kernel: kin.ElementKernel = field(init=False, repr=False)
+    _plain: bool = field(init=False, repr=False)
 
     def __post_init__(self):
         n, m = len(self.joint_names), len(self.element_names)
@@ -72,9 +72,10 @@ class Chain:
         for arr in (self.lower, self.upper, self.velocity, self.F, self.axes, self.prismatic,
                     self.src, self.mult, self.offset, self.T_tail):
             arr.setflags(write=False)
-        K = kin.skew(self.axes)
-        object.__setattr__(self, "_K", K)
-        object.__setattr__(self, "_K2", K @ K)
+        object.__setattr__(self, "_kernel", self.kernel(np.arange(m)))
+        object.__setattr__(self, "_plain", bool(
+            m == n and np.array_equal(self.src, np.arange(n)) and np.all(self.mult == 1.0)
+            and np.all(self.offset == 0.0)))
 
     # ------------------------------------------------------------------ builders
     @classmethod
@@ -161,6 +162,8 @@ class Chain:
 
     def element_values(self, q: np.ndarray) -> np.ndarray:
         """Map ``(..., n)`` joint values to ``(..., m)`` element values."""
+        if self._plain:
+            return q
         return q[..., self.src] * self.mult + self.offset
 
     def reach(self) -> float:
@@ -202,19 +205,16 @@ class Chain:
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[1] != self.n:
             raise ValueError(f"fk_batch: expected q of shape (B, {self.n}), got {q.shape}")
-        J = self.joint_transforms(self.element_values(q))
-        return kin.chain_product(self.F, J, self.T_tail)
+        FJ = self._kernel(self.element_values(q))
+        T = FJ[:, 0]
+        for e in range(1, FJ.shape[1]):
+            T = T @ FJ[:, e]
+        return T @ self.T_tail
 
-    def joint_transforms(self, values: np.ndarray) -> np.ndarray:
-        """``(..., m)`` element values -> ``(..., m, 4, 4)`` moving transforms."""
-        return kin.joint_transforms(values, self._K, self._K2, self.axes, self.prismatic)
-
-    def element_transforms(self, values: np.ndarray, elements) -> np.ndarray:
-        """``F_e @ J_e(v)`` for chosen elements: ``(..., k)`` values -> ``(..., k, 4, 4)``."""
-        idx = np.asarray(elements, dtype=int)
-        J = kin.joint_transforms(values, self._K[idx], self._K2[idx], self.axes[idx],
-                                 self.prismatic[idx])
-        return self.F[idx] @ J
+    def kernel(self, elements) -> kin.ElementKernel:
+        """A callable ``values (..., *S) -> F_e @ J_e (..., *S, 4, 4)`` for the
+        elements ``elements`` (any index array of shape ``S``)."""
+        return kin.ElementKernel(self.F, self.axes, self.prismatic, elements)
 
 
 def _rot_z(a: float) -> np.ndarray:

@@ -53,6 +53,10 @@ class BlockGrid:
         self.pre_plan, self.pre_vars = self._plan(range(self.first, self.split), forward=True)
         self.suf_plan, self.suf_vars = self._plan(range(self.last, self.split - 1, -1),
                                                   forward=False)
+        m = len(src)
+        self._kernel = chain.kernel(np.concatenate([np.arange(m), np.repeat(self.active, 3)]))
+        self._slots = np.array([self._slot[src[e]] for e in self.active])
+        self._pos = {e: m + 3 * i for i, e in enumerate(self.active)}
         self.pre_digits = _digits(len(self.pre_vars), forward=True)
         self.suf_digits = _digits(len(self.suf_vars), forward=False)
 
@@ -129,15 +133,10 @@ class BlockGrid:
         """``F_e J_e`` of every element at ``q`` ``(m, 4, 4)``, and of the active ones
         at their three test values ``(k, 3, 4, 4)``, in one batched call."""
         ch = self.chain
-        m, act = len(ch.src), self.active
-        slots = np.array([self._slot[ch.src[e]] for e in act])
-        test = tv[slots] * ch.mult[act][:, None] + ch.offset[act][:, None]
-        values = np.concatenate([ch.element_values(q), test.reshape(-1)])
-        idx = np.concatenate([np.arange(m), np.repeat(act, 3)])
-        T = ch.element_transforms(values, idx)
-        pos = {e: i for i, e in enumerate(act)}
-        A = {e: T[m + 3 * pos[e]: m + 3 * pos[e] + 3] for e in act}
-        return T[:m], A
+        act, m = self.active, len(ch.src)
+        test = tv[self._slots] * ch.mult[act][:, None] + ch.offset[act][:, None]
+        T = self._kernel(np.concatenate([ch.element_values(q), test.reshape(-1)]))
+        return T[:m], {e: T[i:i + 3] for e, i in self._pos.items()}
 
     @staticmethod
     def _tree(end, M, A, plan, digits, forward: bool) -> np.ndarray:

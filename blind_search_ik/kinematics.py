@@ -29,6 +29,9 @@ def skew(axes: np.ndarray) -> np.ndarray:
          np.stack([-y, x, zero], -1)], -2)
 
 
+_EYE3 = np.eye(3)
+
+
 def joint_transforms(values: np.ndarray, K: np.ndarray, K2: np.ndarray,
                      axes: np.ndarray, prismatic: np.ndarray) -> np.ndarray:
     """Build the moving part ``J_e(v)`` of every element, batched.
@@ -38,20 +41,49 @@ def joint_transforms(values: np.ndarray, K: np.ndarray, K2: np.ndarray,
         K: ``(m, 3, 3)`` skew matrices of the axes.
         K2: ``(m, 3, 3)`` ``K @ K``.
         axes: ``(m, 3)`` unit axes.
-        prismatic: ``(m,)`` True where the element slides.
+        prismatic: ``(m,)`` True where the element slides, or None if none does.
 
     Returns:
         ``(..., m, 4, 4)`` homogeneous transforms.
     """
-    rot = np.where(prismatic, 0.0, values)
-    slide = np.where(prismatic, values, 0.0)
+    out = np.empty(values.shape + (4, 4))
+    out[..., 3, :3] = 0.0
+    out[..., 3, 3] = 1.0
+    if prismatic is not None and np.any(prismatic):
+        rot = np.where(prismatic, 0.0, values)
+        out[..., :3, 3] = np.where(prismatic, values, 0.0)[..., None] * axes
+    else:
+        rot = values
+        out[..., :3, 3] = 0.0
     s = np.sin(rot)[..., None, None]
     c = (1.0 - np.cos(rot))[..., None, None]
-    out = np.zeros(values.shape + (4, 4))
-    out[..., :3, :3] = np.eye(3) + s * K + c * K2
-    out[..., :3, 3] = slide[..., None] * axes
-    out[..., 3, 3] = 1.0
+    out[..., :3, :3] = _EYE3 + s * K + c * K2
     return out
+
+
+class ElementKernel:
+    """``F_e @ J_e(v)`` for a fixed list of elements, with the per-element arrays
+    gathered once.
+
+    Args:
+        F: ``(m, 4, 4)`` fixed transforms of all elements.
+        axes: ``(m, 3)`` unit axes of all elements.
+        prismatic: ``(m,)`` sliding flags of all elements.
+        index: element indices, any shape ``S``; calls take values of shape
+            ``(..., *S)``.
+    """
+
+    def __init__(self, F, axes, prismatic, index):
+        idx = np.asarray(index, dtype=int)
+        K = skew(axes)
+        self.F, self.axes, self.prismatic = F[idx], axes[idx], prismatic[idx]
+        self.K, self.K2 = K[idx], (K @ K)[idx]
+        self._any_prismatic = bool(np.any(self.prismatic))
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        """``(..., *S)`` element values -> ``(..., *S, 4, 4)`` ``F_e @ J_e``."""
+        prism = self.prismatic if self._any_prismatic else None
+        return self.F @ joint_transforms(values, self.K, self.K2, self.axes, prism)
 
 
 def chain_product(F: np.ndarray, J: np.ndarray, T_tail: np.ndarray) -> np.ndarray:

@@ -81,6 +81,7 @@ class _Problem:
     def __init__(self, solver: "BlindSearchSolver", T_target, q_seed):
         cfg, L = solver.config, solver.length
         self.solver, self.T, self.q_seed = solver, T_target, q_seed
+        self._measured = {}
         paper = cfg.metric == "paper"
         self.paper = paper
         self.w_pos = cfg.Kp if paper else cfg.Kp / L ** 2
@@ -93,7 +94,7 @@ class _Problem:
         """A copy of this problem without the posture and displacement terms."""
         other = object.__new__(_Problem)
         other.__dict__.update(self.__dict__)
-        other.regs, other.reg = [], None
+        other.regs, other.reg, other._measured = [], None, dict(self._measured)
         return other
 
     def _reg_joint(self, v: int, values: np.ndarray) -> np.ndarray:
@@ -113,10 +114,28 @@ class _Problem:
             total = total + w * (((qs - ref) / self.solver.joint_scale) ** 2).sum(1)
         return total
 
+    @property
+    def T(self) -> np.ndarray:
+        """``(4, 4)`` the current target (a waypoint while approaching a far target)."""
+        return self._T
+
+    @T.setter
+    def T(self, value: np.ndarray) -> None:
+        self._T, self._measured = value, {}
+
     def measure(self, q: np.ndarray):
-        """``(n,)`` -> (position error [m], orientation error [rad]) at ``q``."""
-        T = self.solver.chain.fk(q)[None]
-        return float(pe.position_error(T, self.T)[0]), float(pe.orientation_error(T, self.T)[0])
+        """``(n,)`` -> (position error [m], orientation error [rad]) at ``q``, cached."""
+        key = q.tobytes()
+        if key not in self._measured:
+            T = self.solver.chain.fk(q)
+            p_err = float(np.linalg.norm(T[:3, 3] - self._T[:3, 3]))
+            M = T[:3, :3].T @ self._T[:3, :3]
+            vee = math.hypot(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
+            o_err = math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+            if len(self._measured) > 64:
+                self._measured.clear()
+            self._measured[key] = (p_err, o_err)
+        return self._measured[key]
 
 
 class BlindSearchSolver:
@@ -133,7 +152,8 @@ class BlindSearchSolver:
         """
         self.chain = chain
         self.config = config or SearchConfig()
-        self.length = max(chain.reach(), 1e-3)
+        self.reach = chain.reach()
+        self.length = max(self.reach, 1e-3)
         self.q_preferred = chain.mid if q_preferred is None else self._check_q(q_preferred, "q_preferred")
         self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
@@ -184,32 +204,37 @@ class BlindSearchSolver:
         invalid = _target_problem(T)
         if invalid:
             return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
-        prob = _Problem(self, T, q0)
+        prob, err0 = _Problem(self, T, q0), None
         if extra_seeds is not None:
             starts = self.chain.clamp(np.vstack([q0[None], np.asarray(extra_seeds, float)]))
             starts = starts[np.all(np.isfinite(starts), axis=1)]
-            q0 = starts[int(np.argmin(prob.evaluate(starts)))]
+            errs = prob.evaluate(starts)
+            k = int(np.argmin(errs))
+            q0, err0 = starts[k], errs[k]
         budget = _Budget(self.config)
         far = self._beyond_reach(T)
         if far:
-            q = self._descend(prob, q0, self.config.etol, self.config.orientation_tolerance, budget)
-            return self._result(q, T, False, f"{OUT_OF_REACH}: {far}", budget.used, t0, 0, clamped)
-        q, restarts = self._search_with_restarts(prob, q0, budget)
+            q, _ = self._descend(prob, q0, self.config.etol, self.config.orientation_tolerance,
+                                 budget, err0)
+            return self._result(q, T, False, f"{OUT_OF_REACH}: {far}", budget.used, t0, 0,
+                                clamped, prob)
+        q, restarts = self._search_with_restarts(prob, q0, budget, err0)
         ok = self._meets(prob, q, self.config.etol, self.config.orientation_tolerance)
         reason = CONVERGED if ok else self._failure_reason(q, budget)
-        return self._result(q, T, ok, reason, budget.used, t0, restarts, clamped)
+        return self._result(q, T, ok, reason, budget.used, t0, restarts, clamped, prob)
 
     # ------------------------------------------------------------------ far targets
-    def _search_with_restarts(self, prob: _Problem, q0, budget: _Budget):
+    def _search_with_restarts(self, prob: _Problem, q0, budget: _Budget, err0=None):
         cfg = self.config
         rng = np.random.default_rng(cfg.random_seed)
         lo = np.where(np.isfinite(self.chain.lower), self.chain.lower, -np.pi)
         hi = np.where(np.isfinite(self.chain.upper), self.chain.upper, np.pi)
         best, best_err, used = q0, np.inf, 0
         for attempt in range(cfg.restarts + 1):
-            start = q0 if attempt == 0 else rng.uniform(lo, hi)
-            q = self._approach(prob, start, budget)
-            err = prob.evaluate(q[None])[0]
+            if attempt == 0:
+                q, err = self._approach(prob, q0, budget, err0)
+            else:
+                q, err = self._approach(prob, rng.uniform(lo, hi), budget)
             if err < best_err:
                 best, best_err = q, err
             used = attempt
@@ -218,32 +243,41 @@ class BlindSearchSolver:
                 break
         return best, used
 
-    def _approach(self, prob: _Problem, q, budget: _Budget):
-        """Step toward the target in increments of at most max_step / max_rotation_step."""
+    def _approach(self, prob: _Problem, q, budget: _Budget, err=None):
+        """Step toward the target in increments of at most max_step / max_rotation_step.
+
+        Returns:
+            ``(q, err)`` as ``_descend`` does, for the final target.
+        """
         cfg = self.config
-        T_start = self.chain.fk(q)
-        dist = np.linalg.norm(prob.T[:3, 3] - T_start[:3, 3])
-        angle = 0.0 if cfg.position_only else float(
-            pe.orientation_error(T_start[None], prob.T)[0])
+        dist, angle = prob.measure(q)
+        angle = 0.0 if cfg.position_only else angle
         pieces = max(1, math.ceil(dist / cfg.max_step), math.ceil(angle / cfg.max_rotation_step))
-        T_final = prob.T
-        wp_tol = cfg.waypoint_tolerance
-        for i in range(1, pieces):
-            prob.T = kin.interpolate_pose(T_start, T_final, i / pieces)
-            q = self._descend(prob, q, wp_tol, wp_tol / self.length, budget)
-        prob.T = T_final
+        if pieces > 1:
+            T_start, T_final = self.chain.fk(q), prob.T
+            wp_tol = cfg.waypoint_tolerance
+            for i in range(1, pieces):
+                prob.T = kin.interpolate_pose(T_start, T_final, i / pieces)
+                q, _ = self._descend(prob, q, wp_tol, wp_tol / self.length, budget)
+            prob.T, err = T_final, None
         if prob.regs:
             # Posture terms move the minimum off the target: settle with them
             # first, then finish on the pose error alone (a continuation).
-            q = self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget)
-            prob = prob.pose_only()
-        return self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget)
+            q, _ = self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget, err)
+            prob, err = prob.pose_only(), None
+        return self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget, err)
 
     # ------------------------------------------------------------------ Algorithm 1
-    def _descend(self, prob: _Problem, q, pos_tol: float, ori_tol: float, budget: _Budget):
-        """Steps 4-7 of Algorithm 1 from ``q`` until the tolerances, cmax or the budget."""
+    def _descend(self, prob: _Problem, q, pos_tol: float, ori_tol: float, budget: _Budget,
+                 err=None):
+        """Steps 4-7 of Algorithm 1 from ``q`` until the tolerances, cmax or the budget.
+
+        Returns:
+            ``(q, err)``: the best joints and their total error.
+        """
         cfg = self.config
-        err = prob.evaluate(q[None])[0]
+        if err is None:
+            err = prob.evaluate(q[None])[0]
         p_err, o_err = prob.measure(q)
         scale, history = 1.0, [q]
         for c in range(cfg.cmax):
@@ -265,7 +299,7 @@ class BlindSearchSolver:
                 history.append(q)
             else:
                 scale *= cfg.step_reduction
-        return q
+        return q, err
 
     def _pattern_moves(self, q_try, history) -> np.ndarray:
         """``q_try`` and its extrapolations along the last accepted moves (Hooke-Jeeves).
@@ -297,7 +331,7 @@ class BlindSearchSolver:
 
     def _beyond_reach(self, T) -> str:
         dist = float(np.linalg.norm(T[:3, 3] - self.chain.first_joint_origin()))
-        reach = self.chain.reach()
+        reach = self.reach
         if dist > reach + self.config.etol:
             return f"the target is {dist:.4g} m from the first joint, the chain reaches {reach:.4g} m"
         return ""
@@ -311,12 +345,18 @@ class BlindSearchSolver:
         why = "time budget" if time.perf_counter() > budget.deadline else "iteration budget"
         return f"{NOT_CONVERGED}: {why} spent after {budget.used} iterations"
 
-    def _result(self, q, T, ok, reason, iterations, t0, restarts, clamped) -> SearchResult:
+    def _result(self, q, T, ok, reason, iterations, t0, restarts, clamped,
+                prob=None) -> SearchResult:
         q = self.chain.clamp(np.asarray(q, dtype=float))
         assert np.all(np.isfinite(q)), "internal error: non-finite joints"
-        T_tip = self.chain.fk(q)[None]
-        p_err = float(pe.position_error(T_tip, T)[0]) if np.all(np.isfinite(T)) else math.inf
-        o_err = float(pe.orientation_error(T_tip, T)[0]) if np.all(np.isfinite(T)) else math.inf
+        if prob is not None:
+            p_err, o_err = prob.measure(q)
+        elif np.all(np.isfinite(T)):
+            T_tip = self.chain.fk(q)[None]
+            p_err = float(pe.position_error(T_tip, T)[0])
+            o_err = float(pe.orientation_error(T_tip, T)[0])
+        else:
+            p_err = o_err = math.inf
         q.setflags(write=False)
         return SearchResult(q, bool(ok), p_err, o_err, int(iterations), reason,
                             time.perf_counter() - t0, int(restarts), clamped)
@@ -326,9 +366,13 @@ def _target_problem(T: np.ndarray) -> str:
     """Why ``T`` is not a rigid transform, or "" if it is one."""
     if not np.all(np.isfinite(T)):
         return "the matrix contains NaN or inf"
-    if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-9):
+    if np.abs(T[3] - _BOTTOM).max() > 1e-9:
         return f"the last row must be [0, 0, 0, 1], got {T[3].tolist()}"
     R = T[:3, :3]
-    if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+    if np.abs(R.T @ R - _EYE3).max() > 1e-6 or np.linalg.det(R) < 0:
         return "the upper-left 3x3 block is not a rotation matrix"
     return ""
+
+
+_BOTTOM = np.array([0.0, 0.0, 0.0, 1.0])
+_EYE3 = np.eye(3)
