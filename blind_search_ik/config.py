@@ -65,7 +65,7 @@ class SearchConfig:
     metric: str = "squared"
     step_mode: str = "auto"
     k: float = 3.49
-    step_gain: float = 1.0
+    step_gain: float = 0.5
     rotary_step: float = 0.3
     sliding_step: float = 0.1
     step_reduction: float = 0.35
