@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -13,129 +12,15 @@ from . import pose_error as pe
 from .chain import Chain
 from .config import SearchConfig
 from .grid import BlockGrid
-
-CONVERGED = "converged"
-NOT_CONVERGED = "not converged"
-OUT_OF_REACH = "out of reach"
-AT_LIMITS = "held at the joint limits"
-INVALID_TARGET = "invalid target"
+from .problem import Budget, Problem
+from .result import (AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, OUT_OF_REACH,
+                     SearchResult)
 
 # Pattern moves: extrapolate along the move since the 1st, 2nd, 4th and 8th
 # last accepted point, by 1, 2, 4 and 8 times (measured on ur5 and panda:
 # median iterations 42 -> 12 for 3 mm moves).
 _PATTERN_LAGS = (1, 2, 4, 8)
 _PATTERN_GAINS = np.array([1.0, 2.0, 4.0, 8.0])
-
-
-@dataclass(frozen=True)
-class SearchResult:
-    """The outcome of one solve; never None, ``q`` always finite and within limits.
-
-    Attributes:
-        q: ``(n,)`` best joint values found [rad] or [m].
-        success: True when both tolerances were met (the error flag is clear).
-        position_error: distance [m] from the tip to the target at ``q``.
-        orientation_error: angle [rad] between tip and target axes at ``q``.
-        iterations: search iterations spent (all increments and restarts).
-        reason: ``"converged"``, or why not: ``"not converged"``,
-            ``"out of reach"``, ``"held at the joint limits"`` or
-            ``"invalid target"``, followed by details.
-        solve_time: wall time of the solve [s].
-        restarts: restarts from other seeds that were used.
-        seed_clamped: True if the seed was outside the limits and was clamped.
-    """
-
-    q: np.ndarray
-    success: bool
-    position_error: float
-    orientation_error: float
-    iterations: int
-    reason: str
-    solve_time: float = 0.0
-    restarts: int = 0
-    seed_clamped: bool = False
-
-    @property
-    def error_flag(self) -> bool:
-        """The paper's error flag ``ef``: True when no solution was found."""
-        return not self.success
-
-
-class _Budget:
-    def __init__(self, config: SearchConfig):
-        self.left = config.max_iterations
-        self.deadline = time.perf_counter() + config.timeout
-        self.used = 0
-
-    def spend(self) -> bool:
-        if self.left <= 0 or time.perf_counter() > self.deadline:
-            return False
-        self.left -= 1
-        self.used += 1
-        return True
-
-
-class _Problem:
-    """One target: the weighted total error plus optional posture terms."""
-
-    def __init__(self, solver: "BlindSearchSolver", T_target, q_seed):
-        cfg, L = solver.config, solver.length
-        self.solver, self.T, self.q_seed = solver, T_target, q_seed
-        self._measured = {}
-        paper = cfg.metric == "paper"
-        self.paper = paper
-        self.w_pos = cfg.Kp if paper else cfg.Kp / L ** 2
-        self.w_ang = 0.0 if cfg.position_only else cfg.Ka
-        self.regs = [(w, ref) for w, ref in ((cfg.posture_weight, solver.q_preferred),
-                                             (cfg.displacement_weight, q_seed)) if w > 0]
-        self.reg = self._reg_joint if self.regs else None
-
-    def pose_only(self) -> "_Problem":
-        """A copy of this problem without the posture and displacement terms."""
-        other = object.__new__(_Problem)
-        other.__dict__.update(self.__dict__)
-        other.regs, other.reg, other._measured = [], None, dict(self._measured)
-        return other
-
-    def _reg_joint(self, v: int, values: np.ndarray) -> np.ndarray:
-        scale = self.solver.joint_scale[v]
-        return sum(w * ((values - ref[v]) / scale) ** 2 for w, ref in self.regs)
-
-    def evaluate(self, qs: np.ndarray) -> np.ndarray:
-        """``(B, n)`` joint values -> ``(B,)`` total errors (``e_total`` plus posture terms)."""
-        T = self.solver.chain.fk_batch(qs)
-        d = T[:, :3, 3] - self.T[:3, 3]
-        d2 = (d * d).sum(1)
-        total = self.w_pos * (np.sqrt(d2) if self.paper else d2)
-        if self.w_ang:
-            total = total + self.w_ang * (2.0 - T[:, :3, 0] @ self.T[:3, 0]
-                                          - T[:, :3, 1] @ self.T[:3, 1])
-        for w, ref in self.regs:
-            total = total + w * (((qs - ref) / self.solver.joint_scale) ** 2).sum(1)
-        return total
-
-    @property
-    def T(self) -> np.ndarray:
-        """``(4, 4)`` the current target (a waypoint while approaching a far target)."""
-        return self._T
-
-    @T.setter
-    def T(self, value: np.ndarray) -> None:
-        self._T, self._measured = value, {}
-
-    def measure(self, q: np.ndarray):
-        """``(n,)`` -> (position error [m], orientation error [rad]) at ``q``, cached."""
-        key = q.tobytes()
-        if key not in self._measured:
-            T = self.solver.chain.fk(q)
-            p_err = float(np.linalg.norm(T[:3, 3] - self._T[:3, 3]))
-            M = T[:3, :3].T @ self._T[:3, :3]
-            vee = math.hypot(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
-            o_err = math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
-            if len(self._measured) > 64:
-                self._measured.clear()
-            self._measured[key] = (p_err, o_err)
-        return self._measured[key]
 
 
 class BlindSearchSolver:
@@ -204,14 +89,14 @@ class BlindSearchSolver:
         invalid = _target_problem(T)
         if invalid:
             return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
-        prob, err0 = _Problem(self, T, q0), None
+        prob, err0 = Problem(self, T, q0), None
         if extra_seeds is not None:
             starts = self.chain.clamp(np.vstack([q0[None], np.asarray(extra_seeds, float)]))
             starts = starts[np.all(np.isfinite(starts), axis=1)]
             errs = prob.evaluate(starts)
             k = int(np.argmin(errs))
             q0, err0 = starts[k], errs[k]
-        budget = _Budget(self.config)
+        budget = Budget(self.config)
         far = self._beyond_reach(T)
         if far:
             q, _ = self._descend(prob, q0, self.config.etol, self.config.orientation_tolerance,
@@ -224,7 +109,7 @@ class BlindSearchSolver:
         return self._result(q, T, ok, reason, budget.used, t0, restarts, clamped, prob)
 
     # ------------------------------------------------------------------ far targets
-    def _search_with_restarts(self, prob: _Problem, q0, budget: _Budget, err0=None):
+    def _search_with_restarts(self, prob: Problem, q0, budget: Budget, err0=None):
         cfg = self.config
         rng = np.random.default_rng(cfg.random_seed)
         lo = np.where(np.isfinite(self.chain.lower), self.chain.lower, -np.pi)
@@ -243,7 +128,7 @@ class BlindSearchSolver:
                 break
         return best, used
 
-    def _approach(self, prob: _Problem, q, budget: _Budget, err=None):
+    def _approach(self, prob: Problem, q, budget: Budget, err=None):
         """Step toward the target in increments of at most max_step / max_rotation_step.
 
         Returns:
@@ -268,7 +153,7 @@ class BlindSearchSolver:
         return self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget, err)
 
     # ------------------------------------------------------------------ Algorithm 1
-    def _descend(self, prob: _Problem, q, pos_tol: float, ori_tol: float, budget: _Budget,
+    def _descend(self, prob: Problem, q, pos_tol: float, ori_tol: float, budget: Budget,
                  err=None):
         """Steps 4-7 of Algorithm 1 from ``q`` until the tolerances, cmax or the budget.
 
@@ -325,7 +210,7 @@ class BlindSearchSolver:
         return np.where(self.chain.is_sliding, slide, rot)
 
     # ------------------------------------------------------------------ helpers
-    def _meets(self, prob: _Problem, q, pos_tol, ori_tol) -> bool:
+    def _meets(self, prob: Problem, q, pos_tol, ori_tol) -> bool:
         p_err, o_err = prob.measure(q)
         return bool(p_err <= pos_tol and (self.config.position_only or o_err <= ori_tol))
 
@@ -336,7 +221,7 @@ class BlindSearchSolver:
             return f"the target is {dist:.4g} m from the first joint, the chain reaches {reach:.4g} m"
         return ""
 
-    def _failure_reason(self, q, budget: _Budget) -> str:
+    def _failure_reason(self, q, budget: Budget) -> str:
         ch = self.chain
         at = [ch.joint_names[i] for i in range(ch.n)
               if np.isclose(q[i], ch.lower[i], atol=1e-9) or np.isclose(q[i], ch.upper[i], atol=1e-9)]

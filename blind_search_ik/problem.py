@@ -1,0 +1,94 @@
+"""One solve's target, error function and budget (internal to the search)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import math
+import time
+
+import numpy as np
+
+from .config import SearchConfig
+
+if TYPE_CHECKING:
+    from .search import BlindSearchSolver
+
+
+class Budget:
+    """Iteration and time budget of one solve."""
+
+    def __init__(self, config: SearchConfig):
+        self.left = config.max_iterations
+        self.deadline = time.perf_counter() + config.timeout
+        self.used = 0
+
+    def spend(self) -> bool:
+        if self.left <= 0 or time.perf_counter() > self.deadline:
+            return False
+        self.left -= 1
+        self.used += 1
+        return True
+
+
+class Problem:
+    """One target: the weighted total error plus optional posture terms."""
+
+    def __init__(self, solver: "BlindSearchSolver", T_target, q_seed):
+        cfg, L = solver.config, solver.length
+        self.solver, self.T, self.q_seed = solver, T_target, q_seed
+        self._measured = {}
+        paper = cfg.metric == "paper"
+        self.paper = paper
+        self.w_pos = cfg.Kp if paper else cfg.Kp / L ** 2
+        self.w_ang = 0.0 if cfg.position_only else cfg.Ka
+        self.regs = [(w, ref) for w, ref in ((cfg.posture_weight, solver.q_preferred),
+                                             (cfg.displacement_weight, q_seed)) if w > 0]
+        self.reg = self._reg_joint if self.regs else None
+
+    def pose_only(self) -> "Problem":
+        """A copy of this problem without the posture and displacement terms."""
+        other = object.__new__(Problem)
+        other.__dict__.update(self.__dict__)
+        other.regs, other.reg, other._measured = [], None, dict(self._measured)
+        return other
+
+    def _reg_joint(self, v: int, values: np.ndarray) -> np.ndarray:
+        scale = self.solver.joint_scale[v]
+        return sum(w * ((values - ref[v]) / scale) ** 2 for w, ref in self.regs)
+
+    def evaluate(self, qs: np.ndarray) -> np.ndarray:
+        """``(B, n)`` joint values -> ``(B,)`` total errors (``e_total`` plus posture terms)."""
+        T = self.solver.chain.fk_batch(qs)
+        d = T[:, :3, 3] - self.T[:3, 3]
+        d2 = (d * d).sum(1)
+        total = self.w_pos * (np.sqrt(d2) if self.paper else d2)
+        if self.w_ang:
+            total = total + self.w_ang * (2.0 - T[:, :3, 0] @ self.T[:3, 0]
+                                          - T[:, :3, 1] @ self.T[:3, 1])
+        for w, ref in self.regs:
+            total = total + w * (((qs - ref) / self.solver.joint_scale) ** 2).sum(1)
+        return total
+
+    @property
+    def T(self) -> np.ndarray:
+        """``(4, 4)`` the current target (a waypoint while approaching a far target)."""
+        return self._T
+
+    @T.setter
+    def T(self, value: np.ndarray) -> None:
+        self._T, self._measured = value, {}
+
+    def measure(self, q: np.ndarray):
+        """``(n,)`` -> (position error [m], orientation error [rad]) at ``q``, cached."""
+        key = q.tobytes()
+        if key not in self._measured:
+            T = self.solver.chain.fk(q)
+            p_err = float(np.linalg.norm(T[:3, 3] - self._T[:3, 3]))
+            M = T[:3, :3].T @ self._T[:3, :3]
+            vee = math.hypot(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
+            o_err = math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+            if len(self._measured) > 64:
+                self._measured.clear()
+            self._measured[key] = (p_err, o_err)
+        return self._measured[key]
