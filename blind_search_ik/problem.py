@@ -59,7 +59,7 @@ class Problem:
 
     def evaluate(self, qs: np.ndarray) -> np.ndarray:
         """``(B, n)`` joint values -> ``(B,)`` total errors (``e_total`` plus posture terms)."""
-        T = self.solver.chain.fk_batch(qs)
+        T = self.last_T = self.solver.chain.fk_batch(qs)
         d = T[:, :3, 3] - self.T[:3, 3]
         d2 = (d * d).sum(1)
         total = self.w_pos * (np.sqrt(d2) if self.paper else d2)
@@ -79,11 +79,14 @@ class Problem:
     def T(self, value: np.ndarray) -> None:
         self._T, self._measured = value, {}
 
-    def measure(self, q: np.ndarray):
-        """``(n,)`` -> (position error [m], orientation error [rad]) at ``q``, cached."""
+    def measure(self, q: np.ndarray, T_tip: np.ndarray | None = None):
+        """``(n,)`` -> (position error [m], orientation error [rad]) at ``q``, cached.
+
+        ``T_tip`` is FK of ``q`` when the caller has it (``last_T`` of evaluate).
+        """
         key = q.tobytes()
         if key not in self._measured:
-            T = self.solver.chain.fk(q)
+            T = self.solver.chain.fk(q) if T_tip is None else T_tip
             p_err = float(np.linalg.norm(T[:3, 3] - self._T[:3, 3]))
             M = T[:3, :3].T @ self._T[:3, :3]
             vee = math.hypot(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])

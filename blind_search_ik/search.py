@@ -96,6 +96,7 @@ class BlindSearchSolver:
             errs = prob.evaluate(starts)
             k = int(np.argmin(errs))
             q0, err0 = starts[k], errs[k]
+            prob.measure(q0, prob.last_T[k])
         budget = Budget(self.config)
         far = self._beyond_reach(T)
         if far:
@@ -180,7 +181,7 @@ class BlindSearchSolver:
             k = int(np.argmin(errs))
             if errs[k] < err:
                 q, err = cand[k], errs[k]
-                p_err, o_err = prob.measure(q)
+                p_err, o_err = prob.measure(q, prob.last_T[k])
                 history.append(q)
             else:
                 scale *= cfg.step_reduction

@@ -36,7 +36,7 @@ class Tracker:
             q_seed = self._last
         extra = None
         if self._last is not None and self._move is not None and q_seed is not None \
-                and np.allclose(q_seed, self._last, atol=1e-9):
+                and np.abs(np.asarray(q_seed, float) - self._last).max() <= 1e-9:
             extra = (np.asarray(q_seed, float) + self._move)[None]
         result = self.solver.solve(T_base_target, q_seed, extra_seeds=extra)
         if result.success:
