@@ -1,0 +1,153 @@
+"""``blind-search-ik load``: stream targets at a node at a high rate and report how it copes.
+
+A client in this process publishes PoseStamped targets at ``--rate`` Hz for
+``--duration`` seconds at a node started as a separate process (the
+``blind_search_ik_node`` console script on the bundled ur5, own ROS domain). Every
+target lies on a circle, so FK of each setpoint tells which target it
+answers. Reported: targets sent, setpoints and flags received, latency from
+a target to the setpoint that answers it (percentiles), how many targets
+behind the newest the answered one was (newest-wins), and the node's RSS
+over time (after a warm-up). Nothing here is asserted: it is a measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+
+def _rss_kib(pid: int) -> int:
+    with open(f"/proc/{pid}/status", encoding="ascii") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return -1
+
+
+def _circle(count: int, radius: float):
+    """``count`` tool-down poses on the demo's circle in front of the ur5."""
+    from .demo import TOOL_DOWN
+    from .kinematics import make_transform
+
+    phases = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
+    pts = np.array([0.45, 0.1, 0.35]) + radius * np.stack(
+        [np.cos(phases), np.sin(phases), np.zeros_like(phases)], 1)
+    return [make_transform(TOOL_DOWN, p) for p in pts], pts
+
+
+def _start_node(domain: int):
+    exe = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    env.setdefault("ROS_LOG_DIR", "/tmp/blind_search_ik_logs")
+    env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    from .demo import HOME
+
+    cmd = [exe, "--ros-args", "-p", "robot:=ur5", "-p", "mode:=direct", "-p",
+           f"initial_positions:={list(HOME)}"]
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+def run(rate: float, duration: float, domain: int, radius: float) -> dict:
+    """Run the load and return the measured figures."""
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
+
+    from . import conversions as conv
+    from .robots import load_robot
+
+    chain, _ = load_robot("ur5")
+    poses, pts = _circle(4000, radius)
+    proc = _start_node(domain)
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("blind_search_ik_load", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    sent_at, answers, flags, rss = [], [], [0, 0], []
+
+    def on_setpoint(msg):
+        answers.append((time.perf_counter(), np.array(msg.position), len(sent_at)))
+
+    def on_flag(msg):
+        flags[int(msg.data)] += 1
+
+    pub = node.create_publisher(PoseStamped, "target_pose", 10)
+    node.create_subscription(JointState, "joint_setpoints", on_setpoint, 100)
+    node.create_subscription(Bool, "ik_error", on_flag, 100)
+    try:
+        deadline = time.perf_counter() + 20.0  # discovery: wait for the node to answer
+        while not answers and time.perf_counter() < deadline:
+            pub.publish(conv.pose_stamped(poses[0], "", node.get_clock().now().to_msg()))
+            ex.spin_once(timeout_sec=0.1)
+        if not answers:
+            raise RuntimeError("the node did not answer within 20 s")
+        answers.clear()
+        start = time.perf_counter()
+        period, k, next_rss = 1.0 / rate, 0, start
+        while (now := time.perf_counter()) < start + duration:
+            while start + k * period <= now:
+                pub.publish(conv.pose_stamped(poses[k % len(poses)], "",
+                                              node.get_clock().now().to_msg()))
+                sent_at.append(time.perf_counter())
+                k += 1
+            if now >= next_rss:
+                rss.append((now - start, _rss_kib(proc.pid)))
+                next_rss += 1.0
+            ex.spin_once(timeout_sec=0.0005)
+        end = time.perf_counter() + 2.0
+        while time.perf_counter() < end:
+            ex.spin_once(timeout_sec=0.01)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        proc.terminate()
+        proc.wait(timeout=10)
+    return _figures(chain, pts, sent_at, answers, flags, rss, duration, rate)
+
+
+def _figures(chain, pts, sent_at, answers, flags, rss, duration, rate) -> dict:
+    lat, behind = [], []
+    for t_recv, q, n_sent in answers:
+        p = chain.fk(q)[:3, 3]
+        candidates = np.arange(max(0, n_sent - 3000), n_sent)
+        if not len(candidates):
+            continue
+        idx = candidates[np.argmin(np.linalg.norm(pts[candidates % len(pts)] - p, axis=1))]
+        lat.append(t_recv - sent_at[idx])
+        behind.append(n_sent - 1 - idx)
+    warm = [r for t, r in rss if t >= min(10.0, duration / 3)]
+    pct = (lambda a, q: float(np.percentile(a, q)) if len(a) else float("nan"))
+    return {
+        "rate_hz": rate, "duration_s": duration, "targets_sent": len(sent_at),
+        "setpoints": len(answers), "flags_false": flags[0], "flags_true": flags[1],
+        "latency_ms": {q: 1e3 * pct(lat, q) for q in (50, 90, 99, 100)},
+        "targets_behind_newest": {q: pct(behind, q) for q in (50, 99, 100)},
+        "rss_kib_after_warmup": (min(warm), max(warm)) if warm else None,
+        "rss_growth_pct": 100.0 * (max(warm) - min(warm)) / min(warm) if warm else None,
+        "machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cores, "
+                   f"Python {platform.python_version()}",
+    }
+
+
+def main(argv=None) -> int:
+    """Entry point of ``blind-search-ik load``."""
+    parser = argparse.ArgumentParser(prog="blind-search-ik load", description=__doc__.split("\n")[0])
+    parser.add_argument("--rate", type=float, default=1000.0, help="targets per second [Hz]")
+    parser.add_argument("--duration", type=float, default=60.0, help="length of the run [s]")
+    parser.add_argument("--radius", type=float, default=0.1, help="circle radius [m]")
+    parser.add_argument("--domain", type=int, default=(os.getpid() % 100) + 100,
+                        help="ROS domain id for this run")
+    args = parser.parse_args(argv)
+    figures = run(args.rate, args.duration, args.domain, args.radius)
+    for key, value in figures.items():
+        print(f"{key}: {value}")
+    return 0
