@@ -90,11 +90,13 @@ def root_link(model: RobotModel) -> str:
 
 
 def default_tip(model: RobotModel, base_link: str) -> str:
-    """The last link below ``base_link`` before the tree branches or the joints end.
+    """The last link below ``base_link`` before the tree branches or ends.
 
     Walks down from ``base_link`` while exactly one child subtree holds a
-    movable joint (mimic joints count). For example a UR arm gives its last
-    wrist link, a Panda-like arm its hand (where the two fingers branch off).
+    movable joint (mimic joints count), then along fixed joints while there is
+    exactly one child. For example a UR arm gives its last wrist link (tool0
+    and ee_link branch off there), a Panda-like arm its hand (where the two
+    fingers branch off), and a plain chain its last link.
     """
     kids = {}
     for j in model.joints.values():
@@ -105,10 +107,14 @@ def default_tip(model: RobotModel, base_link: str) -> str:
 
     link = base_link
     while True:
-        moving = [j for j in kids.get(link, []) if j.type != "fixed" or moves(j.child)]
-        if len(moving) != 1:
+        children = kids.get(link, [])
+        moving = [j for j in children if j.type != "fixed" or moves(j.child)]
+        if len(moving) == 1:
+            link = moving[0].child
+        elif not moving and len(children) == 1:
+            link = children[0].child
+        else:
             return link
-        link = moving[0].child
 
 
 @dataclass(frozen=True)

@@ -111,12 +111,14 @@ class ServoStep:
         done: True when ``q`` is the solution of the target itself.
         failed: True when a waypoint could not be solved; the run is over.
         result: the solve of this period, or None if the period only moved.
+        reason: why the run failed, or ``""``.
     """
 
     q: np.ndarray | None
     done: bool
     failed: bool
     result: SearchResult | None
+    reason: str = ""
 
 
 class ServoRun:
@@ -164,9 +166,47 @@ class ServoRun:
             near = result.position_error <= self.wp_tol and (
                 self.position_only or result.orientation_error <= self.wp_ori_tol)
             if not (result.success or (near and not final)):
-                return ServoStep(None, False, True, result)
+                return ServoStep(None, False, True, result, result.reason)
+            problem = setpoint_problem(self.chain, result.q)
+            if problem:
+                return ServoStep(None, False, True, result,
+                                 f"waypoint solution refused: {problem}")
             self.q_waypoint = np.array(result.q, dtype=float)
         self.q, reached = cap_step(self.q, self.q_waypoint, self.caps)
         if reached:
             self.q_waypoint = None
         return ServoStep(self.q.copy(), reached and self.index >= self.pieces, False, result)
+
+
+def reach_problem(chain: Chain, T: np.ndarray, tolerance: float) -> str:
+    """Why ``T`` is out of the chain's reach (more than ``tolerance`` [m]), or ``""``."""
+    far = float(np.linalg.norm(T[:3, 3] - chain.first_joint_origin())) - chain.reach()
+    if far > tolerance:
+        return (f"out of reach: the target is {far:.4g} m beyond the chain's reach of "
+                f"{chain.reach():.4g} m")
+    return ""
+
+
+def outcome_values(ok: bool, rejected: bool, reason: str, info: dict, solves: list,
+                   stats: dict) -> dict:
+    """Diagnostic key -> value of one finished target.
+
+    Args:
+        ok: solved.
+        rejected: the target was invalid (no solve ran).
+        reason: the solver's reason, or why the target was rejected.
+        info: target fields (frame_id, target_stamp, mode).
+        solves: the SearchResults spent on the target (the last one is final).
+        stats: node counters.
+    """
+    values = {"outcome": "solved" if ok else ("rejected" if rejected else "failed"),
+              "reason": reason, **info}
+    if solves:
+        last = solves[-1]
+        values.update(position_error=last.position_error,
+                      orientation_error=last.orientation_error,
+                      iterations=sum(r.iterations for r in solves),
+                      solve_time=sum(r.solve_time for r in solves),
+                      max_solve_time=max(r.solve_time for r in solves), solves=len(solves))
+    values.update({f"targets_{k}": n for k, n in stats.items()})
+    return values

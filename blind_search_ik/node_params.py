@@ -150,3 +150,29 @@ def check_node_values(values: dict) -> None:
     if robot and robot not in ROBOTS:
         raise ValueError(f"robot: unknown bundled robot {robot!r}; known robots: "
                          f"{', '.join(ROBOTS)}")
+
+
+def default_yaml() -> str:
+    """Text of ``config/blind_search_ik.yaml``: every parameter at its default, commented.
+
+    Regenerate with ``python -c "from blind_search_ik.node_params import default_yaml as
+    y; print(y(), end='')" > config/blind_search_ik.yaml``.
+    """
+    lines = ["# Parameters of the blind_search_ik node, all at their defaults.",
+             "# Use: blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml",
+             "blind_search_ik:", "  ros__parameters:"]
+    for name, (default, lo, hi, unit, text, choices) in all_specs().items():
+        d = descriptor(name, default, lo, hi, unit, text, choices)
+        lines.append(f"    # {d.description}")
+        if default is Parameter.Type.DOUBLE_ARRAY:
+            value = "[]"
+        elif isinstance(default, bool):
+            value = "true" if default else "false"
+        elif isinstance(default, str):
+            value = f'"{default}"'
+        elif isinstance(default, float):  # YAML 1.1 needs the dot: 2.0e-05, not 2e-05
+            value = repr(default) if "." in repr(default) else repr(default).replace("e", ".0e")
+        else:
+            value = str(default)
+        lines.append(f"    {name}: {value}")
+    return "\n".join(lines) + "\n"

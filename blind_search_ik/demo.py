@@ -1,0 +1,224 @@
+"""``blind-search-ik demo``: the node on the bundled ur5 plus a client, in one process.
+
+The client streams a circle of targets with the tool pointing down (reachable
+for ur5) and one target out of reach, one target at a time: it sends a target,
+waits for its error flag, checks the setpoints itself with forward kinematics,
+and prints them as they arrive. At the end it prints a summary (targets sent
+and solved, worst errors, solve-time percentiles). Exit status 0 when every
+reachable target was solved within tolerance and the unreachable one was
+flagged with no setpoint, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import threading
+import time
+
+import numpy as np
+
+from . import kinematics as kin
+from .pose_error import orientation_error
+from .robots import DEFAULT_ROBOT, ROBOTS, load_robot
+
+# ur5 "home": elbow up, tool pointing down (a good start, away from the
+# stretched-out singular mid-limit pose).
+HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
+TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+def trajectory(points: int, radius: float, center=(0.45, 0.1, 0.35)) -> list:
+    """Targets ``(T (4, 4), reachable)``: a horizontal circle, tool down, then one far point."""
+    out = []
+    for i in range(points + 1):  # back to the start
+        a = 2 * np.pi * i / points
+        xyz = np.asarray(center) + radius * np.array([np.cos(a), np.sin(a), 0.0])
+        out.append((kin.make_transform(TOOL_DOWN, xyz), True))
+    out.append((kin.make_transform(TOOL_DOWN, [1.6, 0.0, 0.3]), False))
+    return out
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="blind-search-ik demo", description="Start the IK node on "
+                                "the bundled ur5 and a client that streams targets to it.")
+    p.add_argument("--mode", choices=("direct", "servo"), default="direct",
+                   help="node mode (servo streams velocity-limited steps)")
+    p.add_argument("--points", type=int, default=16, help="targets on the circle")
+    p.add_argument("--radius", type=float, default=0.1, help="circle radius [m]")
+    p.add_argument("--rate", type=float, default=10.0,
+                   help="most targets per second sent [Hz]")
+    p.add_argument("--timeout", type=float, default=15.0,
+                   help="wait at most this long for one target's flag [s]")
+    p.add_argument("--domain-id", type=int, help="ROS domain id (default: ROS_DOMAIN_ID)")
+    p.add_argument("--quiet", action="store_true", help="print only one line per target")
+    return p
+
+
+class _Client:
+    """Publishes targets, records setpoints, flags and diagnostics (thread-safe)."""
+
+    def __init__(self, node, namespace: str, quiet: bool):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import PoseStamped
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Bool
+
+        self.node, self.quiet, self.lock = node, quiet, threading.Condition()
+        self.setpoints, self.flags, self.diags = [], [], {}
+        self.prefix = f"{namespace}/blind_search_ik: "
+        self.pub = node.create_publisher(PoseStamped, f"{namespace}/target_pose", 10)
+        self.subs = [
+            node.create_subscription(JointState, f"{namespace}/joint_setpoints", self._on_sp, 100),
+            node.create_subscription(Bool, f"{namespace}/ik_error", self._on_flag, 10),
+            node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 10)]
+
+    def connected(self) -> bool:
+        """True once the node gets the targets and the client gets all of the node's outputs."""
+        return bool(self.pub.get_subscription_count()) and all(
+            s.get_publisher_count() for s in self.subs)
+
+    def _on_sp(self, msg):
+        with self.lock:
+            self.setpoints.append(np.array(msg.position))
+            if not self.quiet:
+                print(f"    setpoint {len(self.setpoints):4d}: "
+                      f"{np.array2string(self.setpoints[-1], precision=4)}", flush=True)
+            self.lock.notify_all()
+
+    def _on_flag(self, msg):
+        with self.lock:
+            self.flags.append(bool(msg.data))
+            self.lock.notify_all()
+
+    def _on_diag(self, msg):
+        from .conversions import diagnostic_values
+
+        with self.lock:
+            for status in msg.status:
+                if status.name.startswith(self.prefix):
+                    values = diagnostic_values(status)
+                    self.diags[values.get("target_stamp")] = values
+            self.lock.notify_all()
+
+    def wait(self, predicate, timeout: float) -> bool:
+        with self.lock:
+            return self.lock.wait_for(predicate, timeout)
+
+
+def _percentiles(times) -> str:
+    if not times:
+        return "none"
+    p = np.percentile(np.array(times) * 1e3, [50, 90, 100])
+    return f"p50 {p[0]:.1f} ms, p90 {p[1]:.1f} ms, max {p[2]:.1f} ms"
+
+
+def main(argv=None) -> int:
+    """Entry point of ``blind-search-ik demo``; returns the exit status."""
+    args = _parser().parse_args(argv)
+    import rclpy
+    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from .conversions import pose_stamped, stamp_text
+    from .node import BlindSearchIkNode
+
+    chain, _ = load_robot(DEFAULT_ROBOT)
+    spec = ROBOTS[DEFAULT_ROBOT]
+    namespace = f"/blind_search_ik_demo_{os.getpid()}"
+    rclpy.init(domain_id=args.domain_id)
+    ik = BlindSearchIkNode(namespace=namespace, parameter_overrides=[
+        Parameter("robot", value=DEFAULT_ROBOT), Parameter("mode", value=args.mode),
+        Parameter("initial_positions", value=HOME)])
+    client_node = rclpy.create_node(f"blind_search_ik_demo_client_{os.getpid()}")
+    client = _Client(client_node, namespace, args.quiet)
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(ik)
+    executor.add_node(client_node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    etol, otol = ik.ik.config.etol, ik.ik.config.orientation_tolerance
+    problems, worst_p, worst_o, solved, times = [], 0.0, 0.0, 0, []
+    targets = trajectory(args.points, args.radius)
+    try:
+        deadline = time.monotonic() + 15.0
+        while not client.connected():
+            if time.monotonic() > deadline:
+                print("demo: the client and the node did not connect", file=sys.stderr)
+                return 1
+            time.sleep(0.02)
+        print(f"demo: {len(targets)} targets for {DEFAULT_ROBOT} ({spec.base_link} -> "
+              f"{spec.tip_link}), mode {args.mode}", flush=True)
+        for i, (T, reachable) in enumerate(targets):
+            started = time.monotonic()
+            n_sp, n_flags = len(client.setpoints), len(client.flags)
+            msg = pose_stamped(T, spec.base_link, client_node.get_clock().now().to_msg())
+            stamp = stamp_text(msg.header.stamp)
+            client.pub.publish(msg)
+            got = client.wait(lambda: len(client.flags) > n_flags and stamp in client.diags,
+                              args.timeout)
+            flag = client.flags[n_flags] if len(client.flags) > n_flags else None
+            diag = client.diags.get(stamp, {})
+            label = f"target {i + 1:2d}/{len(targets)} xyz {np.round(T[:3, 3], 3)}"
+            if not got:
+                problems.append(f"{label}: no error flag within {args.timeout} s")
+                print(f"{label} -> no answer", flush=True)
+                continue
+            if "solve_time" in diag:
+                times.append(float(diag["solve_time"]))
+            if flag:
+                print(f"{label} -> error flag: {diag.get('reason', '?')}", flush=True)
+                if reachable:
+                    problems.append(f"{label}: reachable but flagged ({diag.get('reason')})")
+                elif len(client.setpoints) > n_sp:
+                    problems.append(f"{label}: flagged but setpoints were published")
+                continue
+            if not reachable:
+                problems.append(f"{label}: out of reach but not flagged")
+                continue
+
+            def tip_error():
+                T_tip = chain.fk(client.setpoints[-1])
+                return (float(np.linalg.norm(T_tip[:3, 3] - T[:3, 3])),
+                        float(orientation_error(T_tip[None], T)[0]))
+
+            def arrived():  # the flag can overtake the last setpoint (another topic)
+                if len(client.setpoints) <= n_sp:
+                    return False
+                p, o = tip_error()
+                return p <= etol * (1 + 1e-6) and o <= otol * (1 + 1e-6)
+
+            client.wait(arrived, args.timeout)
+            if len(client.setpoints) <= n_sp:
+                problems.append(f"{label}: solved but no setpoint arrived")
+                continue
+            with client.lock:
+                p_err, o_err = tip_error()
+                count = len(client.setpoints) - n_sp
+            worst_p, worst_o, solved = max(worst_p, p_err), max(worst_o, o_err), solved + 1
+            if p_err > etol * (1 + 1e-6) or o_err > otol * (1 + 1e-6):
+                problems.append(f"{label}: setpoint misses by {p_err:.3g} m, {o_err:.3g} rad")
+            print(f"{label} -> solved, {count} setpoint(s), error {p_err:.2e} m "
+                  f"{o_err:.2e} rad, {diag.get('iterations')} iterations, "
+                  f"{float(diag.get('solve_time', 'nan')) * 1e3:.1f} ms", flush=True)
+            time.sleep(max(0.0, 1.0 / args.rate - (time.monotonic() - started)))
+    finally:
+        executor.shutdown()
+        ik.destroy_node()
+        client_node.destroy_node()
+        rclpy.try_shutdown()
+    reachable = sum(r for _, r in targets)
+    print(f"\nsummary: {len(targets)} targets sent, {solved} solved of {reachable} reachable, "
+          f"{len(targets) - reachable} out of reach")
+    print(f"  worst errors (forward kinematics of the setpoints): {worst_p:.3g} m, {worst_o:.3g} "
+          f"rad (tolerances {etol:g} m, {otol:g} rad)")
+    print(f"  solve time per target: {_percentiles(times)}")
+    for p in problems:
+        print(f"  PROBLEM: {p}")
+    print("demo: OK" if not problems else "demo: FAILED")
+    return 0 if not problems else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+# Parameters of the blind_search_ik node, all at their defaults.
+# Use: blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml
+blind_search_ik:
+  ros__parameters:
+    # position tolerance etol: the tip must end within this distance of the target (paper: 0.02 mm) [m]; range [1e-09, 1]
+    etol: 2.0e-05
+    # largest accepted angle between the tip's and the target's axes [rad]; range [1e-09, 3.2]
+    orientation_tolerance: 0.0001
+    # Kp, weight of the position error in e_total (eq 14) [-]; range [0, 1e+06]
+    Kp: 1.0
+    # Ka, weight of the axis alignment errors e_ax + e_ay (eq 15) [-]; range [0, 1e+06]
+    Ka: 1.0
+    # e_total form: 'squared' (default, Kp (|e|/reach)^2 + Ka (e_ax + e_ay)) or 'paper' (eq 16 as written, Kp |e| + Ka (e_ax + e_ay)) [-]; one of squared, paper
+    metric: "squared"
+    # step rule: 'auto' (step from the current error and the chain's reach) or 'paper' (delta_theta = k |e|) [-]; one of auto, paper
+    step_mode: "auto"
+    # paper step rule: delta_theta = k |e| (paper: 0.2 deg/mm = 3.49) [rad/m]; range [1e-06, 10000]
+    k: 3.49
+    # auto step rule: delta_theta = step_gain * error / reach [-]; range [0.001, 100]
+    step_gain: 0.5
+    # largest step for rotary joints, delta_theta (paper: below 2 deg) [rad]; range [1e-09, 3.2]
+    rotary_step: 0.3
+    # largest step for sliding joints, delta_d [m]; range [1e-09, 10]
+    sliding_step: 0.1
+    # factor applied to the step when an iteration finds nothing better (paper: halve) [-]; range [0.01, 0.99]
+    step_reduction: 0.35
+    # cmax, iterations per increment before the error flag [-]; range [1, 100000]
+    cmax: 150
+    # iteration budget of one solve, over all increments and restarts [-]; range [1, 10000000]
+    max_iterations: 20000
+    # time budget of one solve (MoveIt: kinematics_solver_timeout) [s]; range [0.0001, 3600]
+    timeout: 2.0
+    # largest position increment toward a far target [m]; range [1e-06, 100]
+    max_step: 0.2
+    # largest orientation increment toward a far target [rad]; range [1e-06, 3.2]
+    max_rotation_step: 0.8
+    # position tolerance of the intermediate increments toward a far target [m]; range [1e-09, 1]
+    waypoint_tolerance: 0.01
+    # restarts from other seeds within the limits when stuck [-]; range [0, 100000]
+    restarts: 40
+    # seed of the restart generator (solves are deterministic) [-]; range [0, 2147483647]
+    random_seed: 0
+    # most joints searched jointly (3^block_size combinations); longer chains are searched block by block [-]; range [1, 9]
+    block_size: 7
+    # weight of the pull toward the preferred posture (redundant chains) [-]; range [0, 1000]
+    posture_weight: 0.0
+    # weight of the pull toward the seed (small joint displacement) [-]; range [0, 1000]
+    displacement_weight: 0.0
+    # extrapolate along accepted steps (pattern moves) [-]
+    pattern_moves: true
+    # solve for the tip position only (MoveIt: position_only_ik) [-]
+    position_only: false
+    # MoveIt name of timeout; setting either sets both [s]; range [0.0001, 3600]
+    kinematics_solver_timeout: 2.0
+    # MoveIt name of position_only; setting either sets both [-]
+    position_only_ik: false
+    # bundled robot (paper_leg, ur5, panda, gantry, snake12); used when robot_description and urdf_path are empty. All three empty: start on ur5 and switch to the robot_description topic's robot [-]
+    robot: ""
+    # URDF XML text, as robot_state_publisher takes it; wins over urdf_path and robot [-]
+    robot_description: ""
+    # URDF file path; used when robot_description is empty [-]
+    urdf_path: ""
+    # chain base link, the frame targets are solved in; empty: the bundled robot's, or the URDF root [-]
+    base_link: ""
+    # chain tip link driven to the target; empty: the bundled robot's, or the last link before the URDF tree branches [-]
+    tip_link: ""
+    # 'direct': publish only the final solution; 'servo': stream velocity-limited setpoints along a straight line at control_rate [-]; one of direct, servo
+    mode: "direct"
+    # servo setpoint rate; the period is the dt of the velocity cap [Hz]; range [1, 1000]
+    control_rate: 50.0
+    # servo: fraction of the URDF velocity limits a joint may use per setpoint; 0 turns the cap off [-]; range [0, 1]
+    velocity_limit_scale: 1.0
+    # servo: tip speed along the line [m/s]; range [0.0001, 10]
+    servo_linear_speed: 0.25
+    # servo: tip rotation speed [rad/s]; range [0.0001, 50]
+    servo_angular_speed: 1.0
+    # seed solves and frame transforms from the joint_states topic (matched by joint name) [-]
+    use_joint_states: false
+    # joints before the first setpoint, base to tip; unset or []: mid-limits [rad or m]
+    initial_positions: []

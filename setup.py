@@ -1,0 +1,37 @@
+"""ament_python package: colcon build, or pip install . (non-editable keeps the share files)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "blind_search_ik"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(include=[package_name, package_name + ".*"]),
+    package_data={package_name: ["robots/*.urdf"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/robots", glob("blind_search_ik/robots/*.urdf")),
+    ],
+    python_requires=">=3.10",
+    install_requires=["numpy", "yourdfpy"],
+    extras_require={"test": ["pytest", "hypothesis"],
+                    # bench/run.py's peers, in their own venv (see bench/README.md)
+                    "bench": ["pytracik==0.0.3", "ikpy==4.2.1", "pin==4.1.0",
+                              "example-robot-data==6.0.0", "matplotlib==3.11.2", "lxml"]},
+    zip_safe=True,
+    maintainer="blind_search_ik maintainers",
+    maintainer_email="blind_search_ik@example.com",
+    description="Blind Search inverse kinematics (Cubero) for serial chains, with a ROS 2 node",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "blind_search_ik_node = blind_search_ik.node:main",
+            "blind-search-ik = blind_search_ik.cli:main",
+        ],
+    },
+)

@@ -1,0 +1,175 @@
+"""The node in direct mode: targets, the error flag, bad targets, frames, newest wins."""
+
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+
+from blind_search_ik.kinematics import make_transform
+from setpoint_checks import assert_reaches
+
+UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+              "wrist_2_joint", "wrist_3_joint")
+TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+ETOL, OTOL = 2e-5, 1e-4  # the SearchConfig defaults the node starts with
+
+
+def tool_down(xyz):
+    """Tool-pointing-down target at ``xyz`` [m] in the ur5 base frame."""
+    return make_transform(TOOL_DOWN, xyz)
+
+
+def rot_z(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def ur5(ros):
+    return ros.chains[UR5_JOINTS]
+
+
+def test_target_gives_setpoint_within_tolerance(rig, ros):
+    """A reachable target gives one JointState, for the chain's joints, whose FK meets the
+    tolerances."""
+    r = rig()
+    T = tool_down([0.45, 0.1, 0.35])
+    out = r.solve(T)
+    assert out.flag is False
+    assert len(out.setpoints) == 1
+    sp = out.setpoints[0]
+    assert tuple(sp.name) == UR5_JOINTS
+    assert_reaches(ur5(ros), sp.position, T, ETOL, OTOL)
+    d = out.diag
+    assert d["outcome"] == "solved" and d["reason"] == "converged"
+    for key in ("position_error", "orientation_error", "iterations", "solve_time"):
+        assert math.isfinite(float(d[key])), key
+    assert float(d["position_error"]) <= ETOL
+
+
+def test_unreachable_target_flags_and_node_goes_on(rig, ros):
+    """An out-of-reach target raises the flag with no setpoint; the next good target is solved."""
+    r = rig()
+    out = r.solve(tool_down([1.6, 0.0, 0.3]))
+    assert out.flag is True and out.setpoints == []
+    assert "out of reach" in out.diag["reason"]
+    T = tool_down([0.4, -0.1, 0.3])
+    out = r.solve(T)
+    assert out.flag is False
+    assert_reaches(ur5(ros), out.setpoints[-1].position, T, ETOL, OTOL)
+
+
+def _pose(x=0.45, y=0.1, z=0.35, q=(0.0, 0.0, 0.0, 1.0)):
+    msg = PoseStamped()
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    return msg
+
+
+@pytest.mark.parametrize("msg, why", [
+    (_pose(x=float("nan")), "NaN"),
+    (_pose(z=float("inf")), "NaN or inf"),
+    (_pose(q=(0.0, float("nan"), 0.0, 1.0)), "NaN"),
+    (_pose(q=(0.0, 0.0, 0.0, 0.0)), "zero quaternion"),
+    (_pose(q=(0.0, 0.0, 0.0, 1.01)), "unit quaternion"),
+    (_pose(q=(0.5, 0.5, 0.5, 0.4)), "unit quaternion"),
+], ids=["nan-position", "inf-position", "nan-quaternion", "zero-quaternion", "norm-1.01",
+        "norm-0.94"])
+def test_invalid_target_flags_and_node_goes_on(rig, ros, msg, why):
+    """An invalid PoseStamped raises the flag with its reason and no setpoint; the node then solves
+    a good target."""
+    r = rig()
+    out = r.solve(msg=msg)
+    assert out.flag is True and out.setpoints == []
+    assert out.diag["outcome"] == "rejected" and why in out.diag["reason"]
+    T = tool_down([0.45, 0.1, 0.35])
+    out = r.solve(T)
+    assert out.flag is False
+    assert_reaches(ur5(ros), out.setpoints[-1].position, T, ETOL, OTOL)
+
+
+def test_quaternion_within_documented_bound_is_normalised(rig, ros):
+    """A quaternion whose norm is off by less than 1e-3 is accepted and treated as normalised."""
+    r = rig()
+    T = tool_down([0.45, 0.1, 0.35])
+    msg = _pose(0.45, 0.1, 0.35)
+    from blind_search_ik.kinematics import matrix_to_quat_xyzw
+    q = matrix_to_quat_xyzw(TOOL_DOWN) * (1 + 5e-4)
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = (float(v) for v in q)
+    out = r.solve(msg=msg)
+    assert out.flag is False
+    assert_reaches(ur5(ros), out.setpoints[-1].position, T, ETOL, OTOL)
+
+
+def test_empty_and_base_frames_are_used_as_is(rig, ros):
+    """frame_id "", "base_link" and "/base_link" all mean the chain's base frame."""
+    r = rig()
+    for frame, xyz in (("", [0.45, 0.1, 0.35]), ("base_link", [0.4, 0.15, 0.3]),
+                       ("/base_link", [0.5, 0.05, 0.3])):
+        T = tool_down(xyz)
+        out = r.solve(T, frame_id=frame)
+        assert out.flag is False, frame
+        assert_reaches(ur5(ros), out.setpoints[-1].position, T, ETOL, OTOL)
+
+
+def test_target_in_fixed_side_link_is_transformed(rig, ros):
+    """A target in the URDF's "base" link (base_link turned by pi about z) is transformed into
+    base_link."""
+    r = rig()
+    T_in_base = tool_down([-0.45, -0.1, 0.35])
+    out = r.solve(T_in_base, frame_id="base")
+    assert out.flag is False
+    expected = make_transform(rot_z(math.pi)) @ T_in_base  # from ur5.urdf: rpy 0 0 pi
+    assert_reaches(ur5(ros), out.setpoints[-1].position, expected, ETOL, OTOL)
+
+
+def test_target_in_moving_link_uses_current_joints(rig, ros):
+    """A target in the tool0 frame is resolved at the current joints (the last setpoint)."""
+    r = rig()
+    chain = ur5(ros)
+    out = r.solve(tool_down([0.45, 0.1, 0.35]))
+    q_now = np.array(out.setpoints[-1].position)
+    offset = make_transform(rot_z(0.3), [0.0, 0.02, 0.03])  # 3 cm along the tool axis
+    out = r.solve(offset, frame_id="tool0")
+    assert out.flag is False
+    assert_reaches(chain, out.setpoints[-1].position, chain.fk(q_now) @ offset, ETOL, OTOL)
+
+
+def test_unknown_frame_is_rejected(rig, ros):
+    """A target in an unknown frame raises the flag, names the known frames, publishes nothing."""
+    r = rig()
+    out = r.solve(tool_down([0.45, 0.1, 0.35]), frame_id="world")
+    assert out.flag is True and out.setpoints == []
+    reason = out.diag["reason"]
+    assert "unknown frame 'world'" in reason and "tool0" in reason and "base_link" in reason
+    assert r.solve(tool_down([0.45, 0.1, 0.35])).flag is False
+
+
+def test_newest_target_wins(rig, ros):
+    """Targets sent faster than they are solved are not queued: the last one is solved and older
+    ones dropped."""
+    r = rig()
+    targets = [tool_down([0.35 + 0.04 * i, 0.1, 0.3]) for i in range(6)]
+    n_flags = len(r.flags)
+    for T in targets:  # no spinning in between: the node sees them all at once
+        r.send(T)
+    assert r.spin_until(lambda: len(r.flags) > n_flags and r.setpoints and np.allclose(
+        ur5(ros).fk(np.array(r.setpoints[-1].position))[:3, 3], targets[-1][:3, 3], atol=ETOL))
+    ros.spin_briefly()
+    assert len(r.flags) - n_flags < len(targets)
+    assert all(f is False for f in r.flags[n_flags:])
+    assert_reaches(ur5(ros), r.setpoints[-1].position, targets[-1], ETOL, OTOL)
+
+
+def test_diagnostics_carry_the_numbers_of_each_solve(rig, ros):
+    """Each target's DiagnosticStatus holds errors, iterations, solve time, reason and counters."""
+    r = rig()
+    ok = r.solve(tool_down([0.45, 0.1, 0.35])).diag
+    bad = r.solve(tool_down([2.0, 0.0, 0.0])).diag
+    assert ok["level"] == b"\x00" and bad["level"] == b"\x01"
+    assert int(ok["iterations"]) >= 0 and float(ok["solve_time"]) > 0
+    assert bad["outcome"] == "failed" and bad["message"] == bad["reason"]
+    assert int(bad["targets_received"]) == 2 and int(bad["targets_solved"]) == 1
+    assert int(bad["targets_failed"]) == 1

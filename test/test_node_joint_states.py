@@ -1,0 +1,73 @@
+"""joint_states seeding (by name) and bad joint_states messages."""
+
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from blind_search_ik import BlindSearchSolver, SearchConfig
+from setpoint_checks import assert_reaches
+
+UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+       "wrist_2_joint", "wrist_3_joint")
+Q_A = np.array([0.3, -1.2, 1.4, -1.8, -1.57, 0.2])
+
+
+def other_branch(chain, T):
+    """Another IK solution of ``T``, far from Q_A (found from a distant seed)."""
+    solver = BlindSearchSolver(chain, SearchConfig())
+    for seed in ([2.5, -2.0, -1.4, 1.0, 1.5, 2.0], [-2.5, -0.5, 2.0, 0.5, 2.0, -1.0]):
+        result = solver.solve(T, np.array(seed))
+        if result.success and np.max(np.abs(result.q - Q_A)) > 0.5:
+            return result.q
+    raise AssertionError("no second IK branch found for the test target")
+
+
+def test_joint_states_seed_the_search(rig, ros):
+    """With use_joint_states the search starts at the measured joints (names matched, extras
+    ignored)."""
+    r = rig(use_joint_states=True)
+    chain = ros.chains[UR5]
+    T = chain.fk(Q_A)
+    names = ["gripper_joint"] + list(reversed(UR5))  # any order, plus a joint off the chain
+    r.publish_joints(names, [0.01] + list(reversed(Q_A)))
+    assert r.spin_until(lambda: r.node.ik.measured is not None)
+    out = r.solve(T)
+    assert out.flag is False
+    assert np.allclose(out.setpoints[-1].position, Q_A, atol=1e-3)
+    assert_reaches(chain, out.setpoints[-1].position, T, 2e-5, 1e-4)
+
+
+def test_bad_joint_states_are_ignored(rig, ros):
+    """Messages with missing names, mismatched lengths, duplicates or NaN are ignored; the last
+    good one seeds."""
+    r = rig(use_joint_states=True)
+    chain = ros.chains[UR5]
+    T = chain.fk(Q_A)
+    q_b = other_branch(chain, T)  # seeding from q_b would give q_b, not Q_A
+    r.publish_joints(UR5, Q_A)
+    assert r.spin_until(lambda: r.node.ik.measured is not None)
+    seen = []
+    watcher = r.client.create_subscription(JointState, "joint_states", seen.append, 10)
+    assert r.spin_until(lambda: watcher.get_publisher_count() > 0)
+    bad = [(UR5[:5], q_b[:5]),                          # a chain joint missing
+           (UR5, q_b[:5]),                              # 6 names, 5 positions
+           (UR5[:5] + (UR5[0],), q_b),                  # duplicate name
+           (UR5, np.r_[q_b[:5], np.nan])]               # NaN
+    for names, positions in bad:
+        msg = JointState(name=list(names), position=[float(v) for v in positions])
+        r.joint_pub.publish(msg)
+    assert r.spin_until(lambda: len(seen) >= len(bad))
+    ros.spin_briefly()
+    assert np.allclose([r.node.ik.measured[n] for n in UR5], Q_A)
+    out = r.solve(T)
+    assert out.flag is False
+    assert np.allclose(out.setpoints[-1].position, Q_A, atol=1e-3)
+    assert not np.allclose(out.setpoints[-1].position, q_b, atol=1e-3)
+
+
+def test_joint_states_off_by_default(rig, ros):
+    """Without use_joint_states the node does not subscribe to joint_states."""
+    r = rig()
+    ros.spin_briefly(2)
+    assert r.joint_pub.get_subscription_count() == 0
+    assert r.set_params(use_joint_states=True)[0].successful
+    assert r.spin_until(lambda: r.joint_pub.get_subscription_count() > 0)
