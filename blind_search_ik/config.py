@@ -44,6 +44,8 @@ SPEC = {
     "displacement_weight": (0.0, 1e3, "-", "weight of the pull toward the seed (small joint "
                             "displacement)"),
     "pattern_moves": (None, None, "-", "extrapolate along accepted steps (pattern moves)"),
+    "model_steps": (None, None, "-", "also try the minimiser of the quadratic through the "
+                    "iteration's own combination errors (kept only if FK says it is better)"),
     "position_only": (None, None, "-", "solve for the tip position only (MoveIt: "
                       "position_only_ik)"),
 }
@@ -81,6 +83,7 @@ class SearchConfig:
     posture_weight: float = 0.0
     displacement_weight: float = 0.0
     pattern_moves: bool = True
+    model_steps: bool = True
     position_only: bool = False
 
     def __post_init__(self):

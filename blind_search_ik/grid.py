@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .chain import Chain
+from .model_step import QuadraticModel
 
 DIGITS = np.array([-1.0, 0.0, 1.0])
 
@@ -57,6 +58,7 @@ class BlockGrid:
         self._kernel = chain.kernel(np.concatenate([np.arange(m), np.repeat(self.active, 3)]))
         self._slots = np.array([self._slot[src[e]] for e in self.active])
         self._pos = {e: m + 3 * i for i, e in enumerate(self.active)}
+        self.model = QuadraticModel(self.pre_vars, self.suf_vars, self.block)
         self.pre_digits = _digits(len(self.pre_vars), forward=True)
         self.suf_digits = _digits(len(self.suf_vars), forward=False)
 
@@ -88,7 +90,7 @@ class BlockGrid:
                 plan.append(("branch", e, len(order) - 1))
         return plan, order
 
-    def search(self, q, step, T_target, w_pos, w_ang, paper_metric, reg):
+    def search(self, q, step, T_target, w_pos, w_ang, paper_metric, reg, model=False):
         """Return the best combination of ``+step / -step / 0`` for the block.
 
         Args:
@@ -101,9 +103,13 @@ class BlockGrid:
             reg: callable ``(var, values (3,)) -> (3,)`` regulariser per joint,
                 or None.
 
+            model: also return the model step (see ``model_step``).
+
         Returns:
             ``(q_best (n,), e_best)``: the clamped test values of the best
-            combination and its (grid-computed) total error.
+            combination and its (grid-computed) total error; with ``model``,
+            ``(q_best, e_best, q_model)`` where ``q_model`` is ``(n,)`` (clamped)
+            or None.
         """
         ch, b = self.chain, self.block
         tv = np.clip(q[b][:, None] + DIGITS * step[b][:, None], ch.lower[b][:, None],
@@ -127,7 +133,14 @@ class BlockGrid:
                                  (self.suf_vars, self.suf_digits, j)):
             for col, v in enumerate(names):
                 q_new[v] = tv[self._slot[v], digits[k, col]]
-        return q_new, float(E[i, j])
+        if not model:
+            return q_new, float(E[i, j])
+        u = self.model.step(E.ravel(), (tv[:, 0] < tv[:, 1]) & (tv[:, 1] < tv[:, 2]))
+        if u is None:
+            return q_new, float(E[i, j]), None
+        q_model = np.array(q, dtype=float)
+        q_model[b] = np.clip(q[b] + u * step[b], ch.lower[b], ch.upper[b])
+        return q_new, float(E[i, j]), q_model
 
     def _transforms(self, q, tv):
         """``F_e J_e`` of every element at ``q`` ``(m, 4, 4)``, and of the active ones

@@ -172,11 +172,10 @@ class BlindSearchSolver:
             step = self._step(p_err, o_err) * scale
             if step.max() < 1e-14 or not budget.spend():
                 break
-            q_try = q
-            for grid in self._sweeps[c % len(self._sweeps)]:
-                q_try, _ = grid.search(q_try, step, prob.T, prob.w_pos, prob.w_ang,
-                                       prob.paper, prob.reg)
+            q_try, q_model = self._sweep(prob, q, step, self._sweeps[c % len(self._sweeps)])
             cand = self._pattern_moves(q_try, history) if cfg.pattern_moves else q_try[None]
+            if q_model is not None:
+                cand = np.vstack([cand, q_model[None]])
             errs = prob.evaluate(cand)
             k = int(np.argmin(errs))
             if errs[k] < err:
@@ -186,6 +185,29 @@ class BlindSearchSolver:
             else:
                 scale *= cfg.step_reduction
         return q, err
+
+    def _sweep(self, prob: Problem, q, step, grids):
+        """One iteration's search over every block: the paper's best combination,
+        and (with ``model_steps``) the model step of a single block.
+
+        Returns:
+            ``(q_best, q_model)``; ``q_model`` is None when not used. With
+            several blocks each block's model step competes with its best
+            combination at once (FK), and the winner is the next block's start.
+        """
+        use_model = self.config.model_steps
+        if len(grids) == 1:
+            out = grids[0].search(q, step, prob.T, prob.w_pos, prob.w_ang, prob.paper,
+                                  prob.reg, use_model)
+            return out[0], (out[2] if use_model else None)
+        for grid in grids:
+            out = grid.search(q, step, prob.T, prob.w_pos, prob.w_ang, prob.paper, prob.reg,
+                              use_model)
+            q = out[0]
+            if use_model and out[2] is not None:
+                pair = np.vstack([out[0], out[2]])
+                q = pair[int(np.argmin(prob.evaluate(pair)))]
+        return q, None
 
     def _pattern_moves(self, q_try, history) -> np.ndarray:
         """``q_try`` and its extrapolations along the last accepted moves (Hooke-Jeeves).

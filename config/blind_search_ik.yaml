@@ -48,6 +48,8 @@ blind_search_ik:
     displacement_weight: 0.0
     # extrapolate along accepted steps (pattern moves) [-]
     pattern_moves: true
+    # also try the minimiser of the quadratic through the iteration's own combination errors (kept only if FK says it is better) [-]
+    model_steps: true
     # solve for the tip position only (MoveIt: position_only_ik) [-]
     position_only: false
     # MoveIt name of timeout; setting either sets both [s]; range [0.0001, 3600]

@@ -101,3 +101,37 @@ def test_grid_adds_a_per_joint_regulariser_exactly():
     qs, E = brute_force(chain, q, step, T, 1.0, 1.0, "squared", False, 1.0)
     E = E + 0.3 * ((qs - ref) ** 2).sum(1)
     assert e_best == pytest.approx(E.min(), abs=1e-9)
+
+
+def test_model_step_is_the_minimum_of_the_interpolating_quadratic():
+    """From the grid values of a quadratic, the model step is its exact minimiser."""
+    chain = robot("panda")
+    grid = BlockGrid(chain, range(chain.n))
+    rng = np.random.default_rng(4)
+    A = rng.normal(size=(7, 7))
+    H, g = A @ A.T + 7 * np.eye(7), rng.normal(size=7)
+    n_suf = grid.suf_digits.shape[0]
+    E = np.empty(grid.pre_digits.shape[0] * n_suf)
+    for f in range(len(E)):
+        i, j = divmod(f, n_suf)
+        u = np.zeros(7)
+        for c, v in enumerate(grid.pre_vars):
+            u[list(grid.block).index(v)] = grid.pre_digits[i, c] - 1
+        for c, v in enumerate(grid.suf_vars):
+            u[list(grid.block).index(v)] = grid.suf_digits[j, c] - 1
+        E[f] = 0.5 * u @ H @ u + g @ u + 3.0
+    step = grid.model.step(E, np.ones(7, bool))
+    assert np.allclose(step, np.linalg.solve(H, -g), atol=1e-9)
+    held = np.ones(7, bool)
+    held[2] = False
+    step = grid.model.step(E, held)
+    assert step[2] == 0.0
+    keep = np.flatnonzero(held)
+    assert np.allclose(step[keep], np.linalg.solve(H[np.ix_(keep, keep)], -g[keep]), atol=1e-9)
+
+
+def test_model_step_is_refused_without_a_minimum():
+    """A grid that curves down along a joint gives no model step."""
+    grid = BlockGrid(robot("ur5"), range(6))
+    E = -np.arange(3 ** 6, dtype=float) ** 2
+    assert grid.model.step(E, np.ones(6, bool)) is None

@@ -260,3 +260,16 @@ def test_result_is_never_none_and_always_within_limits_on_budget_exhaustion():
     assert r.reason.startswith("not converged") or r.reason.startswith("held at")
     assert r.iterations <= 2
     assert_within_limits(chain, r.q)
+
+
+def test_the_papers_plain_search_still_solves_without_accelerations():
+    """With pattern and model steps off (only the best combination each iteration), tracking
+    and singular-curve targets are still solved."""
+    cfg = SearchConfig(pattern_moves=False, model_steps=False, cmax=400)
+    chain = robot("ur5")
+    q0, path = smooth_path(chain, np.random.default_rng(12), 60)
+    results = track(chain, path, q0, cfg)
+    assert sum(solved(chain, r, T) for r, T in zip(results, path)) >= 59
+    chain, targets = leg_singular_targets(np.random.default_rng(13), 5)
+    solver = BlindSearchSolver(chain, cfg.replace(position_only=True))
+    assert all(solved(chain, solver.solve(T, chain.mid), T, True) for T in targets)

@@ -1,0 +1,78 @@
+"""A model step from the grid's own evaluations (an optional extra candidate).
+
+The grid evaluates every ``+step / -step / 0`` combination of a block. Those
+``3^k`` values determine the quadratic through the centre, the ``2k`` single
+steps and the ``4 k (k - 1) / 2`` paired steps: a gradient and a full
+Hessian by central differences. The minimiser of that quadratic is one more
+candidate; the search keeps it only if FK says it is better than the best
+combination. No Jacobian is formed and no FK is done here: it reuses the
+errors the blind search computed anyway.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MAX_MODEL_STEPS = 8.0  # largest model move, in steps per joint
+
+
+class QuadraticModel:
+    """Index arrays into a block's error grid, fixed by the block's structure.
+
+    Args:
+        pre_vars: joint indices of the prefix tree, in branching order.
+        suf_vars: joint indices of the suffix tree, in branching order.
+        block: joint indices of the block (the order of the model's unknowns).
+    """
+
+    def __init__(self, pre_vars, suf_vars, block):
+        k_pre, k_suf = len(pre_vars), len(suf_vars)
+        n_suf = 3 ** k_suf
+        weight = {}
+        for c, v in enumerate(pre_vars):
+            weight[v] = 3 ** (k_pre - 1 - c) * n_suf
+        for c, v in enumerate(suf_vars):
+            weight[v] = 3 ** c
+        w = np.array([weight[v] for v in block])
+        self.k = len(block)
+        self.centre = int(w.sum())  # every digit 1 ("no change")
+        self.plus, self.minus = self.centre + w, self.centre - w
+        iu, ju = np.triu_indices(self.k, 1)
+        self.iu, self.ju = iu, ju
+        self.pp = self.centre + w[iu] + w[ju]
+        self.pm = self.centre + w[iu] - w[ju]
+        self.mp = self.centre - w[iu] + w[ju]
+        self.mm = self.centre - w[iu] - w[ju]
+
+    def step(self, E_flat: np.ndarray, free: np.ndarray):
+        """Minimiser of the interpolating quadratic, in units of the step.
+
+        Args:
+            E_flat: ``(3^k,)`` the grid's errors, flattened.
+            free: ``(k,)`` True for joints whose three test values are distinct
+                (not clamped at a limit); the others are held.
+
+        Returns:
+            ``(k,)`` move per joint in steps, or None when the model has no
+            usable minimum.
+        """
+        e0 = E_flat[self.centre]
+        ep, em = E_flat[self.plus], E_flat[self.minus]
+        g = 0.5 * (ep - em)
+        H = np.diag(ep - 2.0 * e0 + em)
+        off = 0.25 * (E_flat[self.pp] - E_flat[self.pm] - E_flat[self.mp] + E_flat[self.mm])
+        H[self.iu, self.ju] = off
+        H[self.ju, self.iu] = off
+        if not free.all():
+            H, g = H[np.ix_(free, free)], g[free]
+        if not len(g) or not np.all(np.diag(H) > 0):
+            return None
+        try:
+            u = np.linalg.solve(H, -g)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.all(np.isfinite(u)):
+            return None
+        out = np.zeros(self.k)
+        out[free] = np.clip(u, -MAX_MODEL_STEPS, MAX_MODEL_STEPS)
+        return out
