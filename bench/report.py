@@ -1,0 +1,202 @@
+"""Machine description, markdown tables, JSON and the PNG plot of a benchmark run."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+
+import numpy as np
+
+PEER_ORDER = ("ours", "tracik", "ikpy", "pinocchio")
+COLORS = {"ours": "tab:blue", "tracik": "tab:orange", "ikpy": "tab:green",
+          "pinocchio": "tab:red"}
+
+
+def machine() -> dict:
+    """Platform, CPU model, core count, Python and numpy versions, load average."""
+    cpu = "unknown"
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")),
+                       cpu)
+    except OSError:
+        pass
+    return {"platform": platform.platform(), "cpu": cpu, "nproc": os.cpu_count(),
+            "python": sys.version.split()[0], "numpy": np.__version__,
+            "date": datetime.datetime.now().isoformat(timespec="seconds"),
+            "loadavg_start": list(os.getloadavg()), "code": code_version()}
+
+
+def code_version() -> str:
+    """``HEAD`` of the repository, and the core files that differ from it (measured as is)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    try:
+        head = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "blind_search_ik"],
+                               capture_output=True, text=True, timeout=10).stdout.split("\n")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (no git)"
+    changed = [ln[3:] for ln in dirty if ln.strip()]
+    return f"{head or 'unknown'}" + (f" + uncommitted {', '.join(changed)}" if changed else "")
+
+
+def _fmt(v, digits=0):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return f"{v:.{digits}f}"
+
+
+def main_table(cells) -> str:
+    """One row per workload, robot and peer."""
+    head = ("| workload | robot | dof | peer | solves | success % | median µs | p95 µs "
+            "| median CPU µs | max jump rad | median iters | note |")
+    rows = [head, "|" + "---|" * 12]
+    for c in cells:
+        rows.append(
+            f"| {c['workload']} | {c['robot']} | {c['dof']} | {c['peer']} | {c.get('n', 0)} "
+            f"| {_fmt(c.get('success_pct'), 1)} | {_fmt(c.get('median_us'))} "
+            f"| {_fmt(c.get('p95_us'))} | {_fmt(c.get('median_cpu_us'))} "
+            f"| {_fmt(c.get('max_joint_jump'), 4)} "
+            f"| {_fmt(c.get('median_iterations'))} | {c.get('note', '')} |")
+    return "\n".join(rows)
+
+
+def ratios(cells) -> dict:
+    """Ours / TRAC-IK medians (wall and CPU) per workload and robot, with geometric means.
+
+    Returns:
+        ``{workload: {robot or "geomean": {"wall": ratio, "cpu": ratio}}}``.
+    """
+    out = {}
+    for wl in dict.fromkeys(c["workload"] for c in cells):
+        by = {(c["robot"], c["peer"]): c for c in cells if c["workload"] == wl}
+        per = {}
+        for robot in dict.fromkeys(c["robot"] for c in cells if c["workload"] == wl):
+            a, b = by.get((robot, "ours"), {}), by.get((robot, "tracik"), {})
+            if a.get("median_us") and b.get("median_us"):
+                cpu = b.get("median_cpu_us")
+                per[robot] = {"wall": a["median_us"] / b["median_us"],
+                              "cpu": a["median_cpu_us"] / cpu if cpu else None}
+        if per:
+            per["geomean"] = {k: _geomean([r[k] for r in per.values()]) for k in ("wall", "cpu")}
+        out[wl] = per
+    return out
+
+
+def _geomean(values):
+    values = [v for v in values if v]
+    return float(np.exp(np.mean(np.log(values)))) if values else None
+
+
+def ratio_table(rat) -> str:
+    rows = ["| workload | robot | ours / tracik, median wall time | median CPU time |",
+            "|---|---|---|---|"]
+    for wl, per in rat.items():
+        rows += [f"| {wl} | {robot} | {_fmt(r['wall'], 1)}x | {_fmt(r['cpu'], 1)}x |"
+                 for robot, r in per.items()]
+    return "\n".join(rows)
+
+
+def scaling_table(scal) -> str:
+    """One row per chain length: ours per pose and per iteration, peers per pose."""
+    peers = [p for p in PEER_ORDER if any(s["peer"] == p for s in scal)]
+    head = "| n | ours µs/iter | ours iters | " + " | ".join(f"{p} µs/pose (ok %)" for p in peers)
+    rows = [head + " |", "|" + "---|" * (3 + len(peers))]
+    for n in sorted({s["n_joints"] for s in scal}):
+        by = {s["peer"]: s for s in scal if s["n_joints"] == n}
+        o = by.get("ours", {})
+        cols = [f"{_fmt(by[p].get('median_us'))} ({_fmt(by[p].get('success_pct'))})"
+                if p in by and by[p].get("n") else "-" for p in peers]
+        rows.append(f"| {n} | {_fmt(o.get('median_us_per_iteration'), 1)} "
+                    f"| {_fmt(o.get('median_iterations'))} | " + " | ".join(cols) + " |")
+    return "\n".join(rows)
+
+
+def header(info, counts, peers, notes) -> str:
+    m = info["machine"]
+    load = " ".join(f"{x:.2f}" for x in m["loadavg_start"]) + " at start"
+    if m.get("loadavg_end"):
+        load += ", " + " ".join(f"{x:.2f}" for x in m["loadavg_end"]) + " at end"
+    lines = [f"Machine: {m['platform']}; CPU {m['cpu']}; nproc {m['nproc']}; "
+             f"Python {m['python']}; numpy {m['numpy']}; {m['date']}; load average {load} "
+             "(shared 2-core machine: absolute times are noisy, same-run ratios count).",
+             f"Code measured: {m['code']}",
+             "Counts: " + ", ".join(f"{k}={v}" for k, v in counts.items()),
+             "Peers: " + ", ".join(f"{k} {v}" for k, v in peers.items())]
+    lines += [f"NOTE: {n}" for n in notes]
+    return "\n\n".join(lines)
+
+
+def write(out_dir, info, cells, scal, rat) -> str:
+    """Write results.md and results.json; return the markdown."""
+    md = "\n\n".join([
+        "# blind_search_ik benchmark", header(info, info["counts"], info["peers"], info["notes"]),
+        "## Tracking and far targets",
+        "Times are per solve over all solves (failures included): wall time, and the "
+        "process CPU time (all threads; less disturbed by other load). Success is judged by "
+        "one FK check (ours) for every peer: 2e-5 m, 1e-4 rad, inside the limits. "
+        "Max jump: largest joint change between consecutive successful tracking answers.",
+        main_table(cells), "## Ratio to TRAC-IK", ratio_table(rat),
+        "## Scaling (snake chains, tracking workload)", scaling_table(scal)]) + "\n"
+    os.makedirs(out_dir, exist_ok=True)
+    with open(os.path.join(out_dir, "results.md"), "w", encoding="utf-8") as f:
+        f.write(md)
+    with open(os.path.join(out_dir, "results.json"), "w", encoding="utf-8") as f:
+        json.dump({**info, "cells": cells, "scaling": scal, "ratios": rat}, f, indent=1)
+    return md
+
+
+def plot(out_dir, cells, scal) -> str:
+    """Box plots of solve times per peer (tracking, far) and the scaling curves."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(20, 6))
+    for ax, wl in zip(axes[:2], ("tracking", "far")):
+        sub = [c for c in cells if c["workload"] == wl and c.get("times_us")]
+        robots = list(dict.fromkeys(c["robot"] for c in sub))
+        peers = [p for p in PEER_ORDER if any(c["peer"] == p for c in sub)]
+        width = 0.8 / max(len(peers), 1)
+        for j, p in enumerate(peers):
+            data = {c["robot"]: c["times_us"] for c in sub if c["peer"] == p}
+            pos = [i + (j - (len(peers) - 1) / 2) * width for i, r in enumerate(robots)
+                   if r in data]
+            bp = ax.boxplot([data[r] for r in robots if r in data], positions=pos,
+                            widths=width * 0.9, whis=(5, 95), showfliers=False,
+                            patch_artist=True, medianprops={"color": "black"})
+            for box in bp["boxes"]:
+                box.set_facecolor(COLORS[p])
+            ax.plot([], [], color=COLORS[p], lw=8, label=p)
+        ax.set_xticks(range(len(robots)), robots, rotation=30)
+        ax.set_yscale("log")
+        ax.set_ylabel("time per solve [µs] (box 25-75 %, whiskers 5-95 %)")
+        ax.set_title(f"{wl} workload")
+        ax.legend(loc="upper left", fontsize="small")
+    ax = axes[2]
+    for p in PEER_ORDER:
+        pts = sorted((s["n_joints"], s["median_us"]) for s in scal
+                     if s["peer"] == p and s.get("median_us"))
+        if pts:
+            ax.plot(*zip(*pts), "o-", color=COLORS[p], label=f"{p}: per pose")
+    pts = sorted((s["n_joints"], s["median_us_per_iteration"]) for s in scal
+                 if s["peer"] == "ours" and s.get("median_us_per_iteration"))
+    if pts:
+        ax.plot(*zip(*pts), "s--", color=COLORS["ours"], label="ours: per iteration")
+    ax.set_yscale("log")
+    ax.set_xlabel("joints n (snake chains)")
+    ax.set_ylabel("median time [µs]")
+    ax.set_title("scaling (tracking workload)")
+    ax.legend()
+    fig.tight_layout()
+    path = os.path.join(out_dir, "times.png")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
