@@ -205,11 +205,7 @@ class Chain:
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[1] != self.n:
             raise ValueError(f"fk_batch: expected q of shape (B, {self.n}), got {q.shape}")
-        FJ = self._kernel(self.element_values(q))
-        T = FJ[:, 0]
-        for e in range(1, FJ.shape[1]):
-            T = T @ FJ[:, e]
-        return T @ self.T_tail
+        return kin.ordered_product(self._kernel(self.element_values(q))) @ self.T_tail
 
     def kernel(self, elements) -> kin.ElementKernel:
         """A callable ``values (..., *S) -> F_e @ J_e (..., *S, 4, 4)`` for the

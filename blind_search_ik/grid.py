@@ -59,6 +59,8 @@ class BlockGrid:
         self._slots = np.array([self._slot[src[e]] for e in self.active])
         self._pos = {e: m + 3 * i for i, e in enumerate(self.active)}
         self.model = QuadraticModel(self.pre_vars, self.suf_vars, self.block)
+        self._vars = np.array(self.pre_vars + self.suf_vars, dtype=int)
+        self._var_slots = np.array([self._slot[v] for v in self._vars], dtype=int)
         self.pre_digits = _digits(len(self.pre_vars), forward=True)
         self.suf_digits = _digits(len(self.suf_vars), forward=False)
 
@@ -129,10 +131,8 @@ class BlockGrid:
                 + self._reg(self.suf_vars, self.suf_digits, tv, reg)[None, :]
         i, j = divmod(int(np.argmin(E)), E.shape[1])
         q_new = np.array(q, dtype=float)
-        for names, digits, k in ((self.pre_vars, self.pre_digits, i),
-                                 (self.suf_vars, self.suf_digits, j)):
-            for col, v in enumerate(names):
-                q_new[v] = tv[self._slot[v], digits[k, col]]
+        digits = np.concatenate([self.pre_digits[i], self.suf_digits[j]])
+        q_new[self._vars] = tv[self._var_slots, digits]
         if not model:
             return q_new, float(E[i, j])
         u = self.model.step(E.ravel(), (tv[:, 0] < tv[:, 1]) & (tv[:, 1] < tv[:, 2]))

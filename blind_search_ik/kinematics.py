@@ -76,14 +76,51 @@ class ElementKernel:
     def __init__(self, F, axes, prismatic, index):
         idx = np.asarray(index, dtype=int)
         K = skew(axes)
-        self.F, self.axes, self.prismatic = F[idx], axes[idx], prismatic[idx]
-        self.K, self.K2 = K[idx], (K @ K)[idx]
-        self._any_prismatic = bool(np.any(self.prismatic))
+        F, axes, prism = F[idx], axes[idx], prismatic[idx]
+        K, K2 = K[idx], (K @ K)[idx]
+        self.prismatic = prism
+        # F @ J(v) = F + sin(v) F.[K|0] + (1 - cos(v)) F.[K^2|0] + v F.[0|axis]:
+        # one matrix product of the weights with these four fixed bases.
+        shape = idx.shape
+        G = np.zeros(shape + (4, 4, 4))
+        G[..., 0, :, :] = F
+        G[..., 1, :3, :3] = F[..., :3, :3] @ K
+        G[..., 2, :3, :3] = F[..., :3, :3] @ K2
+        G[..., 3, :3, 3] = (F[..., :3, :3] @ axes[..., None])[..., 0]
+        self._G = G.reshape(shape + (4, 16))
+        self._rot = (~prism).astype(float)
+        self._slide = prism.astype(float)
+        self._any_prismatic = bool(np.any(prism))
 
     def __call__(self, values: np.ndarray) -> np.ndarray:
         """``(..., *S)`` element values -> ``(..., *S, 4, 4)`` ``F_e @ J_e``."""
-        prism = self.prismatic if self._any_prismatic else None
-        return self.F @ joint_transforms(values, self.K, self.K2, self.axes, prism)
+        w = np.empty(values.shape + (1, 4))
+        w[..., 0, 0] = 1.0
+        if self._any_prismatic:
+            w[..., 0, 1] = np.sin(values) * self._rot
+            w[..., 0, 2] = (1.0 - np.cos(values)) * self._rot
+            w[..., 0, 3] = values * self._slide
+        else:
+            w[..., 0, 1] = np.sin(values)
+            w[..., 0, 2] = 1.0 - np.cos(values)
+            w[..., 0, 3] = 0.0
+        return (w @ self._G).reshape(values.shape + (4, 4))
+
+
+def ordered_product(M: np.ndarray) -> np.ndarray:
+    """``M[..., 0, :, :] @ M[..., 1, :, :] @ ...`` by pairwise halving (log2(m) calls).
+
+    Args:
+        M: ``(..., m, 4, 4)`` transforms, ``m >= 1``.
+
+    Returns:
+        ``(..., 4, 4)`` their ordered product.
+    """
+    while M.shape[-3] > 1:
+        m = M.shape[-3]
+        paired = M[..., 0:m - 1:2, :, :] @ M[..., 1:m:2, :, :]
+        M = np.concatenate([paired, M[..., m - 1:, :, :]], -3) if m % 2 else paired
+    return M[..., 0, :, :]
 
 
 def chain_product(F: np.ndarray, J: np.ndarray, T_tail: np.ndarray) -> np.ndarray:

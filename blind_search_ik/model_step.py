@@ -34,15 +34,16 @@ class QuadraticModel:
         for c, v in enumerate(suf_vars):
             weight[v] = 3 ** c
         w = np.array([weight[v] for v in block])
-        self.k = len(block)
-        self.centre = int(w.sum())  # every digit 1 ("no change")
-        self.plus, self.minus = self.centre + w, self.centre - w
-        iu, ju = np.triu_indices(self.k, 1)
-        self.iu, self.ju = iu, ju
-        self.pp = self.centre + w[iu] + w[ju]
-        self.pm = self.centre + w[iu] - w[ju]
-        self.mp = self.centre - w[iu] + w[ju]
-        self.mm = self.centre - w[iu] - w[ju]
+        k = self.k = len(block)
+        centre = int(w.sum())  # every digit 1 ("no change")
+        iu, ju = np.triu_indices(k, 1)
+        # One gather: centre, +e_i, -e_i, then the four corners of every pair.
+        self.index = np.concatenate([[centre], centre + w, centre - w,
+                                     centre + w[iu] + w[ju], centre + w[iu] - w[ju],
+                                     centre - w[iu] + w[ju], centre - w[iu] - w[ju]])
+        self.n_pairs = len(iu)
+        self.diag = np.arange(k) * (k + 1)
+        self.upper, self.lower = iu * k + ju, ju * k + iu
 
     def step(self, E_flat: np.ndarray, free: np.ndarray):
         """Minimiser of the interpolating quadratic, in units of the step.
@@ -56,23 +57,31 @@ class QuadraticModel:
             ``(k,)`` move per joint in steps, or None when the model has no
             usable minimum.
         """
-        e0 = E_flat[self.centre]
-        ep, em = E_flat[self.plus], E_flat[self.minus]
+        k, p = self.k, self.n_pairs
+        e = E_flat[self.index]
+        e0, ep, em = e[0], e[1:k + 1], e[k + 1:2 * k + 1]
+        pp, pm, mp, mm = (e[2 * k + 1 + i * p: 2 * k + 1 + (i + 1) * p] for i in range(4))
         g = 0.5 * (ep - em)
-        H = np.diag(ep - 2.0 * e0 + em)
-        off = 0.25 * (E_flat[self.pp] - E_flat[self.pm] - E_flat[self.mp] + E_flat[self.mm])
-        H[self.iu, self.ju] = off
-        H[self.ju, self.iu] = off
-        if not free.all():
+        H = np.empty(k * k)
+        H[self.diag] = ep - 2.0 * e0 + em
+        off = 0.25 * (pp - pm - mp + mm)
+        H[self.upper] = off
+        H[self.lower] = off
+        H = H.reshape(k, k)
+        all_free = bool(free.all())
+        if not all_free:
             H, g = H[np.ix_(free, free)], g[free]
-        if not len(g) or not np.all(np.diag(H) > 0):
+        if not len(g) or not (H.diagonal() > 0).all():
             return None
         try:
             u = np.linalg.solve(H, -g)
         except np.linalg.LinAlgError:
             return None
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u).all():
             return None
-        out = np.zeros(self.k)
-        out[free] = np.clip(u, -MAX_MODEL_STEPS, MAX_MODEL_STEPS)
+        np.clip(u, -MAX_MODEL_STEPS, MAX_MODEL_STEPS, out=u)
+        if all_free:
+            return u
+        out = np.zeros(k)
+        out[free] = u
         return out

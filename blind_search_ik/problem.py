@@ -60,12 +60,11 @@ class Problem:
     def evaluate(self, qs: np.ndarray) -> np.ndarray:
         """``(B, n)`` joint values -> ``(B,)`` total errors (``e_total`` plus posture terms)."""
         T = self.last_T = self.solver.chain.fk_batch(qs)
-        d = T[:, :3, 3] - self.T[:3, 3]
-        d2 = (d * d).sum(1)
+        d = T[:, :3, 3] - self._T[:3, 3]
+        d2 = np.einsum("bi,bi->b", d, d)
         total = self.w_pos * (np.sqrt(d2) if self.paper else d2)
-        if self.w_ang:
-            total = total + self.w_ang * (2.0 - T[:, :3, 0] @ self.T[:3, 0]
-                                          - T[:, :3, 1] @ self.T[:3, 1])
+        if self.w_ang:  # e_ax + e_ay = 2 - x_E . x_T - y_E . y_T
+            total += self.w_ang * (2.0 - np.einsum("bij,ij->b", T[:, :3, :2], self._T[:3, :2]))
         for w, ref in self.regs:
             total = total + w * (((qs - ref) / self.solver.joint_scale) ** 2).sum(1)
         return total
