@@ -166,13 +166,21 @@ class Chain:
             return q
         return q[..., self.src] * self.mult + self.offset
 
-    def reach(self) -> float:
-        """Upper bound [m] on the distance from the first joint to the tip."""
+    def link_length(self) -> float:
+        """Sum [m] of the fixed offsets from the first joint to the tip."""
         lengths = np.linalg.norm(self.F[1:, :3, 3], axis=-1).sum()
-        lengths += np.linalg.norm(self.T_tail[:3, 3])
-        slide = np.maximum(np.abs(self.lower), np.abs(self.upper))[self.src] * np.abs(self.mult)
+        return float(lengths + np.linalg.norm(self.T_tail[:3, 3]))
+
+    def reach(self) -> float:
+        """Upper bound [m] on the distance from the first joint to the tip.
+
+        ``inf`` when a sliding element is driven by an unbounded joint.
+        """
+        travel = np.maximum(np.abs(self.lower), np.abs(self.upper))[self.src]
+        mult = np.abs(self.mult)
+        slide = np.where(mult == 0.0, 0.0, travel * np.where(mult == 0.0, 1.0, mult))
         slide = np.where(self.prismatic, slide + np.abs(self.offset), 0.0).sum()
-        return float(lengths + slide)
+        return float(self.link_length() + slide)
 
     def first_joint_origin(self) -> np.ndarray:
         """``(3,)`` origin of the first element's frame, in the base frame [m]."""

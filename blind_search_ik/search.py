@@ -38,7 +38,10 @@ class BlindSearchSolver:
         self.chain = chain
         self.config = config or SearchConfig()
         self.reach = chain.reach()
-        self.length = max(self.reach, 1e-3)
+        # Length scale of the error metric and step rule: the reach, or the
+        # fixed link lengths when an unbounded sliding joint makes it infinite.
+        finite = self.reach if math.isfinite(self.reach) else chain.link_length()
+        self.length = max(finite, 1e-3)
         self.q_preferred = chain.mid if q_preferred is None else self._check_q(q_preferred, "q_preferred")
         self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
@@ -91,7 +94,11 @@ class BlindSearchSolver:
             return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
         prob, err0 = Problem(self, T, q0), None
         if extra_seeds is not None:
-            starts = self.chain.clamp(np.vstack([q0[None], np.asarray(extra_seeds, float)]))
+            extra = np.asarray(extra_seeds, dtype=float)
+            if extra.ndim != 2 or extra.shape[1] != self.chain.n:
+                raise ValueError(f"extra_seeds: expected shape (k, {self.chain.n}), "
+                                 f"got {extra.shape}")
+            starts = self.chain.clamp(np.vstack([q0[None], extra]))
             starts = starts[np.all(np.isfinite(starts), axis=1)]
             errs = prob.evaluate(starts)
             k = int(np.argmin(errs))
@@ -182,6 +189,7 @@ class BlindSearchSolver:
                 q, err = cand[k], errs[k]
                 p_err, o_err = prob.measure(q, prob.last_T[k])
                 history.append(q)
+                scale = min(1.0, scale / cfg.step_reduction)  # regrow after a success
             else:
                 scale *= cfg.step_reduction
         return q, err

@@ -1,5 +1,7 @@
 """The blind search: round trips, limits, singular targets, failures and bad inputs."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -273,3 +275,41 @@ def test_the_papers_plain_search_still_solves_without_accelerations():
     chain, targets = leg_singular_targets(np.random.default_rng(13), 5)
     solver = BlindSearchSolver(chain, cfg.replace(position_only=True))
     assert all(solved(chain, solver.solve(T, chain.mid), T, True) for T in targets)
+
+
+def test_descent_regrows_its_step_after_a_stall():
+    """A well-conditioned random chain seeded 0.01 rad from a solution converges within the
+    default cmax (found by the property tests: the step used to only ever shrink)."""
+    xml = open(os.path.join(os.path.dirname(__file__), "urdf", "random_chain_6.urdf")).read()
+    data = np.load(os.path.join(os.path.dirname(__file__), "urdf", "random_chain_6_case.npz"))
+    chain = Chain.from_urdf(xml, "link0", "link9")
+    r = BlindSearchSolver(chain, SearchConfig(timeout=120.0)).solve(data["T"], data["seed"])
+    assert solved(chain, r, data["T"]) and r.restarts == 0
+
+
+def test_unbounded_or_zero_mimic_sliding_joints_keep_the_length_scale_finite():
+    """A sliding mimic joint with multiplier 0, or driven by a continuous joint without
+    limits, gives a finite length scale and a solvable chain."""
+    def urdf(lim, k):
+        return ('<robot name="r"><link name="a"/><link name="b"/><link name="c"/>'
+                '<link name="d"/><joint name="j" type="continuous"><parent link="a"/>'
+                '<child link="b"/><axis xyz="0 0 1"/></joint><joint name="s" type="prismatic">'
+                '<parent link="b"/><child link="c"/><origin xyz="0.3 0 0"/><axis xyz="1 0 0"/>'
+                f'{lim}<mimic joint="j" multiplier="{k}" offset="0.1"/></joint>'
+                '<joint name="t" type="revolute"><parent link="c"/><child link="d"/>'
+                '<origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>'
+                '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
+    for xml in (urdf('<limit lower="-0.5" upper="0.5" effort="1" velocity="1"/>', 0),
+                urdf("", 0.1)):
+        chain = Chain.from_urdf(xml, "a", "d")
+        solver = BlindSearchSolver(chain, SearchConfig(position_only=True, timeout=120.0))
+        assert np.isfinite(solver.length) and solver.length > 0
+        T = chain.fk([0.8, 0.5])
+        assert solved(chain, solver.solve(T, np.zeros(2)), T, position_only=True)
+
+
+def test_extra_seeds_of_the_wrong_width_are_a_value_error():
+    """extra_seeds must be (k, n); anything else names the expected shape."""
+    solver = BlindSearchSolver(robot("ur5"))
+    with pytest.raises(ValueError, match=r"extra_seeds: expected shape \(k, 6\)"):
+        solver.solve(np.eye(4), np.zeros(6), extra_seeds=np.zeros((1, 5)))
