@@ -48,10 +48,12 @@ class Ours(Peer):
     """blind_search_ik: ``Tracker`` for tracking, ``BlindSearchSolver.solve`` for far targets."""
 
     name = "ours"
+    kernel = None  # None: the SearchConfig() default
 
     def __init__(self, case):
         super().__init__(case)
-        self.solver = BlindSearchSolver(case.chain, SearchConfig())
+        config = SearchConfig() if self.kernel is None else SearchConfig(kernel=self.kernel)
+        self.solver = BlindSearchSolver(case.chain, config)
         self.tracker = Tracker(self.solver)
 
     def reset(self):
@@ -63,6 +65,13 @@ class Ours(Peer):
     def solve(self, T, seed, mode):
         r = self.tracker.solve(T, seed) if mode == "tracking" else self.solver.solve(T, seed)
         return r.q, r.iterations
+
+
+class OursNumba(Ours):
+    """``Ours`` with ``SearchConfig(kernel="numba")``: the compiled path (needs numba)."""
+
+    name = "ours_numba"
+    kernel = "numba"
 
 
 class TracIK(Peer):
@@ -198,10 +207,12 @@ class Pinocchio(Peer):
         return q[self._idx], it
 
 
-PEERS = {"ours": Ours, "tracik": TracIK, "ikpy": IKPy, "pinocchio": Pinocchio}
-_DISTS = {"ours": None, "tracik": "pytracik", "ikpy": "ikpy", "pinocchio": "pin"}
-_MODULES = {"ours": "blind_search_ik", "tracik": "pytracik", "ikpy": "ikpy.chain",
-            "pinocchio": "pinocchio"}
+PEERS = {"ours": Ours, "ours_numba": OursNumba, "tracik": TracIK, "ikpy": IKPy,
+         "pinocchio": Pinocchio}
+_DISTS = {"ours": None, "ours_numba": "numba", "tracik": "pytracik", "ikpy": "ikpy",
+          "pinocchio": "pin"}
+_MODULES = {"ours": "blind_search_ik", "ours_numba": "numba", "tracik": "pytracik",
+            "ikpy": "ikpy.chain", "pinocchio": "pinocchio"}
 
 
 def load_peers(names):

@@ -12,9 +12,9 @@ import sys
 
 import numpy as np
 
-PEER_ORDER = ("ours", "tracik", "ikpy", "pinocchio")
-COLORS = {"ours": "tab:blue", "tracik": "tab:orange", "ikpy": "tab:green",
-          "pinocchio": "tab:red"}
+PEER_ORDER = ("ours", "ours_numba", "tracik", "ikpy", "pinocchio")
+COLORS = {"ours": "tab:blue", "ours_numba": "tab:cyan", "tracik": "tab:orange",
+          "ikpy": "tab:green", "pinocchio": "tab:red"}
 
 
 def machine() -> dict:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 
@@ -48,8 +49,12 @@ SPEC = {
                     "iteration's own combination errors (kept only if FK says it is better)"),
     "position_only": (None, None, "-", "solve for the tip position only (MoveIt: "
                       "position_only_ik)"),
+    "kernel": (None, None, "-", "implementation of the hot loops (FK, grid search): 'numpy', "
+               "'numba' (compiled, 2-3x faster solves; needs the optional numba package, else "
+               "numpy) or 'auto' (numba when it imports); the same search up to rounding"),
 }
-CHOICES = {"metric": ("squared", "paper"), "step_mode": ("auto", "paper")}
+CHOICES = {"metric": ("squared", "paper"), "step_mode": ("auto", "paper"),
+           "kernel": ("numpy", "numba", "auto")}
 
 
 @dataclass(frozen=True)
@@ -85,6 +90,7 @@ class SearchConfig:
     pattern_moves: bool = True
     model_steps: bool = True
     position_only: bool = False
+    kernel: str = "numpy"
 
     def __post_init__(self):
         for f in fields(self):
@@ -119,3 +125,25 @@ def _validate(name: str, value, kind) -> None:
         raise ValueError(f"SearchConfig.{name} must be an integer in [{lo}, {hi}], got {value!r}")
     if not (math.isfinite(value) and lo <= value <= hi):
         raise ValueError(f"SearchConfig.{name} must be in [{lo}, {hi}] {unit}, got {value!r}")
+
+
+@functools.lru_cache(maxsize=None)
+def compiled_kernels(kernel: str):
+    """The compiled kernels for a ``SearchConfig.kernel`` value, or None for the numpy path.
+
+    Args:
+        kernel: ``"numpy"``, ``"numba"`` or ``"auto"``.
+
+    Returns:
+        The module :mod:`blind_search_ik.fast_kernels` for ``"numba"`` and
+        ``"auto"`` when numba imports, its kernels compiled or loaded from the
+        cache (on the first call only); None otherwise (numpy, silently).
+    """
+    if kernel == "numpy":
+        return None
+    try:
+        from . import fast_kernels
+    except ImportError:
+        return None
+    fast_kernels.warm_up()
+    return fast_kernels

@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from .chain import Chain
-from .model_step import QuadraticModel
+from .config import compiled_kernels
+from .model_step import MAX_MODEL_STEPS, QuadraticModel
 
 DIGITS = np.array([-1.0, 0.0, 1.0])
 
@@ -38,9 +39,15 @@ class BlockGrid:
     Everything that depends only on the chain's structure (which elements
     move with the block, the split, and the digit of each variable in every
     prefix and suffix variant) is computed once here.
+
+    Args:
+        chain: the serial chain.
+        block: indices of the joints searched jointly.
+        kernel: ``SearchConfig.kernel``: ``"numba"`` or ``"auto"`` run
+            :meth:`search` as one compiled call when numba imports.
     """
 
-    def __init__(self, chain: Chain, block):
+    def __init__(self, chain: Chain, block, kernel: str = "numpy"):
         self.chain = chain
         self.block = np.array(sorted(int(v) for v in block))
         src = chain.src
@@ -63,6 +70,23 @@ class BlockGrid:
         self._var_slots = np.array([self._slot[v] for v in self._vars], dtype=int)
         self.pre_digits = _digits(len(self.pre_vars), forward=True)
         self.suf_digits = _digits(len(self.suf_vars), forward=False)
+        self._fast = compiled_kernels(kernel)
+        if self._fast is not None:
+            self._fast_args, self._no_reg = self._compiled_arrays(), np.zeros((len(self.block), 3))
+
+    def _compiled_arrays(self) -> tuple:
+        """The structure arguments of ``fast_kernels.grid_search``, in its order."""
+        kinds = {"const": 0, "branch": 1, "follow": 2}
+
+        def rows(plan):
+            return np.array([(kinds[kind], e, max(col, 0), self._slot.get(self.chain.src[e], -1))
+                             for kind, e, col in plan], dtype=np.int64).reshape(-1, 4)
+
+        b = self.block
+        return (*self._fast.chain_arrays(self.chain), b.astype(np.int64),
+                np.array(self.chain.lower[b], float), np.array(self.chain.upper[b], float),
+                rows(self.pre_plan), rows(self.suf_plan), self._var_slots.astype(np.int64),
+                len(self.pre_vars), self.first, self.last, self.model.index.astype(np.int64))
 
     def _choose_split(self, active) -> int:
         """Pick the element where the suffix starts: variables disjoint, sizes balanced."""
@@ -113,6 +137,9 @@ class BlockGrid:
             ``(q_best, e_best, q_model)`` where ``q_model`` is ``(n,)`` (clamped)
             or None.
         """
+        if self._fast is not None:
+            return self._search_compiled(q, step, T_target, w_pos, w_ang, paper_metric, reg,
+                                         model)
         ch, b = self.chain, self.block
         tv = np.clip(q[b][:, None] + DIGITS * step[b][:, None], ch.lower[b][:, None],
                      ch.upper[b][:, None])
@@ -141,6 +168,22 @@ class BlockGrid:
         q_model = np.array(q, dtype=float)
         q_model[b] = np.clip(q[b] + u * step[b], ch.lower[b], ch.upper[b])
         return q_new, float(E[i, j]), q_model
+
+    def _search_compiled(self, q, step, T_target, w_pos, w_ang, paper_metric, reg, model):
+        """:meth:`search` as one call of ``fast_kernels.grid_search``."""
+        fk, b = self._fast, self.block
+        if reg is None:
+            table = self._no_reg
+        else:
+            tv = np.clip(q[b][:, None] + DIGITS * step[b][:, None],
+                         self.chain.lower[b][:, None], self.chain.upper[b][:, None])
+            table = np.array([reg(v, tv[s]) for s, v in enumerate(b)], dtype=float)
+        q_best, e_best, q_model, ok = fk.grid_search(
+            *self._fast_args, fk.c64(q), fk.c64(step), fk.c64(T_target), float(w_pos),
+            float(w_ang), bool(paper_metric), table, bool(model), MAX_MODEL_STEPS)
+        if not model:
+            return q_best, e_best
+        return q_best, e_best, (q_model if ok else None)
 
     def _transforms(self, q, tv):
         """``F_e J_e`` of every element at ``q`` ``(m, 4, 4)``, and of the active ones

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from .config import SearchConfig
+from .config import SearchConfig, compiled_kernels
 
 if TYPE_CHECKING:
     from .search import BlindSearchSolver
@@ -45,6 +45,9 @@ class Problem:
         self.regs = [(w, ref) for w, ref in ((cfg.posture_weight, solver.q_preferred),
                                              (cfg.displacement_weight, q_seed)) if w > 0]
         self.reg = self._reg_joint if self.regs else None
+        self._fast = compiled_kernels(cfg.kernel)
+        if self._fast is not None:
+            self._fast_args = self._fast.chain_arrays(solver.chain)
 
     def pose_only(self) -> "Problem":
         """A copy of this problem without the posture and displacement terms."""
@@ -59,12 +62,20 @@ class Problem:
 
     def evaluate(self, qs: np.ndarray) -> np.ndarray:
         """``(B, n)`` joint values -> ``(B,)`` total errors (``e_total`` plus posture terms)."""
+        if self._fast is not None:
+            fk = self._fast
+            self.last_T, total = fk.evaluate(*self._fast_args, fk.c64(qs), fk.c64(self._T),
+                                             float(self.w_pos), float(self.w_ang), self.paper)
+            return self._add_regs(qs, total)
         T = self.last_T = self.solver.chain.fk_batch(qs)
         d = T[:, :3, 3] - self._T[:3, 3]
         d2 = np.einsum("bi,bi->b", d, d)
         total = self.w_pos * (np.sqrt(d2) if self.paper else d2)
         if self.w_ang:  # e_ax + e_ay = 2 - x_E . x_T - y_E . y_T
             total += self.w_ang * (2.0 - np.einsum("bij,ij->b", T[:, :3, :2], self._T[:3, :2]))
+        return self._add_regs(qs, total)
+
+    def _add_regs(self, qs: np.ndarray, total: np.ndarray) -> np.ndarray:
         for w, ref in self.regs:
             total = total + w * (((qs - ref) / self.solver.joint_scale) ** 2).sum(1)
         return total
@@ -85,12 +96,19 @@ class Problem:
         """
         key = q.tobytes()
         if key not in self._measured:
-            T = self.solver.chain.fk(q) if T_tip is None else T_tip
-            p_err = float(np.linalg.norm(T[:3, 3] - self._T[:3, 3]))
-            M = T[:3, :3].T @ self._T[:3, :3]
-            vee = math.hypot(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
-            o_err = math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
             if len(self._measured) > 64:
                 self._measured.clear()
-            self._measured[key] = (p_err, o_err)
+            self._measured[key] = self._pose_errors(q, T_tip)
         return self._measured[key]
+
+    def _pose_errors(self, q: np.ndarray, T_tip: np.ndarray | None):
+        fk = self._fast
+        if fk is not None:
+            T = fk.fk_batch(*self._fast_args, fk.c64(q[None]))[0] if T_tip is None \
+                else fk.c64(T_tip)
+            return fk.pose_errors(T, fk.c64(self._T))
+        T = self.solver.chain.fk(q) if T_tip is None else T_tip
+        p_err = float(np.linalg.norm(T[:3, 3] - self._T[:3, 3]))
+        M = T[:3, :3].T @ self._T[:3, :3]
+        vee = math.hypot(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
+        return p_err, math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))

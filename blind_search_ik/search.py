@@ -48,12 +48,13 @@ class BlindSearchSolver:
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
-        n = self.chain.n
+        n, kernel = self.chain.n, self.config.kernel
         if n <= size:
-            return [[BlockGrid(self.chain, range(n))]]
+            return [[BlockGrid(self.chain, range(n), kernel)]]
         cuts_a = list(range(0, n, size)) + [n]
         cuts_b = [0] + list(range(size // 2 or 1, n, size)) + [n]
-        return [[BlockGrid(self.chain, range(a, b)) for a, b in zip(c[:-1], c[1:]) if b > a]
+        return [[BlockGrid(self.chain, range(a, b), kernel) for a, b in zip(c[:-1], c[1:])
+                 if b > a]
                 for c in (cuts_a, cuts_b)]
 
     def _check_q(self, q, name: str) -> np.ndarray:

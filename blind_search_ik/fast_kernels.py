@@ -1,0 +1,327 @@
+"""Compiled (numba) versions of the hot loops: batched FK and one block's grid search.
+
+Optional: nothing imports this module unless ``SearchConfig.kernel`` asks for
+it (see :func:`blind_search_ik.config.compiled_kernels`). It computes what the
+numpy path computes, in one call per FK batch or per block search instead of
+tens of numpy calls on tiny arrays; only the rounding differs (tests compare
+both paths). Compiled code is cached in ``__pycache__`` (``cache=True``), so
+only the first run on a machine compiles (seconds); :func:`warm_up` does that.
+
+Element arrays of a chain with ``m`` elements, shared by every kernel:
+``G (m, 4, 16)`` the four fixed bases of ``F_e J_e`` (see
+``kinematics.ElementKernel``), ``ew (m, 4)`` the columns rot, slide, mult and
+offset, and ``src (m,)`` the joint variable of each element. All kernels live
+in this one file: numba's cache is invalidated per source file, so a kernel
+can never run with a stale copy of a helper it inlined.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def _element(G, ew, e, v, out, o):
+    """``out[o] = F_e J_e(v)`` for element ``e`` at value ``v`` [rad] or [m]."""
+    s, c, t = math.sin(v) * ew[e, 0], (1.0 - math.cos(v)) * ew[e, 0], v * ew[e, 1]
+    for k in range(12):
+        out[o, k // 4, k % 4] = G[e, 0, k] + s * G[e, 1, k] + c * G[e, 2, k] + t * G[e, 3, k]
+    out[o, 3, 0], out[o, 3, 1], out[o, 3, 2], out[o, 3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@numba.njit(cache=True)
+def _mul(A, a, B, b, out, o):
+    """``out[o] = A[a] @ B[b]`` in stacks of ``(4, 4)`` rigid transforms (last row
+    ``0 0 0 1``); ``out[o]`` must not be one of the factors."""
+    for r in range(3):
+        a0, a1, a2 = A[a, r, 0], A[a, r, 1], A[a, r, 2]
+        for c in range(4):
+            out[o, r, c] = a0 * B[b, 0, c] + a1 * B[b, 1, c] + a2 * B[b, 2, c]
+        out[o, r, 3] += A[a, r, 3]
+    out[o, 3, 0], out[o, 3, 1], out[o, 3, 2], out[o, 3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@numba.njit(cache=True)
+def fk_batch(G, ew, src, T_tail, qs):
+    """``(B, n)`` joint values -> ``(B, 4, 4)`` ``T_base_tip`` (mimic elements included)."""
+    out, W, tail = np.empty((qs.shape[0], 4, 4)), np.empty((3, 4, 4)), T_tail.reshape((1, 4, 4))
+    for b in range(qs.shape[0]):
+        t = 0  # W[t]: the product so far, W[2]: the element, W[1 - t]: scratch
+        _element(G, ew, 0, qs[b, src[0]] * ew[0, 2] + ew[0, 3], W, t)
+        for e in range(1, G.shape[0]):
+            _element(G, ew, e, qs[b, src[e]] * ew[e, 2] + ew[e, 3], W, 2)
+            _mul(W, t, W, 2, W, 1 - t)
+            t = 1 - t
+        _mul(W, t, tail, 0, out, b)
+    return out
+
+
+@numba.njit(cache=True)
+def pose_errors(T, T_target):
+    """``(4, 4)`` tip pose -> (position error [m], orientation error [rad]), as ``measure``."""
+    d2 = 0.0
+    for i in range(3):
+        d2 += (T[i, 3] - T_target[i, 3]) ** 2
+    M = np.zeros((3, 3))  # R_tip^T R_target
+    for i, j, k in np.ndindex(3, 3, 3):
+        M[i, j] += T[k, i] * T_target[k, j]
+    vee = math.sqrt((M[2, 1] - M[1, 2]) ** 2 + (M[0, 2] - M[2, 0]) ** 2
+                    + (M[1, 0] - M[0, 1]) ** 2)
+    return math.sqrt(d2), math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+
+
+@numba.njit(cache=True)
+def evaluate(G, ew, src, T_tail, qs, T_target, w_pos, w_ang, paper):
+    """FK and pose error of a batch, as ``Problem.evaluate`` without posture terms.
+
+    Returns:
+        ``(T (B, 4, 4), total (B,))`` with ``total = w_pos |e|^2`` (``|e|`` if
+        ``paper``) ``+ w_ang (2 - x_E . x_T - y_E . y_T)``.
+    """
+    T = fk_batch(G, ew, src, T_tail, qs)
+    total = np.empty(qs.shape[0])
+    for b in range(qs.shape[0]):
+        d2 = 0.0
+        for i in range(3):
+            d2 += (T[b, i, 3] - T_target[i, 3]) ** 2
+        total[b] = w_pos * (math.sqrt(d2) if paper else d2)
+        if w_ang != 0.0:
+            dot = 0.0
+            for i in range(3):
+                dot += T[b, i, 0] * T_target[i, 0] + T[b, i, 1] * T_target[i, 1]
+            total[b] += w_ang * (2.0 - dot)
+    return T, total
+
+
+@numba.njit(cache=True)
+def _tree(G, ew, end, plan, tv, vals, size, forward):
+    """All ``size`` variants ``(size, 4, 4)`` of a prefix (``end @ ...``) or suffix
+    (``... @ end``) tree; ``end`` is ``(1, 4, 4)``.
+
+    ``plan`` rows are ``(kind, element, column, slot)``: kind 0 multiplies the
+    element at ``vals``, 1 branches on its three test values from ``tv[slot]``
+    (forward: newest digit fastest; backward: slowest), 2 follows the digit of
+    the earlier variable ``column`` (a mimic element).
+    """
+    cur, nxt, A = np.empty((size, 4, 4)), np.empty((size, 4, 4)), np.empty((3, 4, 4))
+    cur[0] = end[0]
+    N, branches = 1, 0
+    for r in range(plan.shape[0]):
+        kind, e, col, slot = plan[r, 0], plan[r, 1], plan[r, 2], plan[r, 3]
+        for d in range(1 if kind == 0 else 3):
+            _element(G, ew, e, vals[e] if kind == 0 else tv[slot, d] * ew[e, 2] + ew[e, 3],
+                     A, d)
+        p = (3 ** (branches - 1 - col) if forward else 3 ** col) if kind == 2 else 1
+        for i in range(N):
+            for d in range(3 if kind == 1 else 1):
+                x = d if kind == 1 else (0 if kind == 0 else (i // p) % 3)
+                o = (3 * i + d if forward else d * N + i) if kind == 1 else i
+                if forward:
+                    _mul(cur, i, A, x, nxt, o)
+                else:
+                    _mul(A, x, cur, i, nxt, o)
+        if kind == 1:
+            N, branches = 3 * N, branches + 1
+        cur, nxt = nxt, cur
+    return cur
+
+
+@numba.njit(cache=True)
+def _model_step(E, index, tv, max_steps):
+    """Move ``u (k,)`` [steps] to the minimum of the quadratic through the grid values
+    ``E[index]``, as ``QuadraticModel.step``; ``ok`` False when it has none."""
+    k, e = tv.shape[0], E[index]
+    p, t = k * (k - 1) // 2, 2 * k + 1
+    H, g, u = np.empty((k, k)), np.empty(k), np.zeros(k)
+    for i in range(k):
+        g[i] = -0.5 * (e[1 + i] - e[1 + k + i])
+        H[i, i] = e[1 + i] - 2.0 * e[0] + e[1 + k + i]
+        for j in range(i + 1, k):
+            H[i, j] = H[j, i] = 0.25 * (e[t] - e[t + p] - e[t + 2 * p] + e[t + 3 * p])
+            t += 1
+    free = 0
+    for i in range(k):  # a joint clamped at a limit is held: u_i = 0
+        if tv[i, 0] < tv[i, 1] and tv[i, 1] < tv[i, 2]:
+            free += 1
+            if not H[i, i] > 0.0:
+                return u, False
+        else:
+            H[i, :], H[:, i], H[i, i], g[i] = 0.0, 0.0, 1.0, 0.0
+    if free == 0:
+        return u, False
+    for c in range(k):  # Gaussian elimination with partial pivoting
+        piv = c + np.argmax(np.abs(H[c:, c]))
+        if H[piv, c] == 0.0:
+            return u, False
+        for j in range(k):
+            H[c, j], H[piv, j] = H[piv, j], H[c, j]
+        g[c], g[piv] = g[piv], g[c]
+        for r in range(c + 1, k):
+            f = H[r, c] / H[c, c]
+            for j in range(c, k):
+                H[r, j] -= f * H[c, j]
+            g[r] -= f * g[c]
+    for c in range(k - 1, -1, -1):
+        u[c] = g[c]
+        for j in range(c + 1, k):
+            u[c] -= H[c, j] * u[j]
+        u[c] /= H[c, c]
+    if not np.all(np.isfinite(u)):
+        return np.zeros(k), False
+    return np.minimum(np.maximum(u, -max_steps), max_steps), True
+
+
+@numba.njit(cache=True)
+def _digit(i, c, n_pre):
+    """Digit (0, 1, 2 for -, 0, +) of variable column ``c`` in variant ``i`` of the
+    prefix tree (``c < n_pre``; newest fastest) or the suffix tree (newest slowest)."""
+    return (i // 3 ** (n_pre - 1 - c)) % 3 if c < n_pre else (i // 3 ** (c - n_pre)) % 3
+
+
+@numba.njit(cache=True)
+def _pair_errors(P, S, T_target, w_pos, w_ang, paper, reg_p, reg_s):
+    """``(Np * Ns,)`` errors of every (prefix, suffix) pair, prefix-major, as
+    ``grid._pair_errors`` (plus the posture terms of each side)."""
+    n_s = S.shape[0]
+    fs = np.empty((10, n_s))  # rows: s, x, y of the suffixes, and |s|^2
+    for j in range(n_s):
+        for c in range(3):
+            fs[c, j], fs[3 + c, j], fs[6 + c, j] = S[j, c, 3], S[j, c, 0], S[j, c, 1]
+        fs[9, j] = fs[0, j] ** 2 + fs[1, j] ** 2 + fs[2, j] ** 2
+    E, fp = np.empty(P.shape[0] * n_s), np.empty(9)
+    for i in range(P.shape[0]):
+        base = 0.0
+        for c in range(9):  # R^T d, R^T x_T, R^T y_T
+            fp[c] = 0.0
+        for r in range(3):
+            d = P[i, r, 3] - T_target[r, 3]
+            base += d * d
+            for c in range(3):
+                fp[c] += d * P[i, r, c]
+                fp[3 + c] += T_target[r, 0] * P[i, r, c]
+                fp[6 + c] += T_target[r, 1] * P[i, r, c]
+        if not paper:  # feats_pre of grid._pair_errors
+            for c in range(9):
+                fp[c] *= 2.0 * w_pos if c < 3 else -w_ang
+        a = w_pos * base + 2.0 * w_ang
+        for j in range(n_s):
+            if paper:
+                ds = fp[0] * fs[0, j] + fp[1] * fs[1, j] + fp[2] * fs[2, j]
+                err = w_pos * math.sqrt(max(base + fs[9, j] + 2.0 * ds, 0.0))
+                if w_ang != 0.0:
+                    err += w_ang * (2.0 - (fp[3] * fs[3, j] + fp[4] * fs[4, j] + fp[5] * fs[5, j])
+                                    - (fp[6] * fs[6, j] + fp[7] * fs[7, j] + fp[8] * fs[8, j]))
+            else:
+                dot = 0.0
+                for c in range(9):
+                    dot += fp[c] * fs[c, j]
+                err = (a + w_pos * fs[9, j]) + dot
+            E[i * n_s + j] = err + reg_p[i] + reg_s[j]
+    return E
+
+
+@numba.njit(cache=True)
+def grid_search(G, ew, src, T_tail, blk, lo, hi, pre_plan, suf_plan, var_slots, n_pre,
+                first, last, index, q, step, T_target, w_pos, w_ang, paper, reg, model,
+                max_steps):
+    """``BlockGrid.search`` in one call.
+
+    Args:
+        blk, lo, hi: ``(k,)`` the block's joints and their limits.
+        pre_plan, suf_plan: the trees' plans (see :func:`_tree`).
+        var_slots: block slot of each tree variable, prefix then suffix order.
+        n_pre, first, last: prefix variables, first and last active element.
+        index: ``QuadraticModel.index``.
+        q, step: ``(n,)`` joints and steps; ``T_target (4, 4)``.
+        reg: ``(k, 3)`` posture term of each joint at its three test values.
+
+    Returns:
+        ``(q_best (n,), e_best, q_model (n,), has_model)``.
+    """
+    k, m, n_vars = blk.shape[0], G.shape[0], var_slots.shape[0]
+    tv = np.empty((k, 3))  # clamped test values q - step, q, q + step
+    for s in range(k):
+        for d in range(3):
+            tv[s, d] = min(max(q[blk[s]] + (d - 1.0) * step[blk[s]], lo[s]), hi[s])
+    vals = np.empty(m)
+    for e in range(m):
+        vals[e] = q[src[e]] * ew[e, 2] + ew[e, 3]
+    W = np.empty((2, 4, 4))  # the element, scratch
+    left, right = np.eye(4).reshape((1, 4, 4)), T_tail.copy().reshape((1, 4, 4))
+    for e in range(first):
+        _element(G, ew, e, vals[e], W, 0)
+        _mul(left, 0, W, 0, W, 1)
+        left[0] = W[1]
+    for e in range(m - 1, last, -1):
+        _element(G, ew, e, vals[e], W, 0)
+        _mul(W, 0, right, 0, W, 1)
+        right[0] = W[1]
+    n_p, n_s = 3 ** n_pre, 3 ** (n_vars - n_pre)
+    P = _tree(G, ew, left, pre_plan, tv, vals, n_p, True)
+    S = _tree(G, ew, right, suf_plan, tv, vals, n_s, False)
+    reg_p, reg_s = np.zeros(n_p), np.zeros(n_s)
+    for c in range(n_vars):
+        side = reg_p if c < n_pre else reg_s
+        for i in range(side.shape[0]):
+            side[i] += reg[var_slots[c], _digit(i, c, n_pre)]
+    E = _pair_errors(P, S, T_target, w_pos, w_ang, paper, reg_p, reg_s)
+    best = np.argmin(E)
+    q_best, q_model = q.copy(), q.copy()
+    for c in range(n_vars):
+        i = best // n_s if c < n_pre else best % n_s
+        q_best[blk[var_slots[c]]] = tv[var_slots[c], _digit(i, c, n_pre)]
+    if not model:
+        return q_best, E[best], q_model, False
+    u, ok = _model_step(E, index, tv, max_steps)
+    for s in range(k):
+        q_model[blk[s]] = min(max(q[blk[s]] + u[s] * step[blk[s]], lo[s]), hi[s])
+    return q_best, E[best], q_model, ok
+
+
+# ---------------------------------------------------------------------- Python side
+_CHAINS = weakref.WeakKeyDictionary()
+
+
+def chain_arrays(chain) -> tuple:
+    """The element arrays ``(G, ew, src, T_tail)`` of a ``Chain``, built once per chain."""
+    arrays = _CHAINS.get(chain)
+    if arrays is None:
+        kernel = chain.kernel(np.arange(len(chain.src)))
+        ew = np.stack([~chain.prismatic, chain.prismatic, chain.mult, chain.offset], 1)
+        arrays = _CHAINS[chain] = (kernel._G, np.array(ew, dtype=np.float64),
+                                   np.array(chain.src, dtype=np.int64),
+                                   np.array(chain.T_tail, dtype=np.float64))
+    return arrays
+
+
+def c64(a: np.ndarray) -> np.ndarray:
+    """``a`` itself if it is a writable C-ordered float64 array, else such a copy.
+
+    The kernels are compiled (and cached) for that one layout; any other would
+    compile a new version on the spot.
+    """
+    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
+
+
+def warm_up() -> None:
+    """Compile every kernel, or load it from the cache: one call each on a 1-joint chain.
+
+    ``config.compiled_kernels`` calls this once per process, so that solver
+    construction, not a solve's time budget, pays for it (cached: about 0.3 s;
+    first run on a machine: seconds).
+    """
+    G, ew, src = np.zeros((1, 4, 16)), np.array([[1.0, 0.0, 1.0, 0.0]]), np.zeros(1, np.int64)
+    eye, q = np.eye(4), np.zeros(1)
+    fk_batch(G, ew, src, eye, q[None])
+    evaluate(G, ew, src, eye, q[None], eye, 1.0, 1.0, False)
+    pose_errors(eye, eye)
+    plan = np.array([[1, 0, 0, 0]], dtype=np.int64)
+    grid_search(G, ew, src, eye, src, q - 1.0, q + 1.0, plan[:0], plan, src, 0, 0, 0,
+                np.array([1, 2, 0], dtype=np.int64), q, q + 0.1, eye, 1.0, 1.0, False,
+                np.zeros((1, 3)), True, 8.0)
