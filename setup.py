@@ -20,6 +20,8 @@ setup(
     python_requires=">=3.10",
     install_requires=["numpy", "yourdfpy"],
     extras_require={"test": ["pytest", "hypothesis"],
+                    # compiled kernels: SearchConfig.kernel "auto" (default) uses them
+                    "fast": ["numba==0.68.1"],
                     # bench/run.py's peers, in their own venv (see bench/README.md)
                     "bench": ["pytracik==0.0.3", "ikpy==4.2.1", "pin==4.1.0",
                               "example-robot-data==6.0.0", "matplotlib==3.11.2", "lxml"]},

@@ -158,7 +158,7 @@ class Chain:
 
     def clamp(self, q: np.ndarray) -> np.ndarray:
         """Clamp joint values to the limits; works on any ``(..., n)`` array."""
-        return np.clip(q, self.lower, self.upper)
+        return np.minimum(np.maximum(q, self.lower), self.upper)  # cheaper than np.clip
 
     def element_values(self, q: np.ndarray) -> np.ndarray:
         """Map ``(..., n)`` joint values to ``(..., m)`` element values."""

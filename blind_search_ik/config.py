@@ -90,7 +90,7 @@ class SearchConfig:
     pattern_moves: bool = True
     model_steps: bool = True
     position_only: bool = False
-    kernel: str = "numpy"
+    kernel: str = "auto"
 
     def __post_init__(self):
         for f in fields(self):

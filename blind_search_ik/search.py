@@ -45,6 +45,8 @@ class BlindSearchSolver:
         self.q_preferred = chain.mid if q_preferred is None else self._check_q(q_preferred, "q_preferred")
         self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
+        self._restart_box = (np.where(np.isfinite(chain.lower), chain.lower, -np.pi),
+                             np.where(np.isfinite(chain.upper), chain.upper, np.pi))
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
@@ -119,16 +121,15 @@ class BlindSearchSolver:
 
     # ------------------------------------------------------------------ far targets
     def _search_with_restarts(self, prob: Problem, q0, budget: Budget, err0=None):
-        cfg = self.config
-        rng = np.random.default_rng(cfg.random_seed)
-        lo = np.where(np.isfinite(self.chain.lower), self.chain.lower, -np.pi)
-        hi = np.where(np.isfinite(self.chain.upper), self.chain.upper, np.pi)
+        cfg, rng = self.config, None
         best, best_err, used = q0, np.inf, 0
         for attempt in range(cfg.restarts + 1):
             if attempt == 0:
                 q, err = self._approach(prob, q0, budget, err0)
             else:
-                q, err = self._approach(prob, rng.uniform(lo, hi), budget)
+                if rng is None:  # made on the first restart only (tracking rarely needs one)
+                    rng = np.random.default_rng(cfg.random_seed)
+                q, err = self._approach(prob, rng.uniform(*self._restart_box), budget)
             if err < best_err:
                 best, best_err = q, err
             used = attempt
@@ -286,7 +287,10 @@ def _target_problem(T: np.ndarray) -> str:
     if np.abs(T[3] - _BOTTOM).max() > 1e-9:
         return f"the last row must be [0, 0, 0, 1], got {T[3].tolist()}"
     R = T[:3, :3]
-    if np.abs(R.T @ R - _EYE3).max() > 1e-6 or np.linalg.det(R) < 0:
+    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+           - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+    if np.abs(R.T @ R - _EYE3).max() > 1e-6 or det < 0:
         return "the upper-left 3x3 block is not a rotation matrix"
     return ""
 

@@ -53,7 +53,7 @@ blind_search_ik:
     # solve for the tip position only (MoveIt: position_only_ik) [-]
     position_only: false
     # implementation of the hot loops (FK, grid search): 'numpy', 'numba' (compiled, 2-3x faster solves; needs the optional numba package, else numpy) or 'auto' (numba when it imports); the same search up to rounding [-]; one of numpy, numba, auto
-    kernel: "numpy"
+    kernel: "auto"
     # MoveIt name of timeout; setting either sets both [s]; range [0.0001, 3600]
     kinematics_solver_timeout: 2.0
     # MoveIt name of position_only; setting either sets both [-]

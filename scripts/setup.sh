@@ -22,4 +22,7 @@ fi
 .venv/bin/python -m pip install -q --disable-pip-version-check -r requirements.txt
 # Not editable: an editable install loses setup.py's data_files (share/blind_search_ik).
 .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps --force-reinstall .
+# Compile the numba kernels once now (cached next to the installed package), so
+# that the node's first solve does not wait for the compiler.
+(cd / && "$OLDPWD/.venv/bin/python" -c "from blind_search_ik.config import compiled_kernels as c; c('numba')")
 echo "setup.sh: ready. Environment for ROS tools: AMENT_PREFIX_PATH=$PWD/.venv (set by the tools themselves)."
