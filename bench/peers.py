@@ -67,11 +67,11 @@ class Ours(Peer):
         return r.q, r.iterations
 
 
-class OursNumba(Ours):
-    """``Ours`` with ``SearchConfig(kernel="numba")``: the compiled path (needs numba)."""
+class OursNumpy(Ours):
+    """``Ours`` with ``SearchConfig(kernel="numpy")``: the pure-numpy path."""
 
-    name = "ours_numba"
-    kernel = "numba"
+    name = "ours_numpy"
+    kernel = "numpy"
 
 
 class TracIK(Peer):
@@ -207,11 +207,11 @@ class Pinocchio(Peer):
         return q[self._idx], it
 
 
-PEERS = {"ours": Ours, "ours_numba": OursNumba, "tracik": TracIK, "ikpy": IKPy,
+PEERS = {"ours": Ours, "ours_numpy": OursNumpy, "tracik": TracIK, "ikpy": IKPy,
          "pinocchio": Pinocchio}
-_DISTS = {"ours": None, "ours_numba": "numba", "tracik": "pytracik", "ikpy": "ikpy",
+_DISTS = {"ours": None, "ours_numpy": None, "tracik": "pytracik", "ikpy": "ikpy",
           "pinocchio": "pin"}
-_MODULES = {"ours": "blind_search_ik", "ours_numba": "numba", "tracik": "pytracik",
+_MODULES = {"ours": "blind_search_ik", "ours_numpy": "blind_search_ik", "tracik": "pytracik",
             "ikpy": "ikpy.chain", "pinocchio": "pinocchio"}
 
 

@@ -12,8 +12,8 @@ import sys
 
 import numpy as np
 
-PEER_ORDER = ("ours", "ours_numba", "tracik", "ikpy", "pinocchio")
-COLORS = {"ours": "tab:blue", "ours_numba": "tab:cyan", "tracik": "tab:orange",
+PEER_ORDER = ("ours", "ours_numpy", "tracik", "ikpy", "pinocchio")
+COLORS = {"ours": "tab:blue", "ours_numpy": "tab:cyan", "tracik": "tab:orange",
           "ikpy": "tab:green", "pinocchio": "tab:red"}
 
 
