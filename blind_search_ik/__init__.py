@@ -1,7 +1,8 @@
 """Blind Search inverse kinematics (Cubero) for serial chains loaded from URDF.
 
-The core (this package minus ``node``, ``conversions`` and the ROS tools)
-imports no ROS module.
+Only ``node``, ``node_params``, ``conversions`` and the tools ``demo``,
+``echo`` and ``load`` import ROS; everything else (the core, and the node's
+logic in ``controller``, ``motion`` and ``frames``) imports no ROS module.
 """
 
 from .chain import Chain
