@@ -119,17 +119,19 @@ class Chain:
             if missing:
                 raise ValueError(f"D-H row {i}: missing keys {sorted(missing)}")
             if row["type"] not in (ROTARY, SLIDING):
-                raise ValueError(f"D-H row {i}: type must be 'rotary' or 'sliding', got {row['type']!r}")
+                raise ValueError(f"D-H row {i}: type must be 'rotary' or 'sliding', "
+                                 f"got {row['type']!r}")
             if row["type"] == ROTARY:  # Rz(theta + q) commutes with Tz(d)
                 F.append(prev @ kin.make_transform(xyz=[0, 0, row["d"]]))
             else:  # Tz(d + q) follows the constant Rz(theta)
-                F.append(prev @ kin.make_transform(R=_rot_z(row["theta"])))
+                F.append(prev @ kin.make_transform(R=kin.rot_z(row["theta"])))
             names.append(row.get("name", f"joint{i + 1}"))
             types.append(row["type"])
             lower.append(float(row["lower"]))
             upper.append(float(row["upper"]))
             vel.append(float(row.get("velocity", np.inf)))
-            prev = kin.make_transform(xyz=[row["a"], 0, 0]) @ kin.make_transform(R=_rot_x(row["alpha"]))
+            prev = (kin.make_transform(xyz=[row["a"], 0, 0])
+                    @ kin.make_transform(R=kin.rot_x(row["alpha"])))
         m = len(rows)
         offs = np.array([r["theta"] if r["type"] == ROTARY else r["d"] for r in rows], float)
         return cls(tuple(names), tuple(types), np.array(lower), np.array(upper), np.array(vel),
@@ -219,13 +221,3 @@ class Chain:
         """A callable ``values (..., *S) -> F_e @ J_e (..., *S, 4, 4)`` for the
         elements ``elements`` (any index array of shape ``S``)."""
         return kin.ElementKernel(self.F, self.axes, self.prismatic, elements)
-
-
-def _rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
-
-
-def _rot_x(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])

@@ -15,8 +15,8 @@ import numpy as np
 
 from .config import SearchConfig
 from .frames import RobotSetup, UnknownFrame, frame_transform, initial_joints
-from .motion import ServoRun, outcome_values, reach_problem, setpoint_problem, step_caps
-from .search import BlindSearchSolver
+from .motion import ServoRun, outcome_values, setpoint_problem, step_caps
+from .search import BlindSearchSolver, reach_problem
 from .tracking import Tracker
 
 

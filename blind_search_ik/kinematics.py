@@ -156,6 +156,18 @@ def rotation_angle(R: np.ndarray) -> np.ndarray:
     return np.arctan2(0.5 * np.linalg.norm(vee, axis=-1), 0.5 * (trace - 1.0))
 
 
+def rot_z(a: float) -> np.ndarray:
+    """``(3, 3)`` rotation by ``a`` [rad] about z."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+def rot_x(a: float) -> np.ndarray:
+    """``(3, 3)`` rotation by ``a`` [rad] about x."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+
+
 def rpy_to_matrix(rpy) -> np.ndarray:
     """Return the rotation of URDF roll-pitch-yaw angles (fixed axes x, y, z).
 

@@ -140,7 +140,8 @@ def _figures(chain, pts, sent_at, answers, flags, rss, duration, rate) -> dict:
 
 def main(argv=None) -> int:
     """Entry point of ``blind-search-ik load``."""
-    parser = argparse.ArgumentParser(prog="blind-search-ik load", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="blind-search-ik load",
+                                     description=__doc__.split("\n")[0])
     parser.add_argument("--rate", type=float, default=1000.0, help="targets per second [Hz]")
     parser.add_argument("--duration", type=float, default=60.0, help="length of the run [s]")
     parser.add_argument("--radius", type=float, default=0.1, help="circle radius [m]")

@@ -178,15 +178,6 @@ class ServoRun:
         return ServoStep(self.q.copy(), reached and self.index >= self.pieces, False, result)
 
 
-def reach_problem(chain: Chain, T: np.ndarray, tolerance: float) -> str:
-    """Why ``T`` is out of the chain's reach (more than ``tolerance`` [m]), or ``""``."""
-    far = float(np.linalg.norm(T[:3, 3] - chain.first_joint_origin())) - chain.reach()
-    if far > tolerance:
-        return (f"out of reach: the target is {far:.4g} m beyond the chain's reach of "
-                f"{chain.reach():.4g} m")
-    return ""
-
-
 def outcome_values(ok: bool, rejected: bool, reason: str, info: dict, solves: list,
                    stats: dict) -> dict:
     """Diagnostic key -> value of one finished target.

@@ -121,7 +121,7 @@ def dh_to_urdf(rows, name: str, base_link: str = "base", tip_link: str = "tip") 
     prev = np.eye(4)
     for i, row in enumerate(rows):
         tz = kin.make_transform(xyz=[0.0, 0.0, row["d"]])
-        rz = kin.make_transform(R=_rot_z(row["theta"]))
+        rz = kin.make_transform(R=kin.rot_z(row["theta"]))
         if row["type"] == ROTARY:
             origin = prev @ tz @ rz
         elif row["type"] == SLIDING:
@@ -147,7 +147,7 @@ def dh_to_urdf(rows, name: str, base_link: str = "base", tip_link: str = "tip") 
         out.append(f'    <limit {" ".join(limit)}/>')
         out.append('  </joint>')
         prev = (kin.make_transform(xyz=[row["a"], 0.0, 0.0])
-                @ kin.make_transform(R=_rot_x(row["alpha"])))
+                @ kin.make_transform(R=kin.rot_x(row["alpha"])))
     out.append(f'  <joint name="{tip_link}_fixed" type="fixed">')
     out.append(f'    <parent link="{links[-2]}"/>')
     out.append(f'    <child link="{tip_link}"/>')
@@ -185,16 +185,6 @@ def _matrix_to_rpy(R: np.ndarray) -> np.ndarray:
     if np.hypot(R[0, 0], R[1, 0]) < 1e-12:  # gimbal lock: put it all in yaw
         return np.array([0.0, pitch, np.arctan2(-R[0, 1], R[1, 1])])
     return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
-
-
-def _rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
-
-
-def _rot_x(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
 
 
 def write_paper_leg_urdf(path: str | None = None) -> str:

@@ -42,7 +42,8 @@ class BlindSearchSolver:
         # fixed link lengths when an unbounded sliding joint makes it infinite.
         finite = self.reach if math.isfinite(self.reach) else chain.link_length()
         self.length = max(finite, 1e-3)
-        self.q_preferred = chain.mid if q_preferred is None else self._check_q(q_preferred, "q_preferred")
+        self.q_preferred = (chain.mid if q_preferred is None
+                            else self._check_q(q_preferred, "q_preferred"))
         self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
         self._restart_box = (np.where(np.isfinite(chain.lower), chain.lower, -np.pi),
@@ -108,12 +109,11 @@ class BlindSearchSolver:
             q0, err0 = starts[k], errs[k]
             prob.measure(q0, prob.last_T[k])
         budget = Budget(self.config)
-        far = self._beyond_reach(T)
+        far = reach_problem(self.chain, T, self.config.etol, self.reach)
         if far:
             q, _ = self._descend(prob, q0, self.config.etol, self.config.orientation_tolerance,
                                  budget, err0)
-            return self._result(q, T, False, f"{OUT_OF_REACH}: {far}", budget.used, t0, 0,
-                                clamped, prob)
+            return self._result(q, T, False, far, budget.used, t0, 0, clamped, prob)
         q, restarts = self._search_with_restarts(prob, q0, budget, err0)
         ok = self._meets(prob, q, self.config.etol, self.config.orientation_tolerance)
         reason = CONVERGED if ok else self._failure_reason(q, budget)
@@ -247,17 +247,10 @@ class BlindSearchSolver:
         p_err, o_err = prob.measure(q)
         return bool(p_err <= pos_tol and (self.config.position_only or o_err <= ori_tol))
 
-    def _beyond_reach(self, T) -> str:
-        dist = float(np.linalg.norm(T[:3, 3] - self.chain.first_joint_origin()))
-        reach = self.reach
-        if dist > reach + self.config.etol:
-            return f"the target is {dist:.4g} m from the first joint, the chain reaches {reach:.4g} m"
-        return ""
-
     def _failure_reason(self, q, budget: Budget) -> str:
         ch = self.chain
         at = [ch.joint_names[i] for i in range(ch.n)
-              if np.isclose(q[i], ch.lower[i], atol=1e-9) or np.isclose(q[i], ch.upper[i], atol=1e-9)]
+              if abs(q[i] - ch.lower[i]) <= 1e-9 or abs(q[i] - ch.upper[i]) <= 1e-9]
         if at:
             return f"{AT_LIMITS}: {', '.join(at)}"
         why = "time budget" if time.perf_counter() > budget.deadline else "iteration budget"
@@ -278,6 +271,25 @@ class BlindSearchSolver:
         q.setflags(write=False)
         return SearchResult(q, bool(ok), p_err, o_err, int(iterations), reason,
                             time.perf_counter() - t0, int(restarts), clamped)
+
+
+def reach_problem(chain: Chain, T: np.ndarray, tolerance: float,
+                  reach: float | None = None) -> str:
+    """``"out of reach: ..."`` when ``T`` is farther from the first joint than the chain
+    can extend (by more than ``tolerance`` [m]), else ``""``.
+
+    Args:
+        chain: the chain.
+        T: ``(4, 4)`` target in the base frame.
+        tolerance: allowance beyond the reach bound [m].
+        reach: ``chain.reach()`` if already known.
+    """
+    dist = float(np.linalg.norm(T[:3, 3] - chain.first_joint_origin()))
+    reach = chain.reach() if reach is None else reach
+    if dist > reach + tolerance:
+        return (f"{OUT_OF_REACH}: the target is {dist:.4g} m from the first joint, the chain "
+                f"reaches {reach:.4g} m")
+    return ""
 
 
 def _target_problem(T: np.ndarray) -> str:

@@ -108,7 +108,8 @@ class RobotModel:
 
     def T_link_link(self, frame: str, link: str, positions: dict | None = None) -> np.ndarray:
         """``(4, 4)`` transform of ``link`` expressed in ``frame`` (``T_frame_link``)."""
-        return np.linalg.inv(self.T_root_link(frame, positions)) @ self.T_root_link(link, positions)
+        T_root_frame = self.T_root_link(frame, positions)
+        return np.linalg.inv(T_root_frame) @ self.T_root_link(link, positions)
 
     def _value(self, joint, positions: dict) -> float:
         if joint.mimic is not None:  # multiplier 0 is valid: test for None, not falsiness
