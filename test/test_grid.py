@@ -135,3 +135,22 @@ def test_model_step_is_refused_without_a_minimum():
     grid = BlockGrid(robot("ur5"), range(6))
     E = -np.arange(3 ** 6, dtype=float) ** 2
     assert grid.model.step(E, np.ones(6, bool)) is None
+
+
+def test_grid_digits_cover_exactly_the_papers_table():
+    """The prefix x suffix digit tables of a block enumerate every row of Table 1 once,
+    plus 'no change'."""
+    for name in ("ur5", "panda"):
+        grid = BlockGrid(robot(name), range(robot(name).n))
+        order = list(grid.block)
+        rows = set()
+        for i in range(grid.pre_digits.shape[0]):
+            for j in range(grid.suf_digits.shape[0]):
+                d = np.zeros(len(order))
+                for c, v in enumerate(grid.pre_vars):
+                    d[order.index(v)] = grid.pre_digits[i, c] - 1
+                for c, v in enumerate(grid.suf_vars):
+                    d[order.index(v)] = grid.suf_digits[j, c] - 1
+                rows.add(tuple(d))
+        table = {tuple(r) for r in combination_table(len(order))}
+        assert len(rows) == 3 ** len(order) and rows - table == {tuple([0.0] * len(order))}
