@@ -13,10 +13,11 @@ from typing import Callable
 
 import numpy as np
 
+from .checks import reach_problem
 from .config import SearchConfig
 from .frames import RobotSetup, UnknownFrame, frame_transform, initial_joints
 from .motion import ServoRun, outcome_values, setpoint_problem, step_caps
-from .search import BlindSearchSolver, reach_problem
+from .search import BlindSearchSolver
 from .tracking import Tracker
 
 
