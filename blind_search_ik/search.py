@@ -254,8 +254,13 @@ class BlindSearchSolver:
               if abs(q[i] - ch.lower[i]) <= 1e-9 or abs(q[i] - ch.upper[i]) <= 1e-9]
         if at:
             return f"{AT_LIMITS}: {', '.join(at)}"
-        why = "time budget" if time.perf_counter() > budget.deadline else "iteration budget"
-        return f"{NOT_CONVERGED}: {why} spent after {budget.used} iterations"
+        if time.perf_counter() > budget.deadline:
+            why = "time budget spent"
+        elif budget.left <= 0:
+            why = "iteration budget spent"
+        else:
+            why = f"cmax reached from the seed and {self.config.restarts} restarts"
+        return f"{NOT_CONVERGED}: {why} after {budget.used} iterations"
 
     def _result(self, q, T, ok, reason, iterations, t0, restarts, clamped,
                 prob=None) -> SearchResult:

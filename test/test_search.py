@@ -313,3 +313,13 @@ def test_extra_seeds_of_the_wrong_width_are_a_value_error():
     solver = BlindSearchSolver(robot("ur5"))
     with pytest.raises(ValueError, match=r"extra_seeds: expected shape \(k, 6\)"):
         solver.solve(np.eye(4), np.zeros(6), extra_seeds=np.zeros((1, 5)))
+
+
+def test_failure_reason_names_the_budget_that_ran_out():
+    """Running out of iterations, of time, or of cmax on every attempt gives distinct reasons."""
+    chain = robot("panda")
+    T = translate(chain.fk(chain.mid), [0.3, 0.2, -0.2])
+    by_iterations = BlindSearchSolver(chain, SearchConfig(max_iterations=3, restarts=0))
+    assert "iteration budget spent" in by_iterations.solve(T, chain.mid).reason
+    by_cmax = BlindSearchSolver(chain, SearchConfig(cmax=1, restarts=1, timeout=60.0))
+    assert "cmax reached from the seed and 1 restarts" in by_cmax.solve(T, chain.mid).reason
