@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up .venv with ROS 2 Jazzy (PyPI wheels), the dependencies and this package.
-# Usage: scripts/setup.sh            (idempotent; about 30 s plus downloads on a fresh machine)
+# Usage: scripts/setup.sh            (idempotent; about 45 s plus downloads on a fresh machine)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,7 +21,14 @@ fi
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install -q --disable-pip-version-check -r requirements.txt
 # Not editable: an editable install loses setup.py's data_files (share/blind_search_ik).
-.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps --force-reinstall .
+# --use-pep517: an old pip (e.g. in a venv of Debian's python3.11) would otherwise run
+# `setup.py install`, which obeys setup.cfg's colcon script dir and puts the
+# console scripts in .venv/lib/blind_search_ik instead of .venv/bin.
+.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps --force-reinstall \
+  --use-pep517 .
+for exe in blind_search_ik_node blind-search-ik; do
+  [ -x ".venv/bin/$exe" ] || { echo "setup.sh: .venv/bin/$exe was not installed" >&2; exit 1; }
+done
 # Compile the numba kernels once now (cached next to the installed package), so
 # that the node's first solve does not wait for the compiler.
 (cd / && "$OLDPWD/.venv/bin/python" -c "from blind_search_ik.config import compiled_kernels as c; c('numba')")

@@ -26,8 +26,11 @@ def node_process(ros):
     """blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml on the module's
     domain."""
     if not os.path.exists(SCRIPT):
-        pytest.skip(f"console script {SCRIPT} is missing; install the package first: "
-                    f"{sys.executable} -m pip install {REPO}")
+        message = (f"console script {SCRIPT} is missing; install the package first: "
+                   f"{sys.executable} -m pip install {REPO}")
+        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
+            pytest.fail("scripts/setup.sh made this venv, so the script must be there: " + message)
+        pytest.skip(message)
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id),
                PYTHONPATH=os.pathsep.join([REPO] + [p for p in [os.environ.get("PYTHONPATH")]
                                                    if p]))  # run this tree's code
