@@ -123,24 +123,6 @@ def ordered_product(M: np.ndarray) -> np.ndarray:
     return M[..., 0, :, :]
 
 
-def chain_product(F: np.ndarray, J: np.ndarray, T_tail: np.ndarray) -> np.ndarray:
-    """Multiply ``F_0 J_0 F_1 J_1 ... T_tail`` for a batch.
-
-    Args:
-        F: ``(m, 4, 4)`` fixed transforms before each element.
-        J: ``(B, m, 4, 4)`` joint transforms.
-        T_tail: ``(4, 4)`` fixed transform after the last element.
-
-    Returns:
-        ``(B, 4, 4)`` ``T_base_tip``.
-    """
-    FJ = F @ J
-    T = FJ[:, 0]
-    for e in range(1, J.shape[1]):
-        T = T @ FJ[:, e]
-    return T @ T_tail
-
-
 def rotation_angle(R: np.ndarray) -> np.ndarray:
     """Return the angle of rotation matrices, robust near 0 and pi.
 
