@@ -10,12 +10,12 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(include=[package_name, package_name + ".*"]),
-    package_data={package_name: ["robots/*.urdf"]},
+    package_data={package_name: ["core/robots/*.urdf"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
-        ("share/" + package_name + "/robots", glob("blind_search_ik/robots/*.urdf")),
+        ("share/" + package_name + "/robots", glob("blind_search_ik/core/robots/*.urdf")),
     ],
     python_requires=">=3.10",
     install_requires=["numpy", "yourdfpy"],
@@ -32,8 +32,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "blind_search_ik_node = blind_search_ik.node:main",
-            "blind-search-ik = blind_search_ik.cli:main",
+            "blind_search_ik_node = blind_search_ik.ros.node:main",
+            "blind-search-ik = blind_search_ik.tools.cli:main",
         ],
     },
 )

@@ -12,8 +12,8 @@ import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
-from blind_search_ik import Chain
-from blind_search_ik.robots import ROBOTS, robot_path
+from blind_search_ik import load_chain
+from blind_search_ik.core.robots import ROBOTS, robot_path
 
 # example-robot-data: (case name, file inside its robots/ share dir, base, tip).
 ERD_ROBOTS = (
@@ -74,7 +74,7 @@ def make_case(name: str, source: str, path: str, base: str, tip: str) -> RobotCa
     """Load a URDF file into a :class:`RobotCase`."""
     with open(path, "r", encoding="utf-8") as f:
         text = f.read()
-    return RobotCase(name, source, path, text, base, tip, Chain.from_urdf(text, base, tip),
+    return RobotCase(name, source, path, text, base, tip, load_chain(text, base, tip),
                      urdf_elements(text, base, tip))
 
 

@@ -31,5 +31,5 @@ for exe in blind_search_ik_node blind-search-ik; do
 done
 # Compile the numba kernels once now (cached next to the installed package), so
 # that the node's first solve does not wait for the compiler.
-(cd / && "$OLDPWD/.venv/bin/python" -c "from blind_search_ik.config import compiled_kernels as c; c('numba')")
+(cd / && "$OLDPWD/.venv/bin/python" -c "from blind_search_ik.core.search.backend import compiled_kernels as c; c('numba')")
 echo "setup.sh: ready. Environment for ROS tools: AMENT_PREFIX_PATH=$PWD/.venv (set by the tools themselves)."

@@ -4,8 +4,8 @@ import os
 
 import numpy as np
 
-from blind_search_ik import Chain, load_robot
-from blind_search_ik.kinematics import make_transform
+from blind_search_ik import chain_from_dh, load_robot
+from blind_search_ik.core.kinematics import make_transform
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 MIMIC_ARM = os.path.join(HERE, "urdf", "mimic_arm.urdf")
@@ -19,8 +19,7 @@ def robot(name):
 
 def sample_q(chain, rng, size=None, margin=0.0):
     """Random joint values within the limits (unbounded joints in [-pi, pi])."""
-    lo = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
-    hi = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
+    lo, hi = chain.finite_box()
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * (1.0 - margin)
     shape = (chain.n,) if size is None else (size, chain.n)
     return rng.uniform(mid - half, mid + half, shape)
@@ -37,13 +36,13 @@ def snake(n, link=0.08):
     """An ``n``-joint snake from D-H rows with alternating twists."""
     rows = [{"a": link, "alpha": (np.pi / 2 if i % 2 else -np.pi / 2), "d": 0.0, "theta": 0.0,
              "type": "rotary", "lower": -1.5, "upper": 1.5} for i in range(n)]
-    return Chain.from_dh(rows)
+    return chain_from_dh(rows)
 
 
 def smooth_path(chain, rng, poses, max_move=1e-3, max_rot=np.radians(0.5)):
     """Joint-space random walk whose tip moves at most ``max_move`` [m] and ``max_rot`` [rad]
     per pose; returns ``(q_start, [T_base_tip, ...])``."""
-    from blind_search_ik.pose_error import orientation_error
+    from blind_search_ik.core.pose_error import orientation_error
 
     q = sample_q(chain, rng, margin=0.2)
     q0, T_prev, out = q.copy(), chain.fk(q), []

@@ -24,8 +24,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
-from blind_search_ik.conversions import diagnostic_values, pose_stamped, stamp_text
-from blind_search_ik.node import BlindSearchIkNode
+from blind_search_ik.ros.conversions import diagnostic_values, pose_stamped, stamp_text
+from blind_search_ik.ros.node import BlindSearchIkNode
 from setpoint_checks import bundled_chains, setpoint_problems
 
 TIMEOUT = 10.0  # [s] for every wait; nothing asserts a duration

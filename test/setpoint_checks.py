@@ -7,7 +7,7 @@ Independent of the node's own checks: it uses the bundled robots' chains
 import numpy as np
 
 from blind_search_ik import ROBOTS, load_robot
-from blind_search_ik.pose_error import orientation_error
+from blind_search_ik.core.pose_error import orientation_error
 
 LIMIT_EPS = 1e-9
 

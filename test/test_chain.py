@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from blind_search_ik import Chain
-from blind_search_ik.robots import (DEFAULT_ROBOT, PAPER_LEG_DH, PAPER_LEG_PARAMS, ROBOTS,
+from blind_search_ik import Chain, chain_from_dh, load_chain
+from core_helpers import sample_q
+from blind_search_ik.core.robots import (DEFAULT_ROBOT, PAPER_LEG_DH, PAPER_LEG_PARAMS, ROBOTS,
                                     dh_to_urdf, load_robot, paper_leg_urdf, robot_path,
                                     robot_urdf)
 
@@ -24,21 +25,18 @@ def paper_eqs(q):
 
 def random_q(chain, count, seed=0):
     """``(count, n)`` uniform random configurations inside the chain's limits."""
-    rng = np.random.default_rng(seed)
-    lo = np.where(np.isfinite(chain.lower), chain.lower, -np.pi)
-    hi = np.where(np.isfinite(chain.upper), chain.upper, np.pi)
-    return rng.uniform(lo, hi, size=(count, chain.n))
+    return sample_q(chain, np.random.default_rng(seed), count)
 
 
 def leg_chains():
     """The leg built from the D-H rows and from the bundled URDF file."""
-    return [Chain.from_dh(PAPER_LEG_DH, "leg_base", "foot"), load_robot("paper_leg")[0]]
+    return [chain_from_dh(PAPER_LEG_DH, "leg_base", "foot"), load_robot("paper_leg")[0]]
 
 
 # ---------------------------------------------------------------------- the paper's leg
 def test_paper_leg_dh_fk_equals_eqs_1_to_3():
     """The D-H leg's foot position equals the paper's eqs 1-3 to 1e-12 at random angles."""
-    chain = Chain.from_dh(PAPER_LEG_DH)
+    chain = chain_from_dh(PAPER_LEG_DH)
     rng = np.random.default_rng(1)
     q = rng.uniform(-np.pi, np.pi, size=(500, 3))  # the equations hold beyond the limits too
     np.testing.assert_allclose(chain.fk_batch(q)[:, :3, 3], paper_eqs(q), rtol=0, atol=1e-12)
@@ -56,7 +54,7 @@ def test_paper_leg_urdf_fk_equals_eqs_1_to_3():
 
 
 def test_paper_leg_urdf_full_pose_equals_dh_chain():
-    """The URDF leg's full tip pose (rotation too) equals Chain.from_dh(PAPER_LEG_DH)'s."""
+    """The URDF leg's full tip pose (rotation too) equals chain_from_dh(PAPER_LEG_DH)'s."""
     dh, urdf = leg_chains()
     q = random_q(dh, 200, seed=3)
     np.testing.assert_allclose(urdf.fk_batch(q), dh.fk_batch(q), rtol=0, atol=1e-12)
@@ -80,7 +78,7 @@ def test_paper_leg_singular_curve_foot_on_z1_axis():
     """At theta3 = -arccos(-l2/l3) (~-132.4 deg) the foot is on z1, so theta2 cannot move it."""
     theta3 = -np.arccos(-L2 / L3)
     assert round(np.degrees(theta3), 1) == -132.4
-    frame1 = Chain.from_dh(PAPER_LEG_DH[:1])  # T_B1 = A_1
+    frame1 = chain_from_dh(PAPER_LEG_DH[:1])  # T_B1 = A_1
     for chain in leg_chains():
         assert chain.lower[2] < theta3 < chain.upper[2]
         for theta1 in np.linspace(-1.5, 1.5, 7):
@@ -99,7 +97,7 @@ def test_paper_leg_singular_curve_foot_on_z1_axis():
 
 def test_paper_leg_away_from_singular_curve_theta2_moves_foot():
     """Away from the singular curve theta2 does move the foot (the check above is not vacuous)."""
-    chain = Chain.from_dh(PAPER_LEG_DH)
+    chain = chain_from_dh(PAPER_LEG_DH)
     feet = chain.fk_batch(np.array([[0.2, t2, -0.5] for t2 in (-0.5, 0.5)]))[:, :3, 3]
     assert np.linalg.norm(feet[1] - feet[0]) > 0.05
 
@@ -116,8 +114,8 @@ def test_dh_to_urdf_sliding_and_offsets_match_from_dh():
         {"a": 0.12, "alpha": 0.0, "d": -0.03, "theta": 0.0, "type": "rotary",
          "lower": -1.0, "upper": 1.0, "velocity": 1.0},
     ]
-    dh = Chain.from_dh(rows)
-    urdf = Chain.from_urdf(dh_to_urdf(rows, "mixed", "base", "tip"), "base", "tip")
+    dh = chain_from_dh(rows)
+    urdf = load_chain(dh_to_urdf(rows, "mixed", "base", "tip"), "base", "tip")
     assert urdf.joint_types == dh.joint_types
     np.testing.assert_array_equal(urdf.lower, dh.lower)
     np.testing.assert_array_equal(urdf.upper, dh.upper)

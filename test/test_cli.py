@@ -5,8 +5,8 @@ import json
 import numpy as np
 
 from blind_search_ik import load_robot
-from blind_search_ik.cli import main
-from blind_search_ik.kinematics import matrix_to_quat_xyzw
+from blind_search_ik.tools.cli import main
+from blind_search_ik.core.kinematics import matrix_to_quat_xyzw
 
 
 def test_solve_prints_joints_and_exits_0(capsys):

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from blind_search_ik import SearchConfig
-from blind_search_ik.config import SPEC
-from blind_search_ik.kinematics import make_transform, rpy_to_matrix
-from blind_search_ik.pose_error import (axis_errors, orientation_error, position_error,
+from blind_search_ik.core.config import SPEC
+from blind_search_ik.core.kinematics import make_transform, rpy_to_matrix
+from blind_search_ik.core.pose_error import (axis_errors, orientation_error, position_error,
                                         total_error)
 
 

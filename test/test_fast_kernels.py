@@ -12,12 +12,12 @@ import warnings
 import numpy as np
 import pytest
 
-import blind_search_ik
-from blind_search_ik import BlindSearchSolver, Chain, SearchConfig, Tracker
-from blind_search_ik.config import compiled_kernels
-from blind_search_ik.grid import BlockGrid
-from blind_search_ik.problem import Problem
-from blind_search_ik.robots import ROBOTS
+import blind_search_ik.core.search
+from blind_search_ik import BlindSearchSolver, Chain, SearchConfig, Tracker, load_chain
+from blind_search_ik.core.search.backend import (NumbaBackend, NumpyBackend, compiled_kernels,
+                                                 make_backend)
+from blind_search_ik.core.search.grid import BlockGrid
+from blind_search_ik.core.robots import ROBOTS
 from core_helpers import MIMIC_ARM, ORI_TOL, POS_TOL, robot, sample_q, smooth_path
 
 needs_numba = pytest.mark.skipif(importlib.util.find_spec("numba") is None,
@@ -25,7 +25,7 @@ needs_numba = pytest.mark.skipif(importlib.util.find_spec("numba") is None,
                                         "kernel 'numba' then runs the numpy path")
 
 CHAINS = {name: (lambda name=name: robot(name)) for name in ROBOTS}
-CHAINS["mimic_arm"] = lambda: Chain.from_urdf(MIMIC_ARM, "base", "tip")
+CHAINS["mimic_arm"] = lambda: load_chain(MIMIC_ARM, "base", "tip")
 
 
 def fast():
@@ -53,16 +53,19 @@ def test_fk_equals_the_numpy_fk_on_every_robot(name):
 @pytest.mark.parametrize("extra", [{}, {"metric": "paper"}, {"position_only": True},
                                    {"posture_weight": 0.2, "displacement_weight": 0.1}])
 def test_problem_evaluate_and_measure_equal_numpy(name, extra):
-    """Problem.evaluate (errors and last_T) and measure agree between the kernels to 1e-12."""
+    """Problem.evaluate (errors and tip poses) and measure agree between the kernels to 1e-12."""
     chain = CHAINS[name]()
     rng = np.random.default_rng(2)
     T, q0 = chain.fk(sample_q(chain, rng)), sample_q(chain, rng)
-    probs = [Problem(BlindSearchSolver(chain, SearchConfig(kernel=k, **extra)), T, q0)
-             for k in ("numpy", "numba")]
+    solvers = [BlindSearchSolver(chain, SearchConfig(kernel=k, **extra))
+               for k in ("numpy", "numba")]
+    assert [s.backend.name for s in solvers] == ["numpy", "numba"]
+    probs = [s._problem(T, q0) for s in solvers]
     qs = sample_q(chain, rng, 18)
-    errs = [p.evaluate(qs) for p in probs]
-    np.testing.assert_allclose(errs[1], errs[0], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(probs[1].last_T, probs[0].last_T, rtol=0, atol=1e-12)
+    (e0, T0), (e1, T1) = (p.evaluate(qs) for p in probs)
+    np.testing.assert_allclose(e1, e0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(T1, T0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(T0, chain.fk_batch(qs), rtol=0, atol=1e-12)
     for q in qs[:4]:
         np.testing.assert_allclose(probs[1].measure(q), probs[0].measure(q), rtol=0, atol=1e-12)
 
@@ -79,14 +82,16 @@ def test_grid_search_equals_numpy(name, paper, w_ang, reg):
     ref = sample_q(chain, rng)
     regulariser = (lambda v, x: 0.3 * (x - ref[v]) ** 2) if reg else None
     for block in blocks(chain):
-        grids = BlockGrid(chain, block), BlockGrid(chain, block, "numba")
+        grid = BlockGrid(chain, block)
+        backends = NumpyBackend(chain), NumbaBackend(chain, fast())
         for trial in range(8):
             q = sample_q(chain, rng)
             if trial == 0:  # at the limits: clamped test values, joints held by the model
                 q = np.where(np.arange(chain.n) % 2 == 0, chain.upper, chain.lower)
                 q = np.where(np.isfinite(q), q, 0.0)
             T, step = chain.fk(sample_q(chain, rng)), rng.uniform(0.01, 0.4, chain.n)
-            a, b = (g.search(q, step, T, 0.7, w_ang, paper, regulariser, True) for g in grids)
+            a, b = (be.block_search(grid, q, step, T, 0.7, w_ang, paper, regulariser, True)
+                    for be in backends)
             assert np.array_equal(a[0], b[0])
             assert abs(a[1] - b[1]) <= 1e-12
             assert (a[2] is None) == (b[2] is None)
@@ -151,9 +156,9 @@ def test_kernels_keep_one_compiled_version_for_any_input_layout():
     seed.setflags(write=False)
     assert solver.solve(T, seed).success
     assert solver.solve(T.astype(np.float32), np.zeros(chain.n, dtype=int)).iterations > 0
-    solver._sweeps[0][0].search(seed, np.full(2 * chain.n, 0.1)[::2], T, 1.0, 1.0, False,
-                                None, True)
-    Problem(solver, T, seed).evaluate(np.zeros((3, 2 * chain.n))[:, ::2])
+    solver.backend.block_search(BlockGrid(chain, range(chain.n)), seed,
+                                np.full(2 * chain.n, 0.1)[::2], T, 1.0, 1.0, False, None, True)
+    solver._problem(T, seed).evaluate(np.zeros((3, 2 * chain.n))[:, ::2])
     for kernel in (fk.grid_search, fk.evaluate, fk.fk_batch, fk.pose_errors):
         assert len(kernel.signatures) == 1, kernel.signatures
 
@@ -163,6 +168,9 @@ def test_auto_picks_numba_when_it_imports():
     """kernel 'auto' and 'numba' give the compiled kernels, 'numpy' none."""
     assert compiled_kernels("auto") is compiled_kernels("numba") is not None
     assert compiled_kernels("numpy") is None
+    chain = robot("ur5")
+    assert [make_backend(chain, k).name for k in ("auto", "numba", "numpy")] == \
+        ["numba", "numba", "numpy"]
 
 
 def test_kernel_choice_is_validated():
@@ -174,8 +182,8 @@ def test_kernel_choice_is_validated():
 def test_without_numba_kernel_numba_runs_the_numpy_path_silently(monkeypatch):
     """With numba missing, 'numba' and 'auto' fall back to numpy without a warning."""
     monkeypatch.setitem(sys.modules, "numba", None)  # import numba -> ImportError
-    monkeypatch.delitem(sys.modules, "blind_search_ik.fast_kernels", raising=False)
-    monkeypatch.delattr(blind_search_ik, "fast_kernels", raising=False)
+    monkeypatch.delitem(sys.modules, "blind_search_ik.core.search.fast_kernels", raising=False)
+    monkeypatch.delattr(blind_search_ik.core.search, "fast_kernels", raising=False)
     compiled_kernels.cache_clear()
     try:
         chain = robot("ur5")
@@ -183,8 +191,9 @@ def test_without_numba_kernel_numba_runs_the_numpy_path_silently(monkeypatch):
             warnings.simplefilter("error")
             for kernel in ("numba", "auto"):
                 assert compiled_kernels(kernel) is None
-                result = BlindSearchSolver(chain, SearchConfig(kernel=kernel)).solve(
-                    chain.fk(chain.mid + 0.2), chain.mid)
+                solver = BlindSearchSolver(chain, SearchConfig(kernel=kernel))
+                assert solver.backend.name == "numpy"
+                result = solver.solve(chain.fk(chain.mid + 0.2), chain.mid)
                 assert result.success
     finally:
         compiled_kernels.cache_clear()

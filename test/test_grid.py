@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from blind_search_ik import Chain, combination_table
-from blind_search_ik.grid import BlockGrid
-from blind_search_ik.pose_error import total_error
+from blind_search_ik import combination_table, load_chain
+from blind_search_ik.core.search.grid import BlockGrid
+from blind_search_ik.core.pose_error import total_error
 from core_helpers import MIMIC_ARM, robot, sample_q, snake
 
 
@@ -38,7 +38,7 @@ CHAINS = {
     "panda": lambda: robot("panda"),
     "gantry": lambda: robot("gantry"),
     "paper_leg": lambda: robot("paper_leg"),
-    "mimic_arm": lambda: Chain.from_urdf(MIMIC_ARM, "base", "tip"),
+    "mimic_arm": lambda: load_chain(MIMIC_ARM, "base", "tip"),
 }
 
 
@@ -56,7 +56,7 @@ def test_grid_equals_brute_force(name, metric, position_only):
         T = chain.fk(sample_q(chain, rng))
         step = rng.uniform(0.01, 0.4, chain.n)
         w_pos = 1.0 if metric == "paper" else 1.0 / L ** 2
-        q_best, e_best = grid.search(q, step, T, w_pos, 0.0 if position_only else 1.0,
+        q_best, e_best = grid.search_numpy(q, step, T, w_pos, 0.0 if position_only else 1.0,
                                      metric == "paper", None)
         qs, E = brute_force(chain, q, step, T, 1.0, 1.0, metric, position_only, L)
         assert e_best == pytest.approx(E.min(), abs=1e-9)
@@ -70,7 +70,7 @@ def test_grid_clamps_every_test_value_to_the_limits():
     grid = BlockGrid(chain, range(chain.n))
     q = chain.upper - 1e-3
     T = chain.fk(chain.clamp(q + 0.5))  # pushes every joint past its upper limit
-    q_best, _ = grid.search(q, np.full(chain.n, 0.5), T, 1.0, 1.0, False, None)
+    q_best, _ = grid.search_numpy(q, np.full(chain.n, 0.5), T, 1.0, 1.0, False, None)
     assert np.all(q_best <= chain.upper) and np.all(q_best >= chain.lower)
 
 
@@ -82,7 +82,7 @@ def test_grid_blocks_of_a_long_chain_match_brute_force_over_the_block():
     grid = BlockGrid(chain, block)
     q, T = sample_q(chain, rng), chain.fk(sample_q(chain, rng))
     step = np.full(chain.n, 0.2)
-    q_best, e_best = grid.search(q, step, T, 1.0, 1.0, False, None)
+    q_best, e_best = grid.search_numpy(q, step, T, 1.0, 1.0, False, None)
     combos = np.zeros((3 ** 5, chain.n))
     combos[:, 4:9] = np.vstack([np.zeros(5), combination_table(5)])
     E = total_error(chain.fk_batch(chain.clamp(q + combos * step)), T)
@@ -97,7 +97,7 @@ def test_grid_adds_a_per_joint_regulariser_exactly():
     grid = BlockGrid(chain, range(chain.n))
     q, T = sample_q(chain, rng), chain.fk(sample_q(chain, rng))
     step, ref = np.full(chain.n, 0.1), sample_q(chain, rng)
-    _, e_best = grid.search(q, step, T, 1.0, 1.0, False, lambda v, x: 0.3 * (x - ref[v]) ** 2)
+    _, e_best = grid.search_numpy(q, step, T, 1.0, 1.0, False, lambda v, x: 0.3 * (x - ref[v]) ** 2)
     qs, E = brute_force(chain, q, step, T, 1.0, 1.0, "squared", False, 1.0)
     E = E + 0.3 * ((qs - ref) ** 2).sum(1)
     assert e_best == pytest.approx(E.min(), abs=1e-9)

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 
-from blind_search_ik.kinematics import make_transform
+from blind_search_ik.core.kinematics import make_transform
 from setpoint_checks import assert_reaches
 
 UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
               "wrist_2_joint", "wrist_3_joint")
-TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 ETOL, OTOL = 2e-5, 1e-4  # the SearchConfig defaults the node starts with
 
 
@@ -94,7 +94,7 @@ def test_quaternion_within_documented_bound_is_normalised(rig, ros):
     r = rig()
     T = tool_down([0.45, 0.1, 0.35])
     msg = _pose(0.45, 0.1, 0.35)
-    from blind_search_ik.kinematics import matrix_to_quat_xyzw
+    from blind_search_ik.core.kinematics import matrix_to_quat_xyzw
     q = matrix_to_quat_xyzw(TOOL_DOWN) * (1 + 5e-4)
     o = msg.pose.orientation
     o.x, o.y, o.z, o.w = (float(v) for v in q)

@@ -1,29 +1,31 @@
 """The node's ROS-free helpers: servo stepping, setpoint checks, pose checks, frames, robot
 sources, controller."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from blind_search_ik import ROBOTS, SearchResult, load_robot
-from blind_search_ik.config import SearchConfig
-from blind_search_ik.controller import IkController
-from blind_search_ik.frames import (QUAT_NORM_TOLERANCE, UnknownFrame, default_tip,
-                                    frame_transform, initial_joints, load_robot_setup,
-                                    pose_problem, root_link)
-from blind_search_ik.kinematics import make_transform
-from blind_search_ik.motion import (ServoRun, cap_step, line_pieces, setpoint_problem,
-                                    step_caps)
-from blind_search_ik.node_params import NODE_SPEC
-from blind_search_ik.robots import robot_path, robot_urdf
-from blind_search_ik.search import BlindSearchSolver
-from blind_search_ik.tracking import Tracker
+from blind_search_ik import ROBOTS, SearchResult, load_chain, load_robot
+from blind_search_ik.core.config import SearchConfig
+from blind_search_ik.app.controller import IkController
+from blind_search_ik.app.robot_setup import (default_tip, initial_joints, load_robot_setup,
+                                             root_link)
+from blind_search_ik.app.settings import NodeSettings
+from blind_search_ik.app.targets import (QUAT_NORM_TOLERANCE, UnknownFrame, frame_transform,
+                                         pose_problem)
+from blind_search_ik.core.kinematics import make_transform
+from blind_search_ik.app.motion import (ServoRun, cap_step, line_pieces, setpoint_problem,
+                                        step_caps)
+from blind_search_ik.core.robots import TOOL_DOWN, robot_path, robot_urdf
+from blind_search_ik.core.search.solver import BlindSearchSolver
+from blind_search_ik.core.search.tracker import Tracker
 from setpoint_checks import assert_reaches, setpoint_problems
 
 UR5, _ = load_robot("ur5")
 HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
-TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 
 
 def test_cap_step_scales_all_joints_by_one_factor():
@@ -159,11 +161,8 @@ def test_initial_joints():
 
 
 def _controller(**values):
-    v = {name: spec[0] for name, spec in NODE_SPEC.items()}
-    v["initial_positions"] = None
-    v.update(values)
     out = {"setpoints": [], "outcomes": [], "logs": []}
-    ctl = IkController(load_robot_setup(robot="ur5"), v, SearchConfig(),
+    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(**values), SearchConfig(),
                        lambda names, q: out["setpoints"].append(np.array(q)),
                        lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
                        lambda level, text: out["logs"].append((level, text)))
@@ -205,13 +204,37 @@ def test_controller_servo_run_follows_a_lowered_velocity_limit():
     assert ctl.submit(T, "", {"frame_id": "", "target_stamp": "0.0"}) and ctl.work()
     for _ in range(3):
         assert ctl.tick()
-    values = dict(ctl.values, velocity_limit_scale=0.05)
-    ctl.configure(values, ctl.config)
+    settings = dataclasses.replace(ctl.settings, velocity_limit_scale=0.05)
+    ctl.configure(settings, ctl.config)
     n_before = len(out["setpoints"])
     while ctl.tick():
         pass
-    caps = step_caps(UR5, 1.0 / values["control_rate"], 0.05)
+    caps = step_caps(UR5, 1.0 / settings.control_rate, 0.05)
     qs = out["setpoints"][n_before - 1:]
     assert all(setpoint_problems(UR5, b, a, caps) == [] for a, b in zip(qs, qs[1:]))
     assert out["outcomes"][-1][0] is True
     assert_reaches(UR5, qs[-1], T, 2e-5, 1e-4)
+
+
+def test_servo_run_with_an_unbounded_sliding_joint_has_a_finite_orientation_tolerance():
+    """A sliding mimic driven by a continuous joint makes the reach infinite; the servo
+    waypoints still get the solver's finite orientation tolerance (it used to be 0), and a
+    run along a move the 2-joint chain cannot follow exactly in orientation still finishes."""
+    xml = ('<robot name="r"><link name="a"/><link name="b"/><link name="c"/>'
+           '<link name="d"/><joint name="j" type="continuous"><parent link="a"/>'
+           '<child link="b"/><axis xyz="0 0 1"/></joint><joint name="s" type="prismatic">'
+           '<parent link="b"/><child link="c"/><origin xyz="0.3 0 0"/><axis xyz="1 0 0"/>'
+           '<mimic joint="j" multiplier="0.1" offset="0.1"/></joint>'
+           '<joint name="t" type="revolute"><parent link="c"/><child link="d"/>'
+           '<origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>'
+           '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
+    chain = load_chain(xml, "a", "d")
+    assert chain.reach() == np.inf
+    solver = Tracker(BlindSearchSolver(chain, SearchConfig(timeout=1e3, restarts=0)))
+    q0, q_goal = np.array([0.0, 0.0]), np.array([0.3, 0.2])
+    run = ServoRun(chain, solver.solve, chain.fk(q_goal), q0, 0.01, 0.05, None, 0.01, False)
+    assert run.wp_ori_tol == 0.01 / chain.length_scale() > 0.0
+    steps = [run.step() for _ in range(2000)]
+    last = next(i for i, s in enumerate(steps) if s.done or s.failed)
+    assert steps[last].done and not steps[last].failed
+    assert_reaches(chain, steps[last].q, chain.fk(q_goal), 2e-5, 1e-4)

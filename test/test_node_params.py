@@ -7,18 +7,18 @@ import pytest
 import yaml
 from rcl_interfaces.msg import ParameterType
 
-from blind_search_ik.config import SPEC, SearchConfig
-from blind_search_ik.kinematics import make_transform
-from blind_search_ik.node import BlindSearchIkNode
+from blind_search_ik.core.config import SPEC, SearchConfig
+from blind_search_ik.core.kinematics import make_transform
+from blind_search_ik.ros.node import BlindSearchIkNode
 from setpoint_checks import assert_reaches
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 YAML_PATH = os.path.join(HERE, "..", "config", "blind_search_ik.yaml")
 LEG = ("theta1", "theta2", "theta3")
 REGENERATE = ("config/blind_search_ik.yaml is out of date; regenerate it with: python -c \"from "
-              "blind_search_ik.node_params import default_yaml as y; print(y(), end='')\" > "
+              "blind_search_ik.ros.params import default_yaml as y; print(y(), end='')\" > "
               "config/blind_search_ik.yaml")
-TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 
 
 def _yaml_params():

@@ -12,13 +12,13 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
-from blind_search_ik.conversions import pose_stamped
-from blind_search_ik.kinematics import make_transform
+from blind_search_ik.ros.conversions import pose_stamped
+from blind_search_ik.core.kinematics import make_transform
 from setpoint_checks import assert_reaches, setpoint_problems
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
-TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 
 
 @pytest.fixture

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from std_msgs.msg import String
 
-from blind_search_ik.node import BlindSearchIkNode
-from blind_search_ik.robots import robot_path, robot_urdf
-from blind_search_ik.urdf import RobotModel
+from blind_search_ik.ros.node import BlindSearchIkNode
+from blind_search_ik.core.robots import robot_path, robot_urdf
+from blind_search_ik.core.urdf import RobotModel
 from ros_harness import LATCHED
 from setpoint_checks import assert_reaches
 

@@ -2,11 +2,11 @@
 
 import numpy as np
 
-from blind_search_ik.kinematics import make_transform
+from blind_search_ik.core.kinematics import make_transform
 from setpoint_checks import assert_reaches
 
 HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
-TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 ETOL, OTOL = 2e-5, 1e-4
 
 

@@ -9,17 +9,17 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from blind_search_ik import echo
-from blind_search_ik.kinematics import make_transform
+from blind_search_ik.tools import echo
+from blind_search_ik.core.kinematics import make_transform
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 
 
 def tool(args, domain_id, **kwargs):
-    """Start ``python -m blind_search_ik.cli ARGS`` on the given domain (this tree's code)."""
+    """Start ``python -m blind_search_ik.tools.cli ARGS`` on the given domain (this tree's code)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONPATH=REPO)
-    return subprocess.Popen([sys.executable, "-m", "blind_search_ik.cli"] + args, cwd=REPO,
+    return subprocess.Popen([sys.executable, "-m", "blind_search_ik.tools.cli"] + args, cwd=REPO,
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             **kwargs)
 

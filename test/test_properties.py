@@ -10,11 +10,11 @@ import yourdfpy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from blind_search_ik import BlindSearchSolver, Chain, SearchConfig, combination_table
-from blind_search_ik.grid import BlockGrid
-from blind_search_ik.kinematics import make_transform, rotvec_to_matrix
-from blind_search_ik.pose_error import orientation_error, total_error
-from blind_search_ik.urdf import RobotModel
+from blind_search_ik import BlindSearchSolver, Chain, SearchConfig, combination_table, load_chain
+from blind_search_ik.core.search.grid import BlockGrid
+from blind_search_ik.core.kinematics import make_transform, rotvec_to_matrix
+from blind_search_ik.core.pose_error import orientation_error, total_error
+from blind_search_ik.core.urdf import RobotModel
 from core_helpers import assert_within_limits, sample_q
 from urdf_strategies import serial_chains
 
@@ -75,7 +75,7 @@ def check_result(chain, xml, cfg, T, r):
 @given(serial_chains(), seeds)
 def test_fk_equals_yourdfpy_on_random_chains(rc, seed):
     """Chain FK of a random URDF chain equals yourdfpy's FK to 1e-9 at random in-limit q."""
-    chain = Chain.from_urdf(rc.xml, rc.base, rc.tip)
+    chain = load_chain(rc.xml, rc.base, rc.tip)
     assert chain.joint_names == rc.independent
     model = yourdfpy_model(rc.xml)
     rng = np.random.default_rng(seed)
@@ -90,7 +90,7 @@ def test_fk_equals_yourdfpy_on_random_chains(rc, seed):
 @given(serial_chains(), seeds, st.integers(1, 6))
 def test_fk_batch_equals_loop_of_fk_on_random_chains(rc, seed, batch):
     """``fk_batch`` of a stack of configurations equals ``fk`` of each one."""
-    chain = Chain.from_urdf(rc.xml, rc.base, rc.tip)
+    chain = load_chain(rc.xml, rc.base, rc.tip)
     qs = sample_q(chain, np.random.default_rng(seed), size=batch)
     np.testing.assert_allclose(chain.fk_batch(qs), np.array([chain.fk(q) for q in qs]),
                                rtol=0, atol=1e-12)
@@ -106,7 +106,7 @@ TRACK = SearchConfig(timeout=120.0, max_iterations=4000)
 @given(serial_chains(6, 7, 12), seeds)
 def test_tracking_targets_on_random_chains_are_solved(rc, seed):
     """A reachable pose seeded 0.01 rad/m from a true solution is solved, within limits."""
-    chain = Chain.from_urdf(rc.xml, rc.base, rc.tip)
+    chain = load_chain(rc.xml, rc.base, rc.tip)
     rng = np.random.default_rng(seed)
     q_true = sample_q(chain, rng, margin=0.2)
     T = chain.fk(q_true)
@@ -119,7 +119,7 @@ def test_tracking_targets_on_random_chains_are_solved(rc, seed):
 @given(serial_chains(1, 5, 10), seeds)
 def test_position_only_tracking_targets_on_short_random_chains_are_solved(rc, seed):
     """With fewer than 6 joints a nearby reachable tip position is solved (position only)."""
-    chain = Chain.from_urdf(rc.xml, rc.base, rc.tip)
+    chain = load_chain(rc.xml, rc.base, rc.tip)
     cfg = TRACK.replace(position_only=True)
     rng = np.random.default_rng(seed)
     q_true = sample_q(chain, rng, margin=0.2)
@@ -134,7 +134,7 @@ def test_position_only_tracking_targets_on_short_random_chains_are_solved(rc, se
 def test_far_targets_keep_joints_in_limits_and_report_success_honestly(rc, seed, start):
     """Far reachable targets from mid-limits or a perturbed (even out-of-limit) seed give
     in-limit joints and an honest success flag; success itself is not required."""
-    chain = Chain.from_urdf(rc.xml, rc.base, rc.tip)
+    chain = load_chain(rc.xml, rc.base, rc.tip)
     cfg = SearchConfig(timeout=0.15, position_only=chain.n < 6)
     rng = np.random.default_rng(seed)
     q_true = sample_q(chain, rng, margin=0.1)
@@ -165,12 +165,12 @@ HARD = SearchConfig(timeout=120.0, max_iterations=100, cmax=15, restarts=4, max_
 @given(serial_chains(1, 7, 10), seeds, st.sampled_from([TRACK, HARD]))
 def test_same_inputs_give_the_same_answer(rc, seed, cfg):
     """One solver twice, and a second solver on a re-parsed chain, give bit-identical answers."""
-    chain = Chain.from_urdf(rc.xml, rc.base, rc.tip)
+    chain = load_chain(rc.xml, rc.base, rc.tip)
     rng = np.random.default_rng(seed)
     T = chain.fk(sample_q(chain, rng))
     solver = BlindSearchSolver(chain, cfg)
     a, b = solver.solve(T, chain.mid), solver.solve(T, chain.mid)
-    c = BlindSearchSolver(Chain.from_urdf(rc.xml, rc.base, rc.tip), cfg).solve(T, chain.mid)
+    c = BlindSearchSolver(load_chain(rc.xml, rc.base, rc.tip), cfg).solve(T, chain.mid)
     same(a, b)
     same(a, c)
 
@@ -179,7 +179,7 @@ def test_same_inputs_give_the_same_answer(rc, seed, cfg):
 @given(serial_chains(1, 5, 10), seeds)
 def test_restarted_solves_are_deterministic(rc, seed):
     """A full pose that a chain of < 6 joints cannot reach uses restarts, deterministically."""
-    chain = Chain.from_urdf(rc.xml, rc.base, rc.tip)
+    chain = load_chain(rc.xml, rc.base, rc.tip)
     rng = np.random.default_rng(seed)
     T = chain.fk(sample_q(chain, rng))
     T = make_transform(T[:3, :3] @ rotvec_to_matrix([0.0, 1.2, 0.0]), T[:3, 3])
@@ -196,13 +196,13 @@ def test_restarted_solves_are_deterministic(rc, seed):
 def test_block_grid_equals_brute_force_on_random_chains(rc, seed, data):
     """The split grid's best combination of a random block (up to 6 joints) of a random
     chain, mimic joints inside and outside the block, matches brute force over FK."""
-    chain = Chain.from_urdf(rc.xml, rc.base, rc.tip)
+    chain = load_chain(rc.xml, rc.base, rc.tip)
     a = data.draw(st.integers(0, chain.n - 1))
     b = data.draw(st.integers(a + 1, min(chain.n, a + 6)))
     rng = np.random.default_rng(seed)
     q, T = sample_q(chain, rng), chain.fk(sample_q(chain, rng))
     step = rng.uniform(0.01, 0.4, chain.n)
-    q_best, e_best = BlockGrid(chain, range(a, b)).search(q, step, T, 2.0, 1.0, False, None)
+    q_best, e_best = BlockGrid(chain, range(a, b)).search_numpy(q, step, T, 2.0, 1.0, False, None)
     combos = np.zeros((3 ** (b - a), chain.n))
     combos[:, a:b] = np.vstack([np.zeros(b - a), combination_table(b - a)])
     E = total_error(chain.fk_batch(chain.clamp(q + combos * step)), T, 2.0, 1.0)

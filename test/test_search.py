@@ -5,9 +5,9 @@ import os
 import numpy as np
 import pytest
 
-from blind_search_ik import BlindSearchSolver, Chain, SearchConfig, Tracker
-from blind_search_ik.kinematics import make_transform
-from blind_search_ik.robots import PAPER_LEG_PARAMS
+from blind_search_ik import BlindSearchSolver, SearchResult, SearchConfig, Tracker, load_chain
+from blind_search_ik.core.kinematics import make_transform
+from blind_search_ik.core.robots import PAPER_LEG_PARAMS
 from core_helpers import (MIMIC_ARM, ORI_TOL, POS_TOL, assert_within_limits, robot, sample_q,
                           smooth_path, snake, translate)
 
@@ -16,7 +16,7 @@ FULL_POSE = ["ur5", "panda", "gantry", "snake12"]
 
 def solved(chain, result, T, position_only=False):
     """The result claims success and FK of its q really meets the tolerances."""
-    from blind_search_ik.pose_error import orientation_error, position_error
+    from blind_search_ik.core.pose_error import orientation_error, position_error
 
     T_tip = chain.fk(result.q)[None]
     ok = position_error(T_tip, T)[0] <= POS_TOL and (
@@ -134,7 +134,7 @@ def test_long_chains_are_searched_in_blocks(n):
 
 def test_mixed_chain_with_mimic_joints_round_trip():
     """A chain with revolute, continuous, prismatic and mimic joints solves its own FK."""
-    chain = Chain.from_urdf(MIMIC_ARM, "base", "tip")
+    chain = load_chain(MIMIC_ARM, "base", "tip")
     solver = BlindSearchSolver(chain, SearchConfig(position_only=chain.n < 6))
     rng = np.random.default_rng(7)
     for _ in range(10):
@@ -155,12 +155,17 @@ def test_unreachable_target_raises_the_flag_with_a_reason():
 
 
 def test_target_behind_joint_limits_is_held_at_the_limits():
-    """A reachable point that the limits forbid fails, and q rests on a limit."""
+    """A reachable point that the limits forbid fails: theta1 rests on its lower limit, the
+    reason says why the solve ended (cmax on the seed and every restart, not a budget) and
+    names the joint at its limit as a detail."""
     chain = robot("paper_leg")
-    solver = BlindSearchSolver(chain, SearchConfig(position_only=True, restarts=3))
+    solver = BlindSearchSolver(chain, SearchConfig(position_only=True, restarts=3,
+                                                   timeout=1e3))
     r = solver.solve(make_transform(xyz=[-0.12, 0.0, 0.0]), chain.mid)
     assert not r.success
-    assert r.reason.startswith("held at the joint limits") or r.reason.startswith("not converged")
+    assert r.q[0] == chain.lower[0]
+    assert r.reason == (f"not converged: cmax reached from the seed and 3 restarts after "
+                        f"{r.iterations} iterations; held at the joint limits: theta1")
     assert_within_limits(chain, r.q)
 
 
@@ -253,14 +258,17 @@ def test_seed_outside_the_limits_is_clamped_and_reported():
 
 
 def test_result_is_never_none_and_always_within_limits_on_budget_exhaustion():
-    """With a tiny budget the result still has finite in-limit joints and a reason."""
+    """With a 2-iteration budget the result is a SearchResult with finite in-limit joints, it
+    spent exactly the budget, and the reason names the iteration budget."""
     chain = robot("panda")
-    solver = BlindSearchSolver(chain, SearchConfig(max_iterations=2, restarts=0))
+    solver = BlindSearchSolver(chain, SearchConfig(max_iterations=2, restarts=0,
+                                                   timeout=1e3))
     T = translate(chain.fk(chain.mid), [0.2, 0.1, -0.1])
     r = solver.solve(T, chain.mid)
-    assert r is not None and not r.success
-    assert r.reason.startswith("not converged") or r.reason.startswith("held at")
-    assert r.iterations <= 2
+    assert isinstance(r, SearchResult) and not r.success
+    assert r.reason.startswith("not converged: iteration budget spent after 2 iterations")
+    assert r.iterations == 2
+    assert np.all(np.isfinite(r.q))
     assert_within_limits(chain, r.q)
 
 
@@ -282,7 +290,7 @@ def test_descent_regrows_its_step_after_a_stall():
     default cmax (found by the property tests: the step used to only ever shrink)."""
     xml = open(os.path.join(os.path.dirname(__file__), "urdf", "random_chain_6.urdf")).read()
     data = np.load(os.path.join(os.path.dirname(__file__), "urdf", "random_chain_6_case.npz"))
-    chain = Chain.from_urdf(xml, "link0", "link9")
+    chain = load_chain(xml, "link0", "link9")
     r = BlindSearchSolver(chain, SearchConfig(timeout=120.0)).solve(data["T"], data["seed"])
     assert solved(chain, r, data["T"]) and r.restarts == 0
 
@@ -301,7 +309,7 @@ def test_unbounded_or_zero_mimic_sliding_joints_keep_the_length_scale_finite():
                 '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
     for xml in (urdf('<limit lower="-0.5" upper="0.5" effort="1" velocity="1"/>', 0),
                 urdf("", 0.1)):
-        chain = Chain.from_urdf(xml, "a", "d")
+        chain = load_chain(xml, "a", "d")
         solver = BlindSearchSolver(chain, SearchConfig(position_only=True, timeout=120.0))
         assert np.isfinite(solver.length) and solver.length > 0
         T = chain.fk([0.8, 0.5])

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from blind_search_ik import Chain
-from blind_search_ik.kinematics import make_transform, rpy_to_matrix
-from blind_search_ik.urdf import RobotModel, URDFError
+from blind_search_ik import load_chain
+from blind_search_ik.core.kinematics import make_transform, rpy_to_matrix
+from blind_search_ik.core.urdf import RobotModel, URDFError
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 MIMIC_ARM = os.path.join(HERE, "urdf", "mimic_arm.urdf")
@@ -51,7 +51,7 @@ def yourdfpy_T(urdf, base, tip, cfg):
 def test_revolute_joint():
     """A revolute joint turns about its axis after its origin and keeps its limits and velocity."""
     xml = robot(joint("j", "revolute", "a", "b", axis="0 1 0"))
-    chain = Chain.from_urdf(xml, "a", "b")
+    chain = load_chain(xml, "a", "b")
     assert chain.joint_names == ("j",) and chain.joint_types == ("rotary",)
     assert (chain.lower[0], chain.upper[0], chain.velocity[0]) == (-1.0, 1.0, 2.0)
     for q in (-1.0, -0.3, 0.0, 0.7):
@@ -64,7 +64,7 @@ def test_continuous_joint_has_infinite_limits():
     """A continuous joint gets limits -inf/+inf and turns freely past 2 pi."""
     xml = robot(joint("j", "continuous", "a", "b", axis="1 0 0",
                       limit='<limit effort="1" velocity="3"/>'))
-    chain = Chain.from_urdf(xml, "a", "b")
+    chain = load_chain(xml, "a", "b")
     assert chain.lower[0] == -np.inf and chain.upper[0] == np.inf
     assert chain.joint_types == ("rotary",) and chain.velocity[0] == 3.0
     np.testing.assert_allclose(chain.fk([10.0]), ORIGIN @ rot([1, 0, 0], 10.0), atol=1e-14)
@@ -73,7 +73,7 @@ def test_continuous_joint_has_infinite_limits():
 
 def test_continuous_joint_without_limit_element():
     """A continuous joint needs no <limit>; its velocity limit is then unknown (inf)."""
-    chain = Chain.from_urdf(robot(joint("j", "continuous", "a", "b", limit="")), "a", "b")
+    chain = load_chain(robot(joint("j", "continuous", "a", "b", limit="")), "a", "b")
     assert chain.lower[0] == -np.inf and chain.upper[0] == np.inf
     assert chain.velocity[0] == np.inf
 
@@ -82,7 +82,7 @@ def test_prismatic_joint():
     """A prismatic joint translates along its axis after its origin and is marked sliding."""
     xml = robot(joint("j", "prismatic", "a", "b", axis="0 1 0",
                       limit='<limit lower="0" upper="0.5" effort="1" velocity="0.1"/>'))
-    chain = Chain.from_urdf(xml, "a", "b")
+    chain = load_chain(xml, "a", "b")
     assert chain.joint_types == ("sliding",) and chain.is_sliding.tolist() == [True]
     for q in (0.0, 0.2, 0.5):
         np.testing.assert_allclose(chain.fk([q]), ORIGIN @ make_transform(xyz=[0, q, 0]),
@@ -94,8 +94,8 @@ def test_prismatic_joint():
 def test_non_unit_axis_is_normalised():
     """A non-unit <axis> is normalised (as MoveIt and KDL do), for rotary and sliding joints."""
     for jtype in ("revolute", "prismatic"):
-        long = Chain.from_urdf(robot(joint("j", jtype, "a", "b", axis="0 0 3")), "a", "b")
-        unit = Chain.from_urdf(robot(joint("j", jtype, "a", "b", axis="0 0 1")), "a", "b")
+        long = load_chain(robot(joint("j", jtype, "a", "b", axis="0 0 3")), "a", "b")
+        unit = load_chain(robot(joint("j", jtype, "a", "b", axis="0 0 1")), "a", "b")
         np.testing.assert_allclose(long.fk([0.6]), unit.fk([0.6]), atol=1e-15)
 
 
@@ -105,7 +105,7 @@ def test_fixed_joints_are_folded():
                 joint("j", "revolute", "b", "c", origin='<origin xyz="0 0 0.4"/>'),
                 joint("f2", "fixed", "c", "d", origin='<origin xyz="0.2 0 0" rpy="0 1 0"/>',
                       limit=""))
-    chain = Chain.from_urdf(xml, "a", "d")
+    chain = load_chain(xml, "a", "d")
     assert chain.joint_names == ("j",) and chain.element_names == ("j",)
     assert chain.F.shape == (1, 4, 4)
     tail = make_transform(R=rpy_to_matrix([0, 1, 0]), xyz=[0.2, 0, 0])
@@ -119,7 +119,7 @@ def test_fixed_joints_are_folded():
 def test_joint_without_origin_is_identity():
     """A joint with no <origin> element sits at the identity transform."""
     xml = robot(joint("j", "revolute", "a", "b", origin=""))
-    chain = Chain.from_urdf(xml, "a", "b")
+    chain = load_chain(xml, "a", "b")
     np.testing.assert_array_equal(chain.F[0], np.eye(4))
     np.testing.assert_allclose(chain.fk([0.4]), rot([0, 0, 1], 0.4), atol=1e-15)
     np.testing.assert_array_equal(chain.fk([0.0]), np.eye(4))
@@ -128,13 +128,13 @@ def test_joint_without_origin_is_identity():
 def test_joint_without_axis_defaults_to_x():
     """A joint with no <axis> element turns about x, the URDF default."""
     xml = robot(joint("j", "revolute", "a", "b", origin="").replace('<axis xyz="0 0 1"/>', ""))
-    chain = Chain.from_urdf(xml, "a", "b")
+    chain = load_chain(xml, "a", "b")
     np.testing.assert_allclose(chain.fk([0.4]), rot([1, 0, 0], 0.4), atol=1e-15)
 
 
 def test_sub_chain_with_base_not_root():
     """A chain may start at a link in the middle of the tree; FK is then relative to that link."""
-    chain = Chain.from_urdf(MIMIC_ARM, "l3", "tip")
+    chain = load_chain(MIMIC_ARM, "l3", "tip")
     assert chain.joint_names == ("slide", "wrist")
     assert chain.element_names == ("slide", "slide_mimic", "wrist")
     for q in ([0.0, 0.0], [0.2, -1.0], [-0.1, 1.5]):
@@ -146,7 +146,7 @@ def test_sub_chain_with_base_not_root():
 # ---------------------------------------------------------------------- mimic joints
 def test_mimic_joints_are_not_joint_variables():
     """Mimic joints are chain elements but not independent joint variables."""
-    chain = Chain.from_urdf(MIMIC_ARM, "base", "tip")
+    chain = load_chain(MIMIC_ARM, "base", "tip")
     assert chain.joint_names == ("shoulder", "elbow", "slide", "wrist")
     assert chain.element_names == ("shoulder", "elbow", "elbow_mimic", "slide", "slide_mimic",
                                    "wrist")
@@ -158,11 +158,11 @@ def test_mimic_joints_are_not_joint_variables():
 
 def test_mimic_follows_leader_through_multiplier_and_offset():
     """A mimic joint moves exactly like a free joint set to multiplier * leader + offset."""
-    chain = Chain.from_urdf(MIMIC_ARM, "base", "tip")
+    chain = load_chain(MIMIC_ARM, "base", "tip")
     with open(MIMIC_ARM, encoding="utf-8") as f:
         freed = f.read().replace('<mimic joint="elbow" multiplier="-0.5" offset="0.2"/>', "")
         freed = freed.replace('<mimic joint="slide" multiplier="2" offset="-0.05"/>', "")
-    free = Chain.from_urdf(freed, "base", "tip")
+    free = load_chain(freed, "base", "tip")
     assert free.joint_names == chain.element_names
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -173,7 +173,7 @@ def test_mimic_follows_leader_through_multiplier_and_offset():
 
 def test_mimic_chain_matches_yourdfpy():
     """FK with revolute, continuous, prismatic, fixed and mimic joints equals yourdfpy's."""
-    chain = Chain.from_urdf(MIMIC_ARM, "base", "tip")
+    chain = load_chain(MIMIC_ARM, "base", "tip")
     model = yourdfpy.URDF.load(MIMIC_ARM, build_scene_graph=True, load_meshes=False)
     rng = np.random.default_rng(1)
     for q in rng.uniform(chain.lower, chain.upper, size=(50, chain.n)):
@@ -184,7 +184,7 @@ def test_mimic_chain_matches_yourdfpy():
 
 def test_mimic_limits_narrow_the_leader():
     """A leader's range shrinks so that its mimic joints stay inside their own limits."""
-    chain = Chain.from_urdf(MIMIC_ARM, "base", "tip")
+    chain = load_chain(MIMIC_ARM, "base", "tip")
     # elbow is continuous, but elbow_mimic = -0.5 elbow + 0.2 must stay in [-3, 3]
     np.testing.assert_allclose([chain.lower[1], chain.upper[1]], [-5.6, 6.4], atol=1e-12)
     # slide_mimic = 2 slide - 0.05 in [-1, 1] allows [-0.475, 0.525], wider than slide's own
@@ -194,7 +194,7 @@ def test_mimic_limits_narrow_the_leader():
 def test_mimic_with_leader_outside_chain_raises():
     """A mimic joint whose leader is not in the chain raises ValueError naming both joints."""
     with pytest.raises(ValueError, match="elbow_mimic.*elbow"):
-        Chain.from_urdf(MIMIC_ARM, "l2", "l4")
+        load_chain(MIMIC_ARM, "l2", "l4")
 
 
 def test_model_link_transform_matches_yourdfpy_with_mimics():
@@ -209,7 +209,7 @@ def test_model_link_transform_matches_yourdfpy_with_mimics():
         np.testing.assert_allclose(model.T_link_link("a", "d", {"j": q}),
                                    yourdfpy_T(xml, "a", "d", {"j": q}), atol=1e-12)
         np.testing.assert_allclose(model.T_link_link("a", "d", {"j": q}),
-                                   Chain.from_urdf(xml, "a", "d").fk([q]), atol=1e-12)
+                                   load_chain(xml, "a", "d").fk([q]), atol=1e-12)
 
 
 # ---------------------------------------------------------------------- loading
@@ -218,7 +218,7 @@ def test_load_from_path_pathlib_and_text_agree():
     with open(MIMIC_ARM, encoding="utf-8") as f:
         text = f.read()
     sources = (MIMIC_ARM, pathlib.Path(MIMIC_ARM), text)
-    chains = [Chain.from_urdf(u, "base", "tip") for u in sources]
+    chains = [load_chain(u, "base", "tip") for u in sources]
     q = [0.3, -0.2, 0.1, 0.5]
     for c in chains[1:]:
         assert c.joint_names == chains[0].joint_names
@@ -231,7 +231,7 @@ FLOATING = robot(joint("float", "floating", "a", "b", limit=""), joint("j", "rev
 
 def test_floating_joint_above_base_is_fine():
     """A floating joint outside the chain (here above the base) does not stop the chain."""
-    chain = Chain.from_urdf(FLOATING, "b", "d")
+    chain = load_chain(FLOATING, "b", "d")
     assert chain.joint_names == ("j",) and chain.element_names == ("j", "m")
     np.testing.assert_allclose(chain.fk([0.2]), ORIGIN @ rot([0, 0, 1], 0.2) @ ORIGIN
                                @ rot([0, 0, 1], 0.6), atol=1e-14)
@@ -246,21 +246,21 @@ def test_urdf_error_is_a_value_error():
 def test_floating_joint_in_chain_raises_naming_it():
     """A floating joint inside the chain raises ValueError naming the joint."""
     with pytest.raises(ValueError, match="'float' is floating"):
-        Chain.from_urdf(FLOATING, "a", "d")
+        load_chain(FLOATING, "a", "d")
 
 
 def test_planar_joint_in_chain_raises():
     """A planar joint inside the chain raises ValueError naming the joint."""
     xml = robot(joint("j", "revolute", "a", "b"), joint("pl", "planar", "b", "c", limit=""))
     with pytest.raises(ValueError, match="pl.*planar"):
-        Chain.from_urdf(xml, "a", "c")
+        load_chain(xml, "a", "c")
 
 
 def test_unknown_joint_type_raises():
     """A joint of a type URDF does not define raises ValueError naming the joint."""
     xml = robot(joint("j", "revolute", "a", "b"), joint("weird", "bogus", "b", "c", limit=""))
     with pytest.raises(ValueError, match="weird"):
-        Chain.from_urdf(xml, "a", "c")
+        load_chain(xml, "a", "c")
 
 
 def test_unknown_link_raises_listing_links():
@@ -268,7 +268,7 @@ def test_unknown_link_raises_listing_links():
     xml = robot(joint("j", "revolute", "a", "b"))
     for base, tip in (("nope", "b"), ("a", "nope")):
         with pytest.raises(ValueError) as err:
-            Chain.from_urdf(xml, base, tip)
+            load_chain(xml, base, tip)
         msg = str(err.value)
         assert "'nope'" in msg and all(link in msg for link in ("a", "b", "c", "d"))
 
@@ -277,7 +277,7 @@ def test_unknown_link_raises_listing_links():
 def test_empty_urdf_raises(empty):
     """An empty or blank URDF (or None) raises ValueError saying it is empty."""
     with pytest.raises(ValueError, match="empty"):
-        Chain.from_urdf(empty, "a", "b")
+        load_chain(empty, "a", "b")
 
 
 def test_empty_file_raises(tmp_path):
@@ -285,7 +285,7 @@ def test_empty_file_raises(tmp_path):
     path = tmp_path / "empty.urdf"
     path.write_text("")
     with pytest.raises(ValueError, match="empty"):
-        Chain.from_urdf(str(path), "a", "b")
+        load_chain(str(path), "a", "b")
 
 
 @pytest.mark.parametrize("text", [
@@ -302,30 +302,30 @@ def test_empty_file_raises(tmp_path):
 def test_malformed_xml_raises(text):
     """Malformed or non-URDF XML raises ValueError."""
     with pytest.raises(ValueError, match="malformed"):
-        Chain.from_urdf(text, "a", "b")
+        load_chain(text, "a", "b")
 
 
 def test_missing_file_raises():
     """A path to a file that does not exist raises ValueError naming the path."""
     missing = os.path.join(HERE, "urdf", "no_such_robot.urdf")
     with pytest.raises(ValueError, match="not found.*no_such_robot"):
-        Chain.from_urdf(missing, "a", "b")
+        load_chain(missing, "a", "b")
 
 
 def test_base_equal_to_tip_raises():
     """base_link == tip_link raises ValueError."""
     with pytest.raises(ValueError, match="must differ"):
-        Chain.from_urdf(MIMIC_ARM, "l2", "l2")
+        load_chain(MIMIC_ARM, "l2", "l2")
 
 
 def test_tip_not_below_base_raises():
     """A tip on another branch than the base, or above it, raises ValueError."""
     with pytest.raises(ValueError, match="not below"):
-        Chain.from_urdf(MIMIC_ARM, "side", "tip")  # sibling branch
+        load_chain(MIMIC_ARM, "side", "tip")  # sibling branch
     with pytest.raises(ValueError, match="not below"):
-        Chain.from_urdf(MIMIC_ARM, "tip", "base")  # reversed
+        load_chain(MIMIC_ARM, "tip", "base")  # reversed
     with pytest.raises(ValueError, match="not below"):
-        Chain.from_urdf(MIMIC_ARM, "l3", "side_mimic")
+        load_chain(MIMIC_ARM, "l3", "side_mimic")
 
 
 def test_no_movable_joints_raises():
@@ -333,9 +333,9 @@ def test_no_movable_joints_raises():
     xml = robot(joint("f1", "fixed", "a", "b", limit=""), joint("f2", "fixed", "b", "c", limit=""),
                 joint("j", "revolute", "c", "d"))
     with pytest.raises(ValueError, match="no movable joints"):
-        Chain.from_urdf(xml, "a", "c")
+        load_chain(xml, "a", "c")
     with pytest.raises(ValueError, match="no movable joints"):
-        Chain.from_urdf(MIMIC_ARM, "l6", "tip")
+        load_chain(MIMIC_ARM, "l6", "tip")
 
 
 def test_lower_above_upper_raises():
@@ -345,16 +345,16 @@ def test_lower_above_upper_raises():
     loaded = yourdfpy.URDF.load(io.BytesIO(xml.encode()), load_meshes=False)
     assert loaded.joint_map["j"].limit.lower > loaded.joint_map["j"].limit.upper  # accepted
     with pytest.raises(ValueError, match="'j'.*lower"):
-        Chain.from_urdf(xml, "a", "b")
+        load_chain(xml, "a", "b")
 
 
 def test_missing_limit_on_revolute_raises():
     """A revolute or prismatic joint without lower/upper limits raises ValueError."""
     for jtype in ("revolute", "prismatic"):
         with pytest.raises(ValueError, match="needs <limit"):
-            Chain.from_urdf(robot(joint("j", jtype, "a", "b", limit="")), "a", "b")
+            load_chain(robot(joint("j", jtype, "a", "b", limit="")), "a", "b")
         with pytest.raises(ValueError, match="needs <limit"):
-            Chain.from_urdf(robot(joint("j", jtype, "a", "b", limit='<limit effort="1" '
+            load_chain(robot(joint("j", jtype, "a", "b", limit='<limit effort="1" '
                                         'velocity="1"/>')), "a", "b")
 
 
@@ -368,14 +368,14 @@ def test_nan_in_origin_raises(origin):
     loaded = yourdfpy.URDF.load(io.BytesIO(xml.encode()), load_meshes=False)
     assert not np.all(np.isfinite(loaded.joint_map["j"].origin))  # yourdfpy keeps the NaN
     with pytest.raises(ValueError, match="'j'.*NaN"):
-        Chain.from_urdf(xml, "a", "b")
+        load_chain(xml, "a", "b")
 
 
 @pytest.mark.parametrize("axis", ["0 0 0", "nan 0 1"])
 def test_bad_axis_raises(axis):
     """A zero or NaN joint axis raises ValueError naming the joint."""
     with pytest.raises(ValueError, match="'j'.*axis"):
-        Chain.from_urdf(robot(joint("j", "revolute", "a", "b", axis=axis)), "a", "b")
+        load_chain(robot(joint("j", "revolute", "a", "b", axis=axis)), "a", "b")
 
 
 def test_nan_limit_raises():
@@ -383,4 +383,4 @@ def test_nan_limit_raises():
     xml = robot(joint("j", "revolute", "a", "b",
                       limit='<limit lower="nan" upper="1" effort="1" velocity="1"/>'))
     with pytest.raises(ValueError, match="'j'"):
-        Chain.from_urdf(xml, "a", "b")
+        load_chain(xml, "a", "b")

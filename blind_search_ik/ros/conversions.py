@@ -9,8 +9,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseStamped
 from sensor_msgs.msg import JointState
 
-from . import kinematics as kin
-from .frames import pose_matrix, pose_problem
+from ..app.targets import pose_matrix, pose_problem
+from ..core import kinematics as kin
 
 
 def pose_arrays(pose: Pose):

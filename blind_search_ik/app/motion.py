@@ -11,16 +11,16 @@ solution, so the setpoints never jump and still follow the line.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from . import kinematics as kin
-from .chain import Chain
-from .pose_error import orientation_error
-from .search import SearchResult
+from ..core import kinematics as kin
+from ..core.chain import Chain
+from ..core.pose_error import orientation_error
+from ..core.result import SearchResult
+from ..core.search.waypoints import segment_count, waypoint_orientation_tolerance
 
 # Slack of the setpoint checks: limits [rad or m], and relative for the velocity.
 LIMIT_SLACK = 1e-9
@@ -99,7 +99,7 @@ def line_pieces(T_a: np.ndarray, T_b: np.ndarray, linear_step: float, angular_st
     ``linear_step`` [m] and ``angular_step`` [rad] (at least 1)."""
     dist = float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]))
     angle = 0.0 if position_only else float(orientation_error(T_a[None], T_b)[0])
-    return max(1, math.ceil(dist / linear_step - 1e-9), math.ceil(angle / angular_step - 1e-9))
+    return segment_count(dist, angle, linear_step, angular_step)
 
 
 @dataclass
@@ -138,7 +138,7 @@ class ServoRun:
             angular_step: largest waypoint rotation [rad].
             caps: ``(n,)`` largest joint change per setpoint, or None.
             waypoint_tolerance: position tolerance of intermediate waypoints [m];
-                the orientation tolerance is this divided by the chain's reach [rad].
+                the orientation tolerance follows from it as in the solver.
             position_only: ignore orientation.
         """
         self.chain, self._solve, self.caps = chain, solve, caps
@@ -149,7 +149,8 @@ class ServoRun:
         self.index = 0
         self.q_waypoint: np.ndarray | None = None
         self.wp_tol = waypoint_tolerance
-        self.wp_ori_tol = waypoint_tolerance / max(chain.reach(), 1e-3)
+        self.wp_ori_tol = waypoint_orientation_tolerance(waypoint_tolerance,
+                                                         chain.length_scale())
         self.position_only = position_only
         self.solves: list = []
 

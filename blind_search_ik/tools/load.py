@@ -32,8 +32,8 @@ def _rss_kib(pid: int) -> int:
 
 def _circle(count: int, radius: float):
     """``count`` tool-down poses on the demo's circle in front of the ur5."""
-    from .demo import TOOL_DOWN
-    from .kinematics import make_transform
+    from ..core.kinematics import make_transform
+    from ..core.robots import TOOL_DOWN
 
     phases = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
     pts = np.array([0.45, 0.1, 0.35]) + radius * np.stack(
@@ -61,8 +61,8 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool
 
-    from . import conversions as conv
-    from .robots import load_robot
+    from ..ros import conversions as conv
+    from ..core.robots import load_robot
 
     chain, _ = load_robot("ur5")
     poses, pts = _circle(4000, radius)

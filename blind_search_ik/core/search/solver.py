@@ -7,15 +7,16 @@ import time
 
 import numpy as np
 
-from . import kinematics as kin
-from . import pose_error as pe
-from .chain import Chain
-from .checks import reach_problem, target_problem
-from .config import SearchConfig
+from .. import kinematics as kin
+from .. import pose_error as pe
+from ..chain import Chain
+from ..checks import reach_problem, target_problem
+from ..config import SearchConfig
+from ..result import AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, SearchResult
+from .backend import make_backend
 from .grid import BlockGrid
 from .problem import Budget, Problem
-from .result import (AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED,
-                     SearchResult)
+from .waypoints import segment_count, waypoint_orientation_tolerance
 
 # Pattern moves: extrapolate along the move since the 1st, 2nd, 4th and 8th
 # last accepted point, by 1, 2, 4 and 8 times (measured on ur5 and panda:
@@ -39,25 +40,22 @@ class BlindSearchSolver:
         self.chain = chain
         self.config = config or SearchConfig()
         self.reach = chain.reach()
-        # Length scale of the error metric and step rule: the reach, or the
-        # fixed link lengths when an unbounded sliding joint makes it infinite.
-        finite = self.reach if math.isfinite(self.reach) else chain.link_length()
-        self.length = max(finite, 1e-3)
+        self.length = chain.length_scale()  # of the error metric and the step rule
+        self.backend = make_backend(chain, self.config.kernel)  # numpy or numba, once
         self.q_preferred = (chain.mid if q_preferred is None
                             else self._check_q(q_preferred, "q_preferred"))
         self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
-        self._restart_box = (np.where(np.isfinite(chain.lower), chain.lower, -np.pi),
-                             np.where(np.isfinite(chain.upper), chain.upper, np.pi))
+        self._restart_box = chain.finite_box()
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
-        n, kernel = self.chain.n, self.config.kernel
+        n = self.chain.n
         if n <= size:
-            return [[BlockGrid(self.chain, range(n), kernel)]]
+            return [[BlockGrid(self.chain, range(n))]]
         cuts_a = list(range(0, n, size)) + [n]
         cuts_b = [0] + list(range(size // 2 or 1, n, size)) + [n]
-        return [[BlockGrid(self.chain, range(a, b), kernel) for a, b in zip(c[:-1], c[1:])
+        return [[BlockGrid(self.chain, range(a, b)) for a, b in zip(c[:-1], c[1:])
                  if b > a]
                 for c in (cuts_a, cuts_b)]
 
@@ -97,7 +95,7 @@ class BlindSearchSolver:
         invalid = target_problem(T)
         if invalid:
             return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
-        prob, err0 = Problem(self, T, q0), None
+        prob, err0 = self._problem(T, q0), None
         if extra_seeds is not None:
             extra = np.asarray(extra_seeds, dtype=float)
             if extra.ndim != 2 or extra.shape[1] != self.chain.n:
@@ -105,11 +103,11 @@ class BlindSearchSolver:
                                  f"got {extra.shape}")
             starts = self.chain.clamp(np.vstack([q0[None], extra]))
             starts = starts[np.all(np.isfinite(starts), axis=1)]
-            errs = prob.evaluate(starts)
+            errs, T_tips = prob.evaluate(starts)
             k = int(np.argmin(errs))
             q0, err0 = starts[k], errs[k]
-            prob.measure(q0, prob.last_T[k])
-        budget = Budget(self.config)
+            prob.measure(q0, T_tips[k])
+        budget = Budget(self.config.max_iterations, self.config.timeout)
         far = reach_problem(self.chain, T, self.config.etol, self.reach)
         if far:
             q, _ = self._descend(prob, q0, self.config.etol, self.config.orientation_tolerance,
@@ -119,6 +117,14 @@ class BlindSearchSolver:
         ok = self._meets(prob, q, self.config.etol, self.config.orientation_tolerance)
         reason = CONVERGED if ok else self._failure_reason(q, budget)
         return self._result(q, T, ok, reason, budget.used, t0, restarts, clamped, prob)
+
+    def _problem(self, T, q_seed) -> Problem:
+        """The error function of one solve, from this solver's settings."""
+        cfg, paper = self.config, self.config.metric == "paper"
+        regs = [(w, ref) for w, ref in ((cfg.posture_weight, self.q_preferred),
+                                        (cfg.displacement_weight, q_seed)) if w > 0]
+        return Problem(self.backend, T, cfg.Kp if paper else cfg.Kp / self.length ** 2,
+                       0.0 if cfg.position_only else cfg.Ka, paper, regs, self.joint_scale)
 
     # ------------------------------------------------------------------ far targets
     def _search_with_restarts(self, prob: Problem, q0, budget: Budget, err0=None):
@@ -134,8 +140,7 @@ class BlindSearchSolver:
             if err < best_err:
                 best, best_err = q, err
             used = attempt
-            if self._meets(prob, best, cfg.etol, cfg.orientation_tolerance) or budget.left <= 0 \
-                    or time.perf_counter() > budget.deadline:
+            if self._meets(prob, best, cfg.etol, cfg.orientation_tolerance) or budget.spent():
                 break
         return best, used
 
@@ -148,13 +153,14 @@ class BlindSearchSolver:
         cfg = self.config
         dist, angle = prob.measure(q)
         angle = 0.0 if cfg.position_only else angle
-        pieces = max(1, math.ceil(dist / cfg.max_step), math.ceil(angle / cfg.max_rotation_step))
+        pieces = segment_count(dist, angle, cfg.max_step, cfg.max_rotation_step)
         if pieces > 1:
             T_start, T_final = self.chain.fk(q), prob.T
             wp_tol = cfg.waypoint_tolerance
             for i in range(1, pieces):
                 prob.T = kin.interpolate_pose(T_start, T_final, i / pieces)
-                q, _ = self._descend(prob, q, wp_tol, wp_tol / self.length, budget)
+                q, _ = self._descend(prob, q, wp_tol,
+                                     waypoint_orientation_tolerance(wp_tol, self.length), budget)
             prob.T, err = T_final, None
         if prob.regs:
             # Posture terms move the minimum off the target: settle with them
@@ -173,7 +179,7 @@ class BlindSearchSolver:
         """
         cfg = self.config
         if err is None:
-            err = prob.evaluate(q[None])[0]
+            err = prob.evaluate(q[None])[0][0]
         p_err, o_err = prob.measure(q)
         scale, history = 1.0, [q]
         for c in range(cfg.cmax):
@@ -186,11 +192,11 @@ class BlindSearchSolver:
             cand = self._pattern_moves(q_try, history) if cfg.pattern_moves else q_try[None]
             if q_model is not None:
                 cand = np.vstack([cand, q_model[None]])
-            errs = prob.evaluate(cand)
+            errs, T_tips = prob.evaluate(cand)
             k = int(np.argmin(errs))
             if errs[k] < err:
                 q, err = cand[k], errs[k]
-                p_err, o_err = prob.measure(q, prob.last_T[k])
+                p_err, o_err = prob.measure(q, T_tips[k])
                 history.append(q)
                 scale = min(1.0, scale / cfg.step_reduction)  # regrow after a success
             else:
@@ -206,18 +212,17 @@ class BlindSearchSolver:
             several blocks each block's model step competes with its best
             combination at once (FK), and the winner is the next block's start.
         """
-        use_model = self.config.model_steps
+        use_model, search = self.config.model_steps, self.backend.block_search
         if len(grids) == 1:
-            out = grids[0].search(q, step, prob.T, prob.w_pos, prob.w_ang, prob.paper,
-                                  prob.reg, use_model)
-            return out[0], (out[2] if use_model else None)
+            q_best, _, q_model = search(grids[0], q, step, prob.T, prob.w_pos, prob.w_ang,
+                                        prob.paper, prob.reg, use_model)
+            return q_best, q_model
         for grid in grids:
-            out = grid.search(q, step, prob.T, prob.w_pos, prob.w_ang, prob.paper, prob.reg,
-                              use_model)
-            q = out[0]
-            if use_model and out[2] is not None:
-                pair = np.vstack([out[0], out[2]])
-                q = pair[int(np.argmin(prob.evaluate(pair)))]
+            q, _, q_model = search(grid, q, step, prob.T, prob.w_pos, prob.w_ang, prob.paper,
+                                   prob.reg, use_model)
+            if q_model is not None:
+                pair = np.vstack([q, q_model])
+                q = pair[int(np.argmin(prob.evaluate(pair)[0]))]
         return q, None
 
     def _pattern_moves(self, q_try, history) -> np.ndarray:
@@ -249,18 +254,13 @@ class BlindSearchSolver:
         return bool(p_err <= pos_tol and (self.config.position_only or o_err <= ori_tol))
 
     def _failure_reason(self, q, budget: Budget) -> str:
+        """Why the solve ended unsolved; the joints resting on a limit as a detail."""
         ch = self.chain
+        why = budget.spent() or f"cmax reached from the seed and {self.config.restarts} restarts"
+        reason = f"{NOT_CONVERGED}: {why} after {budget.used} iterations"
         at = [ch.joint_names[i] for i in range(ch.n)
               if abs(q[i] - ch.lower[i]) <= 1e-9 or abs(q[i] - ch.upper[i]) <= 1e-9]
-        if at:
-            return f"{AT_LIMITS}: {', '.join(at)}"
-        if time.perf_counter() > budget.deadline:
-            why = "time budget spent"
-        elif budget.left <= 0:
-            why = "iteration budget spent"
-        else:
-            why = f"cmax reached from the seed and {self.config.restarts} restarts"
-        return f"{NOT_CONVERGED}: {why} after {budget.used} iterations"
+        return f"{reason}; {AT_LIMITS}: {', '.join(at)}" if at else reason
 
     def _result(self, q, T, ok, reason, iterations, t0, restarts, clamped,
                 prob=None) -> SearchResult:

@@ -15,6 +15,9 @@ ROTARY, SLIDING = "rotary", "sliding"
 class Chain:
     """A serial chain from ``base_link`` to ``tip_link``.
 
+    The model knows no file format: :func:`blind_search_ik.core.urdf.load_chain`
+    and :func:`blind_search_ik.core.dh.chain_from_dh` build it.
+
     The chain has ``n`` independent joint variables (the search variables) and
     ``m >= n`` moving elements: mimic joints are elements that follow a leader.
 
@@ -77,68 +80,6 @@ class Chain:
             m == n and np.array_equal(self.src, np.arange(n)) and np.all(self.mult == 1.0)
             and np.all(self.offset == 0.0)))
 
-    # ------------------------------------------------------------------ builders
-    @classmethod
-    def from_urdf(cls, urdf, base_link: str, tip_link: str) -> "Chain":
-        """Cut the chain ``base_link -> tip_link`` out of a URDF.
-
-        Args:
-            urdf: a file path, or the URDF XML text.
-            base_link: the link the targets are expressed in.
-            tip_link: the link that is driven to the target.
-
-        Raises:
-            ValueError: for an empty or malformed URDF, an unknown link, a
-                floating or planar joint in the chain, or bad limits.
-        """
-        from .urdf import RobotModel
-
-        return RobotModel.load(urdf).chain(base_link, tip_link)
-
-    @classmethod
-    def from_dh(cls, rows, base_link: str = "base", tip_link: str = "tip") -> "Chain":
-        """Build a chain from a standard Denavit-Hartenberg table.
-
-        Each row gives ``A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)``, the paper's
-        convention. The joint variable is ``theta`` (rotary) or ``d`` (sliding),
-        and the row's own ``theta`` or ``d`` is a constant offset for the other.
-
-        Args:
-            rows: dicts with keys ``a`` [m], ``alpha`` [rad], ``d`` [m],
-                ``theta`` [rad], ``type`` (``"rotary"`` or ``"sliding"``),
-                ``lower`` and ``upper`` (limits), and optional ``name`` and
-                ``velocity``.
-        """
-        rows = list(rows)
-        if not rows:
-            raise ValueError("from_dh: expected at least one D-H row, got none")
-        F, names, types, lower, upper, vel = [], [], [], [], [], []
-        prev = np.eye(4)
-        for i, row in enumerate(rows):
-            missing = {"a", "alpha", "d", "theta", "type", "lower", "upper"} - set(row)
-            if missing:
-                raise ValueError(f"D-H row {i}: missing keys {sorted(missing)}")
-            if row["type"] not in (ROTARY, SLIDING):
-                raise ValueError(f"D-H row {i}: type must be 'rotary' or 'sliding', "
-                                 f"got {row['type']!r}")
-            if row["type"] == ROTARY:  # Rz(theta + q) commutes with Tz(d)
-                F.append(prev @ kin.make_transform(xyz=[0, 0, row["d"]]))
-            else:  # Tz(d + q) follows the constant Rz(theta)
-                F.append(prev @ kin.make_transform(R=kin.rot_z(row["theta"])))
-            names.append(row.get("name", f"joint{i + 1}"))
-            types.append(row["type"])
-            lower.append(float(row["lower"]))
-            upper.append(float(row["upper"]))
-            vel.append(float(row.get("velocity", np.inf)))
-            prev = (kin.make_transform(xyz=[row["a"], 0, 0])
-                    @ kin.make_transform(R=kin.rot_x(row["alpha"])))
-        m = len(rows)
-        offs = np.array([r["theta"] if r["type"] == ROTARY else r["d"] for r in rows], float)
-        return cls(tuple(names), tuple(types), np.array(lower), np.array(upper), np.array(vel),
-                   np.array(F), np.tile([0.0, 0.0, 1.0], (m, 1)),
-                   np.array([t == SLIDING for t in types]), np.arange(m), np.ones(m), offs,
-                   prev, tuple(names), base_link, tip_link)
-
     # ------------------------------------------------------------------ queries
     @property
     def n(self) -> int:
@@ -150,11 +91,19 @@ class Chain:
         """``(n,)`` True for sliding (prismatic) joint variables."""
         return np.array([t == SLIDING for t in self.joint_types])
 
+    def finite_box(self) -> tuple:
+        """``((n,), (n,))`` the limits with each infinite bound replaced by -pi / +pi.
+
+        The one box used wherever an unbounded joint needs a finite range: the
+        mid-limit posture and the restarts' random seeds.
+        """
+        return (np.where(np.isfinite(self.lower), self.lower, -np.pi),
+                np.where(np.isfinite(self.upper), self.upper, np.pi))
+
     @property
     def mid(self) -> np.ndarray:
         """``(n,)`` mid-limit configuration (0 for unbounded joints)."""
-        lo = np.where(np.isfinite(self.lower), self.lower, -np.pi)
-        hi = np.where(np.isfinite(self.upper), self.upper, np.pi)
+        lo, hi = self.finite_box()
         both_inf = ~np.isfinite(self.lower) & ~np.isfinite(self.upper)
         return np.where(both_inf, 0.0, 0.5 * (lo + hi))
 
@@ -183,6 +132,15 @@ class Chain:
         slide = np.where(mult == 0.0, 0.0, travel * np.where(mult == 0.0, 1.0, mult))
         slide = np.where(self.prismatic, slide + np.abs(self.offset), 0.0).sum()
         return float(self.link_length() + slide)
+
+    def length_scale(self) -> float:
+        """Length scale [m] of the error metric, the step rule and the waypoint tolerances.
+
+        The reach, or the fixed link lengths when an unbounded sliding joint
+        makes the reach infinite; at least 1 mm.
+        """
+        reach = self.reach()
+        return max(reach if np.isfinite(reach) else self.link_length(), 1e-3)
 
     def first_joint_origin(self) -> np.ndarray:
         """``(3,)`` origin of the first element's frame, in the base frame [m]."""

@@ -1,7 +1,7 @@
 """Compiled (numba) versions of the hot loops: batched FK and one block's grid search.
 
 Optional: nothing imports this module unless ``SearchConfig.kernel`` asks for
-it (see :func:`blind_search_ik.config.compiled_kernels`). It computes what the
+it (see :func:`blind_search_ik.core.search.backend.compiled_kernels`). It computes what the
 numpy path computes, in one call per FK batch or per block search instead of
 tens of numpy calls on tiny arrays; only the rounding differs (tests compare
 both paths). Compiled code is cached in ``__pycache__`` (``cache=True``), so
@@ -18,10 +18,40 @@ can never run with a stale copy of a helper it inlined.
 from __future__ import annotations
 
 import math
-import weakref
+from typing import NamedTuple
 
 import numba
 import numpy as np
+
+from .grid import PLAN_BRANCH, PLAN_CONST, PLAN_FOLLOW
+
+
+class BlockStructure(NamedTuple):
+    """Everything :func:`grid_search` needs that depends only on the chain and the block.
+
+    Built once per block by ``backend.NumbaBackend``; numba takes it as one
+    typed tuple. ``G, ew, src, T_tail``: the chain's element arrays (module
+    docstring); ``blk, lo, hi (k,)``: the block's joints and their limits;
+    ``pre_plan, suf_plan (r, 4)``: the trees' plans (:func:`_tree`);
+    ``var_slots``: block slot of each tree variable, prefix then suffix order;
+    ``n_pre``: prefix variables; ``first, last``: first and last active
+    element; ``index``: ``QuadraticModel.index``.
+    """
+
+    G: np.ndarray
+    ew: np.ndarray
+    src: np.ndarray
+    T_tail: np.ndarray
+    blk: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    pre_plan: np.ndarray
+    suf_plan: np.ndarray
+    var_slots: np.ndarray
+    n_pre: int
+    first: int
+    last: int
+    index: np.ndarray
 
 
 @numba.njit(cache=True)
@@ -102,29 +132,30 @@ def _tree(G, ew, end, plan, tv, vals, size, forward):
     """All ``size`` variants ``(size, 4, 4)`` of a prefix (``end @ ...``) or suffix
     (``... @ end``) tree; ``end`` is ``(1, 4, 4)``.
 
-    ``plan`` rows are ``(kind, element, column, slot)``: kind 0 multiplies the
-    element at ``vals``, 1 branches on its three test values from ``tv[slot]``
-    (forward: newest digit fastest; backward: slowest), 2 follows the digit of
-    the earlier variable ``column`` (a mimic element).
+    ``plan`` rows are ``(kind, element, column, slot)``: ``PLAN_CONST``
+    multiplies the element at ``vals``, ``PLAN_BRANCH`` branches on its three
+    test values from ``tv[slot]`` (forward: newest digit fastest; backward:
+    slowest), ``PLAN_FOLLOW`` follows the digit of the earlier variable
+    ``column`` (a mimic element).
     """
     cur, nxt, A = np.empty((size, 4, 4)), np.empty((size, 4, 4)), np.empty((3, 4, 4))
     cur[0] = end[0]
     N, branches = 1, 0
     for r in range(plan.shape[0]):
         kind, e, col, slot = plan[r, 0], plan[r, 1], plan[r, 2], plan[r, 3]
-        for d in range(1 if kind == 0 else 3):
-            _element(G, ew, e, vals[e] if kind == 0 else tv[slot, d] * ew[e, 2] + ew[e, 3],
-                     A, d)
-        p = (3 ** (branches - 1 - col) if forward else 3 ** col) if kind == 2 else 1
+        const, branch = kind == PLAN_CONST, kind == PLAN_BRANCH
+        for d in range(1 if const else 3):
+            _element(G, ew, e, vals[e] if const else tv[slot, d] * ew[e, 2] + ew[e, 3], A, d)
+        p = (3 ** (branches - 1 - col) if forward else 3 ** col) if kind == PLAN_FOLLOW else 1
         for i in range(N):
-            for d in range(3 if kind == 1 else 1):
-                x = d if kind == 1 else (0 if kind == 0 else (i // p) % 3)
-                o = (3 * i + d if forward else d * N + i) if kind == 1 else i
+            for d in range(3 if branch else 1):
+                x = d if branch else (0 if const else (i // p) % 3)
+                o = (3 * i + d if forward else d * N + i) if branch else i
                 if forward:
                     _mul(cur, i, A, x, nxt, o)
                 else:
                     _mul(A, x, cur, i, nxt, o)
-        if kind == 1:
+        if branch:
             N, branches = 3 * N, branches + 1
         cur, nxt = nxt, cur
     return cur
@@ -225,23 +256,19 @@ def _pair_errors(P, S, T_target, w_pos, w_ang, paper, reg_p, reg_s):
 
 
 @numba.njit(cache=True)
-def grid_search(G, ew, src, T_tail, blk, lo, hi, pre_plan, suf_plan, var_slots, n_pre,
-                first, last, index, q, step, T_target, w_pos, w_ang, paper, reg, model,
-                max_steps):
-    """``BlockGrid.search`` in one call.
+def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_steps):
+    """``BlockGrid.search_numpy`` in one call.
 
     Args:
-        blk, lo, hi: ``(k,)`` the block's joints and their limits.
-        pre_plan, suf_plan: the trees' plans (see :func:`_tree`).
-        var_slots: block slot of each tree variable, prefix then suffix order.
-        n_pre, first, last: prefix variables, first and last active element.
-        index: ``QuadraticModel.index``.
+        st: the block's :class:`BlockStructure`.
         q, step: ``(n,)`` joints and steps; ``T_target (4, 4)``.
         reg: ``(k, 3)`` posture term of each joint at its three test values.
 
     Returns:
         ``(q_best (n,), e_best, q_model (n,), has_model)``.
     """
+    G, ew, src, T_tail, blk, lo, hi = st.G, st.ew, st.src, st.T_tail, st.blk, st.lo, st.hi
+    var_slots, n_pre, first, last = st.var_slots, st.n_pre, st.first, st.last
     k, m, n_vars = blk.shape[0], G.shape[0], var_slots.shape[0]
     tv = np.empty((k, 3))  # clamped test values q - step, q, q + step
     for s in range(k):
@@ -261,8 +288,8 @@ def grid_search(G, ew, src, T_tail, blk, lo, hi, pre_plan, suf_plan, var_slots, 
         _mul(W, 0, right, 0, W, 1)
         right[0] = W[1]
     n_p, n_s = 3 ** n_pre, 3 ** (n_vars - n_pre)
-    P = _tree(G, ew, left, pre_plan, tv, vals, n_p, True)
-    S = _tree(G, ew, right, suf_plan, tv, vals, n_s, False)
+    P = _tree(G, ew, left, st.pre_plan, tv, vals, n_p, True)
+    S = _tree(G, ew, right, st.suf_plan, tv, vals, n_s, False)
     reg_p, reg_s = np.zeros(n_p), np.zeros(n_s)
     for c in range(n_vars):
         side = reg_p if c < n_pre else reg_s
@@ -276,26 +303,19 @@ def grid_search(G, ew, src, T_tail, blk, lo, hi, pre_plan, suf_plan, var_slots, 
         q_best[blk[var_slots[c]]] = tv[var_slots[c], _digit(i, c, n_pre)]
     if not model:
         return q_best, E[best], q_model, False
-    u, ok = _model_step(E, index, tv, max_steps)
-    for s in range(k):
-        q_model[blk[s]] = min(max(q[blk[s]] + u[s] * step[blk[s]], lo[s]), hi[s])
+    u, ok = _model_step(E, st.index, tv, max_steps)
+    for j in range(k):
+        q_model[blk[j]] = min(max(q[blk[j]] + u[j] * step[blk[j]], lo[j]), hi[j])
     return q_best, E[best], q_model, ok
 
 
 # ---------------------------------------------------------------------- Python side
-_CHAINS = weakref.WeakKeyDictionary()
-
-
 def chain_arrays(chain) -> tuple:
-    """The element arrays ``(G, ew, src, T_tail)`` of a ``Chain``, built once per chain."""
-    arrays = _CHAINS.get(chain)
-    if arrays is None:
-        kernel = chain.kernel(np.arange(len(chain.src)))
-        ew = np.stack([~chain.prismatic, chain.prismatic, chain.mult, chain.offset], 1)
-        arrays = _CHAINS[chain] = (kernel._G, np.array(ew, dtype=np.float64),
-                                   np.array(chain.src, dtype=np.int64),
-                                   np.array(chain.T_tail, dtype=np.float64))
-    return arrays
+    """The element arrays ``(G, ew, src, T_tail)`` of a ``Chain``."""
+    kernel = chain.kernel(np.arange(len(chain.src)))
+    ew = np.stack([~chain.prismatic, chain.prismatic, chain.mult, chain.offset], 1)
+    return (kernel._G, np.array(ew, dtype=np.float64), np.array(chain.src, dtype=np.int64),
+            np.array(chain.T_tail, dtype=np.float64))
 
 
 def c64(a: np.ndarray) -> np.ndarray:
@@ -312,7 +332,7 @@ def c64(a: np.ndarray) -> np.ndarray:
 def warm_up() -> None:
     """Compile every kernel, or load it from the cache: one call each on a 1-joint chain.
 
-    ``config.compiled_kernels`` calls this once per process, so that solver
+    ``backend.compiled_kernels`` calls this once per process, so that solver
     construction, not a solve's time budget, pays for it (cached: about 0.3 s;
     first run on a machine: seconds).
     """
@@ -321,7 +341,7 @@ def warm_up() -> None:
     fk_batch(G, ew, src, eye, q[None])
     evaluate(G, ew, src, eye, q[None], eye, 1.0, 1.0, False)
     pose_errors(eye, eye)
-    plan = np.array([[1, 0, 0, 0]], dtype=np.int64)
-    grid_search(G, ew, src, eye, src, q - 1.0, q + 1.0, plan[:0], plan, src, 0, 0, 0,
-                np.array([1, 2, 0], dtype=np.int64), q, q + 0.1, eye, 1.0, 1.0, False,
-                np.zeros((1, 3)), True, 8.0)
+    plan = np.array([[PLAN_BRANCH, 0, 0, 0]], dtype=np.int64)
+    s = BlockStructure(G, ew, src, eye, src, q - 1.0, q + 1.0, plan[:0], plan, src, 0, 0, 0,
+                       np.array([1, 2, 0], dtype=np.int64))
+    grid_search(s, q, q + 0.1, eye, 1.0, 1.0, False, np.zeros((1, 3)), True, 8.0)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .search import BlindSearchSolver, SearchResult
+from .solver import BlindSearchSolver, SearchResult
 
 
 class Tracker:

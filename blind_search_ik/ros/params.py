@@ -1,8 +1,8 @@
 """The node's ROS parameters: declarations, descriptors, MoveIt aliases, validation.
 
-Every :class:`~blind_search_ik.config.SearchConfig` field is a parameter whose
-descriptor (description with units, FloatingPointRange / IntegerRange) comes
-from ``config.SPEC``; :data:`NODE_SPEC` adds the node's own parameters.
+Every :class:`~blind_search_ik.core.config.SearchConfig` field is a parameter
+whose descriptor (description with units, FloatingPointRange / IntegerRange)
+comes from ``core.config.SPEC``; ``app.settings.NODE_SPEC`` adds the node's own.
 """
 
 from __future__ import annotations
@@ -14,41 +14,16 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from .config import CHOICES, SPEC, SearchConfig
-from .robots import DEFAULT_ROBOT, ROBOTS
+from ..app.settings import DOUBLE_ARRAY, MODEL_PARAMS, MODES, NODE_SPEC, NodeSettings
+from ..core.config import CHOICES, SPEC, SearchConfig
+from ..core.robots import ROBOTS
 
-MODES = ("direct", "servo")
+__all__ = ["NODE_SPEC", "MODEL_PARAMS", "MODES", "ALIASES", "all_specs", "declare",
+           "current_values", "mirror_aliases", "startup_aliases", "search_config", "node_settings",
+           "check_node_values", "default_yaml"]
 
-# name -> (default, lower, upper, unit, description); lower None for str/bool.
-NODE_SPEC = {
-    "robot": ("", None, None, "-", f"bundled robot ({', '.join(ROBOTS)}); used when "
-              "robot_description and urdf_path are empty. All three empty: start on "
-              f"{DEFAULT_ROBOT} and switch to the robot_description topic's robot"),
-    "robot_description": ("", None, None, "-", "URDF XML text, as robot_state_publisher "
-                          "takes it; wins over urdf_path and robot"),
-    "urdf_path": ("", None, None, "-", "URDF file path; used when robot_description is empty"),
-    "base_link": ("", None, None, "-", "chain base link, the frame targets are solved in; "
-                  "empty: the bundled robot's, or the URDF root"),
-    "tip_link": ("", None, None, "-", "chain tip link driven to the target; empty: the "
-                 "bundled robot's, or the last link before the URDF tree branches"),
-    "mode": ("direct", None, None, "-", "'direct': publish only the final solution; "
-             "'servo': stream velocity-limited setpoints along a straight line at "
-             "control_rate"),
-    "control_rate": (50.0, 1.0, 1000.0, "Hz", "servo setpoint rate; the period is the dt "
-                     "of the velocity cap"),
-    "velocity_limit_scale": (1.0, 0.0, 1.0, "-", "servo: fraction of the URDF velocity "
-                             "limits a joint may use per setpoint; 0 turns the cap off"),
-    "servo_linear_speed": (0.25, 1e-4, 10.0, "m/s", "servo: tip speed along the line"),
-    "servo_angular_speed": (1.0, 1e-4, 50.0, "rad/s", "servo: tip rotation speed"),
-    "use_joint_states": (False, None, None, "-", "seed solves and frame transforms from the "
-                         "joint_states topic (matched by joint name)"),
-    "initial_positions": (Parameter.Type.DOUBLE_ARRAY, None, None, "rad or m",
-                          "joints before the first setpoint, base to tip; unset or []: "
-                          "mid-limits"),
-}
 # MoveIt's names -> SearchConfig fields; both names stay equal (the pre-set hook).
 ALIASES = {"kinematics_solver_timeout": "timeout", "position_only_ik": "position_only"}
-MODEL_PARAMS = ("robot", "robot_description", "urdf_path", "base_link", "tip_link")
 CONFIG_DEFAULTS = {f.name: f.default for f in fields(SearchConfig)}
 
 
@@ -62,6 +37,7 @@ def all_specs() -> dict:
         out[alias] = (CONFIG_DEFAULTS[field], lo, hi, unit, f"MoveIt name of {field}; "
                       f"setting either sets both", choices)
     for name, (default, lo, hi, unit, text) in NODE_SPEC.items():
+        default = Parameter.Type.DOUBLE_ARRAY if default == DOUBLE_ARRAY else default
         out[name] = (default, lo, hi, unit, text, MODES if name == "mode" else None)
     return out
 
@@ -138,6 +114,12 @@ def search_config(values: dict) -> SearchConfig:
     return SearchConfig(**{name: values[name] for name in SPEC})
 
 
+def node_settings(values: dict) -> NodeSettings:
+    """Build the node's NodeSettings from parameter values (raises ValueError naming it)."""
+    return NodeSettings.from_values(dict(values, initial_positions=values["initial_positions"]
+                                         or ()))
+
+
 def check_node_values(values: dict) -> None:
     """Validate the node's own parameters that descriptors cannot check.
 
@@ -155,7 +137,7 @@ def check_node_values(values: dict) -> None:
 def default_yaml() -> str:
     """Text of ``config/blind_search_ik.yaml``: every parameter at its default, commented.
 
-    Regenerate with ``python -c "from blind_search_ik.node_params import default_yaml as
+    Regenerate with ``python -c "from blind_search_ik.ros.params import default_yaml as
     y; print(y(), end='')" > config/blind_search_ik.yaml``.
     """
     lines = ["# Parameters of the blind_search_ik node, all at their defaults.",

@@ -13,6 +13,21 @@ from .chain import ROTARY, SLIDING, Chain
 _MOVING = {"revolute": ROTARY, "continuous": ROTARY, "prismatic": SLIDING}
 
 
+def load_chain(urdf, base_link: str, tip_link: str) -> Chain:
+    """Cut the chain ``base_link -> tip_link`` out of a URDF.
+
+    Args:
+        urdf: a file path, or the URDF XML text.
+        base_link: the link the targets are expressed in.
+        tip_link: the link that is driven to the target.
+
+    Raises:
+        URDFError: (a ValueError) for an empty or malformed URDF, an unknown
+            link, a floating or planar joint in the chain, or bad limits.
+    """
+    return RobotModel.load(urdf).chain(base_link, tip_link)
+
+
 class URDFError(ValueError):
     """The URDF cannot be used: empty, malformed, or a chain that cannot be cut."""
 

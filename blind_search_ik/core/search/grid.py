@@ -18,11 +18,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .chain import Chain
-from .config import compiled_kernels
-from .model_step import MAX_MODEL_STEPS, QuadraticModel
+from ..chain import Chain
+from .model_step import QuadraticModel
 
 DIGITS = np.array([-1.0, 0.0, 1.0])
+
+# The kinds of a variant tree's plan step (numpy and compiled kernels alike):
+# multiply a constant element, branch on a block variable's three test values,
+# or follow the digit of a variable branched on earlier (a mimic element).
+PLAN_CONST, PLAN_BRANCH, PLAN_FOLLOW = 0, 1, 2
 
 
 def combination_table(n: int) -> np.ndarray:
@@ -40,14 +44,15 @@ class BlockGrid:
     move with the block, the split, and the digit of each variable in every
     prefix and suffix variant) is computed once here.
 
+    The search itself runs in the solver's kernel backend
+    (:mod:`.backend`): :meth:`search_numpy` here, or one compiled call.
+
     Args:
         chain: the serial chain.
         block: indices of the joints searched jointly.
-        kernel: ``SearchConfig.kernel``: ``"numba"`` or ``"auto"`` run
-            :meth:`search` as one compiled call when numba imports.
     """
 
-    def __init__(self, chain: Chain, block, kernel: str = "numpy"):
+    def __init__(self, chain: Chain, block):
         self.chain = chain
         self.block = np.array(sorted(int(v) for v in block))
         src = chain.src
@@ -67,26 +72,9 @@ class BlockGrid:
         self._pos = {e: m + 3 * i for i, e in enumerate(self.active)}
         self.model = QuadraticModel(self.pre_vars, self.suf_vars, self.block)
         self._vars = np.array(self.pre_vars + self.suf_vars, dtype=int)
-        self._var_slots = np.array([self._slot[v] for v in self._vars], dtype=int)
         self.pre_digits = _digits(len(self.pre_vars), forward=True)
         self.suf_digits = _digits(len(self.suf_vars), forward=False)
-        self._fast = compiled_kernels(kernel)
-        if self._fast is not None:
-            self._fast_args, self._no_reg = self._compiled_arrays(), np.zeros((len(self.block), 3))
-
-    def _compiled_arrays(self) -> tuple:
-        """The structure arguments of ``fast_kernels.grid_search``, in its order."""
-        kinds = {"const": 0, "branch": 1, "follow": 2}
-
-        def rows(plan):
-            return np.array([(kinds[kind], e, max(col, 0), self._slot.get(self.chain.src[e], -1))
-                             for kind, e, col in plan], dtype=np.int64).reshape(-1, 4)
-
-        b = self.block
-        return (*self._fast.chain_arrays(self.chain), b.astype(np.int64),
-                np.array(self.chain.lower[b], float), np.array(self.chain.upper[b], float),
-                rows(self.pre_plan), rows(self.suf_plan), self._var_slots.astype(np.int64),
-                len(self.pre_vars), self.first, self.last, self.model.index.astype(np.int64))
+        self.var_slots = np.array([self._slot[v] for v in self._vars], dtype=int)
 
     def _choose_split(self, active) -> int:
         """Pick the element where the suffix starts: variables disjoint, sizes balanced."""
@@ -103,20 +91,34 @@ class BlockGrid:
         return best
 
     def _plan(self, elements, forward: bool):
-        """Steps of a variant tree: ('const', e), ('branch', e, k) or ('follow', e, k)."""
+        """Steps ``(kind, element, column)`` of a variant tree, and its variables in order.
+
+        ``column`` is the tree variable a branch creates or a follow copies
+        (-1 for constants).
+        """
         plan, order = [], []
         for e in elements:
             v = self.chain.src[e]
             if v not in self._slot:
-                plan.append(("const", e, -1))
+                plan.append((PLAN_CONST, e, -1))
             elif v in order:
-                plan.append(("follow", e, order.index(v)))
+                plan.append((PLAN_FOLLOW, e, order.index(v)))
             else:
                 order.append(v)
-                plan.append(("branch", e, len(order) - 1))
+                plan.append((PLAN_BRANCH, e, len(order) - 1))
         return plan, order
 
-    def search(self, q, step, T_target, w_pos, w_ang, paper_metric, reg, model=False):
+    def slot_of(self, v: int) -> int:
+        """Position of joint ``v`` in the block, -1 if it is not in it."""
+        return self._slot.get(int(v), -1)
+
+    def test_values(self, q, step) -> np.ndarray:
+        """``(k, 3)`` the block's clamped test values ``q - step, q, q + step``."""
+        ch, b = self.chain, self.block
+        return np.clip(q[b][:, None] + DIGITS * step[b][:, None], ch.lower[b][:, None],
+                       ch.upper[b][:, None])
+
+    def search_numpy(self, q, step, T_target, w_pos, w_ang, paper_metric, reg, model=False):
         """Return the best combination of ``+step / -step / 0`` for the block.
 
         Args:
@@ -137,12 +139,8 @@ class BlockGrid:
             ``(q_best, e_best, q_model)`` where ``q_model`` is ``(n,)`` (clamped)
             or None.
         """
-        if self._fast is not None:
-            return self._search_compiled(q, step, T_target, w_pos, w_ang, paper_metric, reg,
-                                         model)
         ch, b = self.chain, self.block
-        tv = np.clip(q[b][:, None] + DIGITS * step[b][:, None], ch.lower[b][:, None],
-                     ch.upper[b][:, None])
+        tv = self.test_values(q, step)
         M, A = self._transforms(q, tv)
         left = np.eye(4)
         for e in range(self.first):
@@ -159,7 +157,7 @@ class BlockGrid:
         i, j = divmod(int(np.argmin(E)), E.shape[1])
         q_new = np.array(q, dtype=float)
         digits = np.concatenate([self.pre_digits[i], self.suf_digits[j]])
-        q_new[self._vars] = tv[self._var_slots, digits]
+        q_new[self._vars] = tv[self.var_slots, digits]
         if not model:
             return q_new, float(E[i, j])
         u = self.model.step(E.ravel(), (tv[:, 0] < tv[:, 1]) & (tv[:, 1] < tv[:, 2]))
@@ -168,22 +166,6 @@ class BlockGrid:
         q_model = np.array(q, dtype=float)
         q_model[b] = np.clip(q[b] + u * step[b], ch.lower[b], ch.upper[b])
         return q_new, float(E[i, j]), q_model
-
-    def _search_compiled(self, q, step, T_target, w_pos, w_ang, paper_metric, reg, model):
-        """:meth:`search` as one call of ``fast_kernels.grid_search``."""
-        fk, b = self._fast, self.block
-        if reg is None:
-            table = self._no_reg
-        else:
-            tv = np.clip(q[b][:, None] + DIGITS * step[b][:, None],
-                         self.chain.lower[b][:, None], self.chain.upper[b][:, None])
-            table = np.array([reg(v, tv[s]) for s, v in enumerate(b)], dtype=float)
-        q_best, e_best, q_model, ok = fk.grid_search(
-            *self._fast_args, fk.c64(q), fk.c64(step), fk.c64(T_target), float(w_pos),
-            float(w_ang), bool(paper_metric), table, bool(model), MAX_MODEL_STEPS)
-        if not model:
-            return q_best, e_best
-        return q_best, e_best, (q_model if ok else None)
 
     def _transforms(self, q, tv):
         """``F_e J_e`` of every element at ``q`` ``(m, 4, 4)``, and of the active ones
@@ -199,9 +181,9 @@ class BlockGrid:
         """Build all variants: prefix ``end @ ...`` (forward) or suffix ``... @ end``."""
         T = end[None]
         for kind, e, col in plan:
-            if kind == "const":
+            if kind == PLAN_CONST:
                 T = T @ M[e] if forward else M[e] @ T
-            elif kind == "follow":
+            elif kind == PLAN_FOLLOW:
                 n_before = T.shape[0]
                 d = digits[:: digits.shape[0] // n_before, col] if forward else \
                     digits[:n_before, col]

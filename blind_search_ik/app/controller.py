@@ -13,12 +13,13 @@ from typing import Callable
 
 import numpy as np
 
-from .checks import reach_problem
-from .config import SearchConfig
-from .frames import RobotSetup, UnknownFrame, frame_transform, initial_joints
+from ..core.checks import reach_problem
+from ..core.config import SearchConfig
+from ..core.search import BlindSearchSolver, Tracker
 from .motion import ServoRun, outcome_values, setpoint_problem, step_caps
-from .search import BlindSearchSolver
-from .tracking import Tracker
+from .robot_setup import RobotSetup, initial_joints
+from .settings import NodeSettings
+from .targets import UnknownFrame, frame_transform
 
 
 class IkController:
@@ -31,13 +32,13 @@ class IkController:
         stats: counters ``received, solved, failed, rejected, dropped``.
     """
 
-    def __init__(self, setup: RobotSetup, values: dict, config: SearchConfig,
+    def __init__(self, setup: RobotSetup, settings: NodeSettings, config: SearchConfig,
                  emit_setpoint: Callable, emit_outcome: Callable, log: Callable):
         """Start on a robot.
 
         Args:
             setup: the robot.
-            values: node parameter values (``mode``, ``control_rate``, ...).
+            settings: the node's own settings (mode, control rate, caps, ...).
             config: the search configuration.
             emit_setpoint: ``emit_setpoint(joint_names, q)`` publishes a setpoint.
             emit_outcome: ``emit_outcome(ok, rejected, reason, values)`` publishes
@@ -47,7 +48,7 @@ class IkController:
         Raises:
             ValueError: if ``initial_positions`` do not fit the chain.
         """
-        self.values, self.config = values, config
+        self.settings, self.config = settings, config
         self._emit_setpoint, self._emit_outcome, self._log = emit_setpoint, emit_outcome, log
         self.stats = dict.fromkeys(("received", "solved", "failed", "rejected", "dropped"), 0)
         self.setup = self.q = self.last_pub = self.measured = None
@@ -55,10 +56,10 @@ class IkController:
         self.install(setup, strict=True)
 
     # ------------------------------------------------------------ inputs
-    def configure(self, values: dict, config: SearchConfig) -> None:
-        """New parameter values; the solvers are rebuilt before the next solve."""
-        self.values, self.config, self._solvers = values, config, None
-        if values["mode"] != "servo":
+    def configure(self, settings: NodeSettings, config: SearchConfig) -> None:
+        """New settings; the solvers are rebuilt before the next solve."""
+        self.settings, self.config, self._solvers = settings, config, None
+        if settings.mode != "servo":
             self._drop_servo()
         elif self.servo is not None:  # a run in progress keeps going under the new caps
             self.servo.caps = self.caps()
@@ -71,7 +72,7 @@ class IkController:
             self.q = chain.clamp(self.q)
         else:
             try:
-                self.q = initial_joints(chain, self.values["initial_positions"])
+                self.q = initial_joints(chain, self.settings.initial_positions)
             except ValueError as exc:
                 if strict:
                     raise
@@ -105,7 +106,7 @@ class IkController:
 
         Args:
             T_frame: ``(4, 4)`` target in ``frame_id``, or None with ``problem``.
-            frame_id: the target's frame (see :func:`frames.frame_transform`).
+            frame_id: the target's frame (see :func:`targets.frame_transform`).
             info: fields for the diagnostics (frame_id, stamp).
             problem: why the pose is invalid, or ``""``.
 
@@ -147,8 +148,8 @@ class IkController:
             return False
         (T, info), self._pending = self._pending, None
         direct, local = self._get_solvers()
-        chain, cfg, v = self.setup.chain, self.config, self.values
-        if v["mode"] == "direct":
+        chain, cfg, v = self.setup.chain, self.config, self.settings
+        if v.mode == "direct":
             result = direct.solve(T, self.current_q())
             ok = result.success and self._publish(result.q, servo=False)
             reason = result.reason if ok or not result.success else "setpoint failed the checks"
@@ -159,9 +160,9 @@ class IkController:
         if far:
             self._end(info, False, far, [])
             return False
-        dt = 1.0 / v["control_rate"]
-        self.servo = ServoRun(chain, local.solve, T, self.q, v["servo_linear_speed"] * dt,
-                              v["servo_angular_speed"] * dt, self.caps(),
+        dt = 1.0 / v.control_rate
+        self.servo = ServoRun(chain, local.solve, T, self.q, v.servo_linear_speed * dt,
+                              v.servo_angular_speed * dt, self.caps(),
                               cfg.waypoint_tolerance, cfg.position_only)
         self._servo_info = info
         return True
@@ -183,8 +184,8 @@ class IkController:
 
     def caps(self):
         """``(n,)`` largest joint change per servo setpoint [rad or m], or None (off)."""
-        return step_caps(self.setup.chain, 1.0 / self.values["control_rate"],
-                         self.values["velocity_limit_scale"])
+        return step_caps(self.setup.chain, 1.0 / self.settings.control_rate,
+                         self.settings.velocity_limit_scale)
 
     def _drop_servo(self) -> None:
         if self.servo is not None:
@@ -208,6 +209,6 @@ class IkController:
              rejected: bool = False) -> None:
         if not rejected:
             self.stats["solved" if ok else "failed"] += 1
-        values = outcome_values(ok, rejected, reason, dict(info, mode=self.values["mode"]),
+        values = outcome_values(ok, rejected, reason, dict(info, mode=self.settings.mode),
                                 solves, self.stats)
         self._emit_outcome(ok, rejected, reason, values)

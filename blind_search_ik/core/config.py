@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, fields
 
@@ -125,25 +124,3 @@ def _validate(name: str, value, kind) -> None:
         raise ValueError(f"SearchConfig.{name} must be an integer in [{lo}, {hi}], got {value!r}")
     if not (math.isfinite(value) and lo <= value <= hi):
         raise ValueError(f"SearchConfig.{name} must be in [{lo}, {hi}] {unit}, got {value!r}")
-
-
-@functools.lru_cache(maxsize=None)
-def compiled_kernels(kernel: str):
-    """The compiled kernels for a ``SearchConfig.kernel`` value, or None for the numpy path.
-
-    Args:
-        kernel: ``"numpy"``, ``"numba"`` or ``"auto"``.
-
-    Returns:
-        The module :mod:`blind_search_ik.fast_kernels` for ``"numba"`` and
-        ``"auto"`` when numba imports, its kernels compiled or loaded from the
-        cache (on the first call only); None otherwise (numpy, silently).
-    """
-    if kernel == "numpy":
-        return None
-    try:
-        from . import fast_kernels
-    except ImportError:
-        return None
-    fast_kernels.warm_up()
-    return fast_kernels

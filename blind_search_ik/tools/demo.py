@@ -19,14 +19,13 @@ import time
 
 import numpy as np
 
-from . import kinematics as kin
-from .pose_error import orientation_error
-from .robots import DEFAULT_ROBOT, ROBOTS, load_robot
+from ..core import kinematics as kin
+from ..core.pose_error import orientation_error
+from ..core.robots import DEFAULT_ROBOT, ROBOTS, TOOL_DOWN, load_robot
 
 # ur5 "home": elbow up, tool pointing down (a good start, away from the
 # stretched-out singular mid-limit pose).
 HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
-TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 
 
 def trajectory(points: int, radius: float, center=(0.45, 0.1, 0.35)) -> list:
@@ -93,7 +92,7 @@ class _Client:
             self.lock.notify_all()
 
     def _on_diag(self, msg):
-        from .conversions import diagnostic_values
+        from ..ros.conversions import diagnostic_values
 
         with self.lock:
             for status in msg.status:
@@ -121,8 +120,8 @@ def main(argv=None) -> int:
     from rclpy.executors import MultiThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from .conversions import pose_stamped, stamp_text
-    from .node import BlindSearchIkNode
+    from ..ros.conversions import pose_stamped, stamp_text
+    from ..ros.node import BlindSearchIkNode
 
     chain, _ = load_robot(DEFAULT_ROBOT)
     spec = ROBOTS[DEFAULT_ROBOT]

@@ -13,11 +13,11 @@ import sys
 import numpy as np
 
 ROS_TOOLS = {
-    "demo": ("blind_search_ik.demo", "start the node on a bundled arm plus a client that "
+    "demo": ("blind_search_ik.tools.demo", "start the node on a bundled arm plus a client that "
              "streams targets and prints a summary"),
-    "echo": ("blind_search_ik.echo", "print the messages of a topic (ros2 topic echo without "
+    "echo": ("blind_search_ik.tools.echo", "print the messages of a topic (ros2 topic echo without "
              "ros2cli)"),
-    "load": ("blind_search_ik.load", "stream targets at a high rate at a node and report "
+    "load": ("blind_search_ik.tools.load", "stream targets at a high rate at a node and report "
              "latency, drops and memory"),
 }
 
@@ -42,11 +42,11 @@ def _solve_parser(sub) -> None:
 
 
 def _run_solve(args) -> int:
-    from . import kinematics as kin
-    from .chain import Chain
-    from .config import SearchConfig
-    from .robots import ROBOTS, robot_path
-    from .search import BlindSearchSolver
+    from ..core import kinematics as kin
+    from ..core.config import SearchConfig
+    from ..core.robots import ROBOTS, robot_path
+    from ..core.search import BlindSearchSolver
+    from ..core.urdf import load_chain
 
     try:
         if args.robot is not None:
@@ -59,7 +59,7 @@ def _run_solve(args) -> int:
         base, tip = args.base or base, args.tip or tip
         if base is None or tip is None:
             raise ValueError("--base and --tip are required with --urdf")
-        chain = Chain.from_urdf(urdf, base, tip)
+        chain = load_chain(urdf, base, tip)
         if args.quat is not None:
             R = kin.quat_xyzw_to_matrix(args.quat)
         elif args.rpy is not None:

@@ -16,10 +16,10 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profi
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
+from ..app.controller import IkController
+from ..app.robot_setup import initial_joints, load_robot_setup
 from . import conversions as conv
-from . import node_params as params
-from .controller import IkController
-from .frames import initial_joints, load_robot_setup
+from . import params
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
@@ -82,8 +82,8 @@ class BlindSearchIkNode(Node):
         self._setpoints = self.create_publisher(JointState, "joint_setpoints", 10)
         self._flags = self.create_publisher(Bool, "ik_error", 10)
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.ik = IkController(load_robot_setup(**self._model_args(values)), values,
-                               params.search_config(values), self._emit_setpoint,
+        self.ik = IkController(load_robot_setup(**self._model_args(values)),
+                               params.node_settings(values), params.search_config(values), self._emit_setpoint,
                                self._emit_outcome, self._log)
         self.create_subscription(PoseStamped, "target_pose", self._on_target, 1)
         self._wake = self.create_guard_condition(self._work)
@@ -106,6 +106,7 @@ class BlindSearchIkNode(Node):
         try:
             params.check_node_values(values)
             params.search_config(values)
+            params.node_settings(values)
             setup = None
             if names & set(params.MODEL_PARAMS):
                 setup = load_robot_setup(**self._model_args(values), topic_xml=self._topic_xml)
@@ -126,7 +127,7 @@ class BlindSearchIkNode(Node):
     def _apply(self, values: dict) -> None:
         """Take accepted parameter values: controller, timer and optional subscriptions."""
         self._values = values
-        self.ik.configure(values, params.search_config(values))
+        self.ik.configure(params.node_settings(values), params.search_config(values))
         if self._rate != values["control_rate"]:
             if self._timer is not None:
                 self.destroy_timer(self._timer)

@@ -1,0 +1,155 @@
+"""The kernel backend: numpy (the readable reference) or numba (compiled), chosen once.
+
+A solver asks :func:`make_backend` once, when it is built; every hot loop
+(FK, candidate evaluation, pose errors, the block search) then goes through
+the one object it returns. Both backends compute the same numbers up to
+rounding (tests compare them).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from ..chain import Chain
+from .grid import BlockGrid
+from .model_step import MAX_MODEL_STEPS
+
+KERNELS = ("numpy", "numba", "auto")
+
+
+@functools.lru_cache(maxsize=None)
+def compiled_kernels(kernel: str):
+    """The compiled kernel module for a ``SearchConfig.kernel`` value, or None.
+
+    Args:
+        kernel: ``"numpy"``, ``"numba"`` or ``"auto"``.
+
+    Returns:
+        :mod:`.fast_kernels` for ``"numba"`` and ``"auto"`` when numba
+        imports, its kernels compiled or loaded from the cache (first call
+        only); None otherwise (the numpy path, silently).
+    """
+    if kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
+    if kernel == "numpy":
+        return None
+    try:
+        from . import fast_kernels
+    except ImportError:
+        return None
+    fast_kernels.warm_up()
+    return fast_kernels
+
+
+def make_backend(chain: Chain, kernel: str = "auto"):
+    """The backend for ``chain``: :class:`NumbaBackend` when ``kernel`` asks for
+    compiled kernels and numba imports, else :class:`NumpyBackend`."""
+    fast = compiled_kernels(kernel)
+    return NumpyBackend(chain) if fast is None else NumbaBackend(chain, fast)
+
+
+class NumpyBackend:
+    """The reference implementation: numpy calls on the chain model."""
+
+    name = "numpy"
+
+    def __init__(self, chain: Chain):
+        self.chain = chain
+
+    def fk_batch(self, qs: np.ndarray) -> np.ndarray:
+        """``qs (B, n)`` -> ``T_base_tip (B, 4, 4)``."""
+        return self.chain.fk_batch(qs)
+
+    def evaluate(self, qs, T_target, w_pos: float, w_ang: float, paper: bool):
+        """Pose error of a batch: ``(T_base_tip (B, 4, 4), total (B,))``.
+
+        ``total = w_pos |e|^2`` (``|e|`` if ``paper``) ``+ w_ang (e_ax + e_ay)``.
+        """
+        T = self.chain.fk_batch(qs)
+        d = T[:, :3, 3] - T_target[:3, 3]
+        d2 = np.einsum("bi,bi->b", d, d)
+        total = w_pos * (np.sqrt(d2) if paper else d2)
+        if w_ang:  # e_ax + e_ay = 2 - x_E . x_T - y_E . y_T
+            total += w_ang * (2.0 - np.einsum("bij,ij->b", T[:, :3, :2], T_target[:3, :2]))
+        return T, total
+
+    def pose_errors(self, q, T_target, T_tip=None):
+        """(position error [m], orientation error [rad]) of ``q (n,)``; ``T_tip`` is
+        its FK when the caller has it."""
+        T = self.chain.fk(q) if T_tip is None else T_tip
+        p_err = float(np.linalg.norm(T[:3, 3] - T_target[:3, 3]))
+        M = T[:3, :3].T @ T_target[:3, :3]
+        vee = math.hypot(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
+        return p_err, math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+
+    def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
+                     model: bool):
+        """The best combination of one block: see :meth:`BlockGrid.search_numpy`.
+
+        Returns:
+            ``(q_best (n,), e_best, q_model (n,) or None)``.
+        """
+        out = grid.search_numpy(q, step, T_target, w_pos, w_ang, paper, reg, model)
+        return out if model else (out[0], out[1], None)
+
+
+class NumbaBackend:
+    """The compiled kernels of :mod:`.fast_kernels`, one call per FK batch or block search."""
+
+    name = "numba"
+
+    def __init__(self, chain: Chain, fast):
+        self.chain, self._fk = chain, fast
+        self._arrays = fast.chain_arrays(chain)
+        self._structures: dict = {}
+        self._no_reg: dict = {}
+
+    def fk_batch(self, qs: np.ndarray) -> np.ndarray:
+        """``qs (B, n)`` -> ``T_base_tip (B, 4, 4)``."""
+        return self._fk.fk_batch(*self._arrays, self._fk.c64(qs))
+
+    def evaluate(self, qs, T_target, w_pos: float, w_ang: float, paper: bool):
+        """As :meth:`NumpyBackend.evaluate`."""
+        fk = self._fk
+        return fk.evaluate(*self._arrays, fk.c64(qs), fk.c64(T_target), float(w_pos),
+                           float(w_ang), bool(paper))
+
+    def pose_errors(self, q, T_target, T_tip=None):
+        """As :meth:`NumpyBackend.pose_errors`."""
+        fk = self._fk
+        T = fk.fk_batch(*self._arrays, fk.c64(q[None]))[0] if T_tip is None else fk.c64(T_tip)
+        return fk.pose_errors(T, fk.c64(T_target))
+
+    def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
+                     model: bool):
+        """As :meth:`NumpyBackend.block_search`, in one compiled call."""
+        fk, st = self._fk, self._structure(grid)
+        if reg is None:
+            table = self._no_reg.setdefault(id(grid), np.zeros((len(grid.block), 3)))
+        else:
+            tv = grid.test_values(q, step)
+            table = np.array([reg(v, tv[s]) for s, v in enumerate(grid.block)], dtype=float)
+        q_best, e_best, q_model, ok = fk.grid_search(
+            st, fk.c64(q), fk.c64(step), fk.c64(T_target), float(w_pos), float(w_ang),
+            bool(paper), table, bool(model), MAX_MODEL_STEPS)
+        return q_best, e_best, (q_model if model and ok else None)
+
+    def _structure(self, grid: BlockGrid):
+        st = self._structures.get(id(grid))
+        if st is None:
+            def rows(plan):
+                return np.array([(kind, e, max(col, 0), grid.slot_of(grid.chain.src[e]))
+                                 for kind, e, col in plan], dtype=np.int64).reshape(-1, 4)
+
+            b = grid.block
+            st = self._fk.BlockStructure(
+                *self._arrays, b.astype(np.int64), np.array(self.chain.lower[b], float),
+                np.array(self.chain.upper[b], float), rows(grid.pre_plan), rows(grid.suf_plan),
+                grid.var_slots.astype(np.int64), len(grid.pre_vars), int(grid.first),
+                int(grid.last), grid.model.index.astype(np.int64))
+            self._structures[id(grid)] = (st, grid)  # keep grid alive: its id stays unique
+            return st
+        return st[0]

@@ -1,0 +1,1 @@
+"""Command-line tools: ``blind-search-ik solve | demo | echo | load`` (:mod:`.cli`)."""

@@ -1,0 +1,117 @@
+"""The package's layers are real: core and app import no ROS, layers import only downward,
+and no two modules import each other (directly or around a circle)."""
+
+import ast
+import pathlib
+import subprocess
+import sys
+
+PKG = pathlib.Path(__file__).resolve().parent.parent / "blind_search_ik"
+ROS_MODULES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_msgs",
+               "rcl_interfaces", "trajectory_msgs", "std_srvs", "builtin_interfaces",
+               "blind_search_ik_interfaces")
+# Each layer may import itself and the layers after it in this list, never those before.
+LAYERS = ("tools", "ros", "app", "core")
+
+
+def _module_name(path: pathlib.Path) -> str:
+    parts = path.relative_to(PKG.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(path: pathlib.Path) -> set:
+    """Absolute names of every module ``path`` imports, at any depth of the file."""
+    name, out = _module_name(path), set()
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = package.split(".")
+            if node.level:
+                base = base[:len(base) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module
+            out.add(mod)
+            out.update(f"{mod}.{a.name}" for a in node.names)
+    return out
+
+
+def _graph() -> dict:
+    modules = {_module_name(p): p for p in PKG.rglob("*.py")}
+    return {name: {m for m in _imports(path) if m in modules and m != name}
+            for name, path in modules.items()}
+
+
+def test_no_import_circles():
+    """Depth-first search over the package's own imports finds no cycle (package
+    ``__init__`` re-exports excluded: they only face outward)."""
+    graph = {k: {m for m in v if not _is_package(m)} for k, v in _graph().items()}
+    state, cycles = {}, []
+
+    def visit(node, stack):
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                cycles.append(stack[stack.index(nxt):] + [nxt])
+            elif nxt not in state:
+                visit(nxt, stack + [nxt])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+    assert cycles == []
+    assert len(graph) >= 30  # the walk saw the whole package
+
+
+def _is_package(name: str) -> bool:
+    return (PKG.parent / name.replace(".", "/") / "__init__.py").exists()
+
+
+def test_layers_import_only_downward_and_only_ros_tools_import_ros():
+    """core imports no app/ros/tools, app no ros/tools, ros no tools; only ros and tools
+    import rclpy or a message package."""
+    bad = []
+    for path in PKG.rglob("*.py"):
+        name = _module_name(path)
+        layer = name.split(".")[1] if name.count(".") else ""
+        imports = _imports(path)
+        if layer in LAYERS:
+            below = LAYERS[LAYERS.index(layer):]
+            bad += [(name, m) for m in imports if m.startswith("blind_search_ik.")
+                    and m.split(".")[1] in LAYERS and m.split(".")[1] not in below]
+        if layer not in ("ros", "tools"):
+            bad += [(name, m) for m in imports if m.split(".")[0] in ROS_MODULES]
+    assert bad == []
+
+
+def test_core_and_app_run_with_every_ros_module_blocked():
+    """In a fresh interpreter where importing rclpy or any message package fails, the core,
+    the search and the node's logic import, and the controller solves a target."""
+    code = f"""
+import sys
+for name in {ROS_MODULES!r}:
+    sys.modules[name] = None
+import numpy as np
+import blind_search_ik, blind_search_ik.core, blind_search_ik.core.search, blind_search_ik.app
+from blind_search_ik.app import IkController, NodeSettings, load_robot_setup
+from blind_search_ik import SearchConfig
+from blind_search_ik.core.robots import TOOL_DOWN
+from blind_search_ik.core.kinematics import make_transform
+out = []
+ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(), SearchConfig(timeout=60.0),
+                   lambda names, q: out.append(q), lambda *a: out.append(a), lambda *a: None)
+T = make_transform(TOOL_DOWN, [0.4, 0.1, 0.3])
+assert ctl.submit(T, "", {{}}) and not ctl.work()
+assert out[-1][0] is True, out
+try:
+    import rclpy
+except ImportError:
+    print("blocked")
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, cwd=str(PKG.parent))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "blocked"
