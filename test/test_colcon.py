@@ -1,0 +1,98 @@
+"""colcon builds both packages (blind_search_ik, interfaces/) in a scratch workspace and
+runs one quick test file of blind_search_ik through `colcon test`.
+
+The repository is copied into tmp/ws/src/blind_search_ik, so colcon's build/ install/ log/
+(and anything the tests write) stay out of the repository. colcon does not descend into a
+folder that is itself a package, hence `--base-paths src src/blind_search_ik/interfaces`.
+"""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+COLCON = os.path.join(sys.prefix, "bin", "colcon")
+# One small, fast, ROS-free test file of the package (a path relative to the repository).
+QUICK_TESTS = "test/test_config_and_errors.py"
+_ANYWHERE = shutil.ignore_patterns("__pycache__", ".pytest_cache", ".hypothesis", "*.egg-info")
+_AT_ROOT = shutil.ignore_patterns(".git", ".venv*", "build", "install", "log")
+
+
+def _ignore(folder, names):
+    """Skip caches, and the repository's venvs and build output (its own build/ included)."""
+    skipped = set(_ANYWHERE(folder, names))
+    if os.path.samefile(folder, REPO):
+        skipped |= set(_AT_ROOT(folder, names))
+    elif os.path.samefile(folder, os.path.join(REPO, "bench")):
+        skipped |= {"out"} & set(names)
+    return skipped
+
+
+def _env(tmp_path):
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("COLCON_", "AMENT_", "CMAKE_PREFIX_PATH", "PYTHONPATH"))}
+    env.update(PATH=os.pathsep.join([os.path.join(sys.prefix, "bin"), os.environ.get("PATH", "")]),
+               AMENT_PREFIX_PATH=sys.prefix,
+               COLCON_HOME=str(tmp_path / "colcon_home"),  # no user defaults (~/.colcon)
+               ROS_LOG_DIR=str(tmp_path / "ros_log"), HOME=os.environ.get("HOME", str(tmp_path)),
+               # colcon otherwise adds `-j2 -l2`, and a busy machine's load serialises make.
+               MAKEFLAGS="-j2")
+    return env
+
+
+def _run(args, cwd, env, timeout):
+    proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    return proc, f"$ {' '.join(args)}\n--- stdout\n{proc.stdout[-4000:]}\n--- stderr\n{proc.stderr[-4000:]}"
+
+
+def test_colcon_builds_both_packages_and_runs_a_test_file(tmp_path):
+    if not os.path.exists(COLCON):
+        message = (f"colcon is not installed in {sys.prefix}: "
+                   f"{sys.executable} -m pip install -r {REPO}/requirements-build.txt")
+        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
+            pytest.fail("scripts/setup.sh made this venv, so colcon must be there: " + message)
+        pytest.skip(message)
+    if not os.path.exists(os.path.join(REPO, QUICK_TESTS)):
+        pytest.fail(f"{QUICK_TESTS} is gone: point QUICK_TESTS at another quick test file")
+
+    ws = tmp_path / "ws"
+    src = ws / "src" / "blind_search_ik"
+    shutil.copytree(REPO, src, ignore=_ignore)
+    env = _env(tmp_path)
+
+    proc, out = _run([COLCON, "build", "--base-paths", "src", "src/blind_search_ik/interfaces"],
+                     ws, env, timeout=240)
+    assert proc.returncode == 0, out
+    for pkg in ("blind_search_ik_interfaces", "blind_search_ik"):
+        assert (ws / "install" / pkg).is_dir(), f"install/{pkg} missing\n{out}"
+        assert f"Finished <<< {pkg}" in proc.stdout, out
+
+    proc, out = _run([COLCON, "test", "--packages-select", "blind_search_ik",
+                      "--return-code-on-test-failure", "--pytest-args", QUICK_TESTS],
+                     ws, env, timeout=120)
+    assert proc.returncode == 0, out
+
+    suite = ET.parse(ws / "build" / "blind_search_ik" / "pytest.xml").getroot()
+    if suite.tag == "testsuites":
+        suite = suite.find("testsuite")
+    ran = int(suite.get("tests"))
+    bad = {k: int(suite.get(k, 0)) for k in ("failures", "errors", "skipped")}
+    assert ran > 0 and not any(bad.values()), (ran, bad, out)
+
+    # colcon's own summary of the same file agrees.
+    proc, out = _run([COLCON, "test-result", "--all"], ws, env, timeout=60)
+    assert proc.returncode == 0, out
+    assert re.search(rf"^Summary: {ran} tests, 0 errors, 0 failures, 0 skipped$", proc.stdout,
+                     re.M), out
+
+    # And every test of that file ran: the count pytest collects from it.
+    proc, out = _run([sys.executable, "-m", "pytest", "--collect-only", "-q",
+                      "-p", "no:cacheprovider", QUICK_TESTS], src, env, timeout=60)
+    assert proc.returncode == 0, out
+    collected = re.search(r"^(\d+) tests? collected", proc.stdout, re.M)
+    assert collected and int(collected.group(1)) == ran, out
