@@ -1,8 +1,12 @@
 """In-process ROS harness: one rclpy Context per test module, a node plus a client per test.
 
-Every setpoint a client sees is checked with ``setpoint_checks.setpoint_problems``
-(finite, within limits, and in servo mode with the cap on, within velocity * dt
-of the previous one); the ``rig`` fixture fails the test on any problem.
+Every command a client sees, of whichever ``command_out_type``, is checked with
+``setpoint_checks.command_problems`` (finite, within limits, and with the cap
+on, no joint faster than velocity_limit_scale x its URDF velocity, in every
+mode); the ``rig`` fixture fails the test on any problem. Each target's
+outcome (reason, errors, iterations, counters) is recorded from the
+controller's outcome sink, in process: the node publishes no per-target
+diagnostics.
 """
 
 import itertools
@@ -22,11 +26,15 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, String
+from std_msgs.msg import Bool, Float64MultiArray, String
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
 
 from blind_search_ik.ros.conversions import diagnostic_values, pose_stamped, stamp_text
 from blind_search_ik.ros.node import BlindSearchIkNode
-from setpoint_checks import bundled_chains, setpoint_problems
+from setpoint_checks import bundled_chains, command_problems
+
+MODEL_PARAMS = ("robot", "robot_description", "urdf_path")
 
 TIMEOUT = 10.0  # [s] for every wait; nothing asserts a duration
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -41,11 +49,22 @@ def domain_id_for(name: str) -> int:
 
 @dataclass
 class Outcome:
-    """What came back for one target: the error flag, its diagnostics, new setpoints."""
+    """What came back for one target: the error flag, its outcome values, new setpoints."""
 
     flag: bool
     diag: dict
     setpoints: list
+
+
+@dataclass
+class Command:
+    """One command of any type, in chain order (``name``, ``position`` as a JointState's)."""
+
+    name: tuple
+    position: list
+    velocity: list | None
+    time_from_start: float | None
+    msg: object
 
 
 class RosHarness:
@@ -58,6 +77,13 @@ class RosHarness:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.chains = bundled_chains()
         self._ids = itertools.count()
+
+    def chain_for(self, names):
+        """The registered chain whose joints are ``names`` in any order, or None."""
+        for key, chain in self.chains.items():
+            if set(key) == set(names) and len(key) == len(names):
+                return chain
+        return None
 
     def namespace(self) -> str:
         """A namespace no other test of this process uses."""
@@ -84,7 +110,13 @@ class RosHarness:
             self.executor.spin_once(timeout_sec=0.05)
 
     def start(self, namespace=None, **parameters) -> "Rig":
-        """Start a BlindSearchIkNode with ``parameters`` and a connected client."""
+        """Start a BlindSearchIkNode with ``parameters`` and a connected client.
+
+        ``robot="ur5"`` is passed unless a robot source is given (the node
+        itself has no default robot); pass ``robot=""`` for none.
+        """
+        if not any(k in parameters for k in MODEL_PARAMS):
+            parameters = dict(parameters, robot="ur5")
         return Rig(self, namespace or self.namespace(), parameters)
 
     def close(self) -> None:
@@ -102,49 +134,85 @@ class Rig:
                                                            for k, v in parameters.items()])
         self.client = Node("client", namespace=namespace, context=harness.context)
         self.setpoints, self.flags, self.diags, self.problems = [], [], {}, []
+        self.statuses, self._last = [], {}
+        emit = self.node.ik._emit_outcome
+
+        def record(ok, rejected, reason, values):  # the outcome sink, seen in process
+            self.diags[values.get("target_stamp")] = dict(values, message=reason)
+            emit(ok, rejected, reason, values)
+
+        self.node.ik._emit_outcome = record
         self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 10)
         self.joint_pub = self.client.create_publisher(JointState, "joint_states", 10)
         self.description_pub = self.client.create_publisher(String, "robot_description", LATCHED)
+        get = lambda name: self.node.get_parameter(name).value  # noqa: E731
+        kind = get("command_out_type")
+        msg_type = {"joint_state": JointState, "trajectory": JointTrajectory,
+                    "multi_array": Float64MultiArray}[kind]
         self.subs = [
-            self.client.create_subscription(JointState, "joint_setpoints", self._on_setpoint, 100),
+            self.client.create_subscription(msg_type, get("command_out_topic"),
+                                            lambda m: self._on_command(kind, m), 1000),
             self.client.create_subscription(Bool, "ik_error", lambda m: self.flags.append(m.data),
                                             100),
             self.client.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)]
         self.params = AsyncParameterClient(self.client, f"{namespace}/blind_search_ik")
+        self.stop_client = self.client.create_client(Trigger, "blind_search_ik/stop")
         harness.executor.add_node(self.node)
         harness.executor.add_node(self.client)
         assert harness.spin_until(lambda: self.target_pub.get_subscription_count() > 0 and all(
             s.get_publisher_count() > 0 for s in self.subs)), "client did not connect"
 
     # ------------------------------------------------------------ recording
-    def _on_setpoint(self, msg: JointState) -> None:
-        names = tuple(msg.name)
-        chain = self.h.chains.get(names)
-        if chain is None:
-            self.problems.append(f"setpoint with unknown joint names {names}")
-        else:
-            prev = self.setpoints[-1] if self.setpoints else None
-            prev = prev if prev is not None and tuple(prev.name) == names else None
-            caps = self.servo_caps(chain)
-            self.problems += setpoint_problems(chain, msg.position,
-                                               None if prev is None else prev.position, caps)
-        if msg.header.stamp.sec == 0 and msg.header.stamp.nanosec == 0:
-            self.problems.append("setpoint without a header stamp")
-        self.setpoints.append(msg)
-
-    def servo_caps(self, chain):
-        """velocity * scale / control_rate when the node is in servo mode with the cap on."""
+    def _on_command(self, kind: str, msg) -> None:
+        """Check one command of any type against the limits and caps, and record it."""
         get = lambda name: self.node.get_parameter(name).value  # noqa: E731
-        if get("mode") != "servo" or get("velocity_limit_scale") <= 0:
-            return None
-        return np.asarray(chain.velocity) * get("velocity_limit_scale") / get("control_rate")
+        velocity = tfs = None
+        stamp = None
+        if kind == "joint_state":
+            names, positions, stamp = tuple(msg.name), list(msg.position), msg.header.stamp
+            if stamp.sec == 0 and stamp.nanosec == 0:
+                self.problems.append("setpoint without a header stamp")
+        elif kind == "trajectory":
+            names = tuple(msg.joint_names)
+            if msg.header.stamp.sec or msg.header.stamp.nanosec:
+                self.problems.append("trajectory header stamp is not zero")
+            if len(msg.points) != 1:
+                self.problems.append(f"trajectory with {len(msg.points)} points, not 1")
+                return
+            point = msg.points[0]
+            positions, velocity = list(point.positions), list(point.velocities)
+            tfs = point.time_from_start.sec + point.time_from_start.nanosec * 1e-9
+        else:
+            names = tuple(get("command_joints") or self.node.ik.setup.chain.joint_names)
+            positions = list(msg.data)
+        chain = self.h.chain_for(names)
+        if chain is None:
+            self.problems.append(f"command with unknown joint names {names}")
+            return
+        if len(positions) != len(names) or (velocity is not None and len(velocity) != len(names)):
+            self.problems.append(f"command lengths differ: {names} {positions} {velocity}")
+            return
+        index = [names.index(n) for n in chain.joint_names]
+        q = [positions[i] for i in index]
+        v = None if velocity is None else [velocity[i] for i in index]
+        scale = get("velocity_limit_scale")
+        vcaps = np.asarray(chain.velocity) * scale if scale > 0 else None
+        key = tuple(chain.joint_names)
+        prev = self._last.get(key)
+        if prev is None and not get("use_joint_states"):  # the node's start: initial or mid
+            prev = (np.array(get("initial_positions") or chain.mid), np.zeros(chain.n))
+        self.problems += command_problems(chain, q, prev, vcaps, 1.0 / get("control_rate"),
+                                          v, tfs)
+        self._last[key] = (np.array(q), np.zeros(chain.n) if v is None else np.array(v))
+        self.setpoints.append(Command(key, q, v, tfs, msg))
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.name == f"{self.ns}/blind_search_ik: ik":
+            if status.name == f"{self.ns}/blind_search_ik: inverse kinematics":
                 values = diagnostic_values(status)
                 values["level"], values["message"] = status.level, status.message
-                self.diags[values["target_stamp"]] = values
+                values["hardware_id"] = status.hardware_id
+                self.statuses.append(values)
 
     def assert_setpoints_ok(self) -> None:
         assert not self.problems, self.problems
@@ -183,6 +251,14 @@ class Rig:
         future = self.params.set_parameters([Parameter(k, value=v) for k, v in values.items()])
         assert self.spin_until(future.done), "set_parameters did not answer"
         return list(future.result().results)
+
+    def stop(self) -> str:
+        """Call ``~/stop``; returns the response's message (asserts success)."""
+        assert self.stop_client.wait_for_service(timeout_sec=TIMEOUT)
+        future = self.stop_client.call_async(Trigger.Request())
+        assert self.spin_until(future.done), "~/stop did not answer"
+        assert future.result().success
+        return future.result().message
 
     def publish_joints(self, names, positions) -> None:
         msg = JointState(name=list(names), position=[float(v) for v in positions])

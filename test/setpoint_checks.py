@@ -46,3 +46,44 @@ def assert_reaches(chain, q, T, position_tolerance, orientation_tolerance=None):
     if orientation_tolerance is not None:
         o_err = float(orientation_error(T_tip[None], T)[0])
         assert o_err <= orientation_tolerance * (1 + 1e-6), f"orientation error {o_err} rad"
+
+
+def command_problems(chain, q, prev, vcaps, period, velocity=None, time_from_start=None) -> list:
+    """What is wrong with one command (chain order) of any type, or ``[]``.
+
+    Args:
+        chain: the chain.
+        q: positions.
+        prev: ``(positions, velocities)`` of the previous command, or None.
+        vcaps: ``(n,)`` velocity caps [rad/s or m/s] (scale x URDF), or None (caps off).
+        period: the control period [s].
+        velocity: a trajectory point's velocities, or None for position commands.
+        time_from_start: a trajectory point's time [s], or None.
+
+    Position commands may move each joint by at most ``vcap * period`` from the
+    previous command. A trajectory point's velocities are within the caps, its
+    mean velocity from the previous command is too, and between two points at
+    rest the cubic that joint_trajectory_controller fits (peak 1.5 x the mean)
+    stays within them as well.
+    """
+    out = setpoint_problems(chain, q)
+    if out or vcaps is None or prev is None:
+        return out
+    q, q_prev = np.asarray(q, float), np.asarray(prev[0], float)
+    step = np.abs(q - q_prev)
+    slack = 1 + 1e-9
+    if velocity is None:
+        if np.any(step > vcaps * period * slack + 1e-12):
+            out.append(f"step {step.tolist()} exceeds velocity * dt = {(vcaps * period).tolist()}")
+        return out
+    v = np.abs(np.asarray(velocity, float))
+    if not time_from_start or time_from_start <= 0:
+        return out + [f"time_from_start {time_from_start} is not positive"]
+    mean = step / time_from_start
+    if np.any(v > vcaps * slack):
+        out.append(f"point velocities {v.tolist()} exceed the caps {vcaps.tolist()}")
+    if np.any(mean > vcaps * slack + 1e-12):
+        out.append(f"mean velocity {mean.tolist()} exceeds the caps {vcaps.tolist()}")
+    if not np.any(v) and not np.any(prev[1]) and np.any(1.5 * mean > vcaps * slack + 1e-12):
+        out.append(f"rest-to-rest cubic peak {(1.5 * mean).tolist()} exceeds the caps")
+    return out

@@ -102,10 +102,13 @@ from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.core.kinematics import make_transform
 out = []
 ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(), SearchConfig(timeout=60.0),
-                   lambda names, q: out.append(q), lambda *a: out.append(a), lambda *a: None)
+                   lambda cmd: out.append(cmd), lambda *a: out.append(a), lambda *a: None)
 T = make_transform(TOOL_DOWN, [0.4, 0.1, 0.3])
-assert ctl.submit(T, "", {{}}) and not ctl.work()
-assert out[-1][0] is True, out
+assert ctl.submit(T, "", {{}})
+moving = ctl.work()
+while moving:  # a far solution goes out in capped steps
+    moving = ctl.tick()
+assert out[-1][0] is True and len(out) > 2, out
 try:
     import rclpy
 except ImportError:

@@ -143,9 +143,8 @@ def test_load_robot_setup_precedence():
     assert load_robot_setup("panda", "", gantry).source == "urdf_path"
     assert load_robot_setup("panda", "", "", topic_xml=leg).source == "robot"
     assert load_robot_setup(topic_xml=leg).chain.joint_names == ("theta1", "theta2", "theta3")
-    default = load_robot_setup(base_link="leg_base", tip_link="foot")
-    assert default.source == "default" and default.chain.tip_link == "tool0"
-    assert load_robot_setup(base_link="base_link", tip_link="wrist_2_link").chain.n == 5
+    assert load_robot_setup() is None  # no bundled robot unless one is asked for
+    assert load_robot_setup(base_link="base_link", tip_link="wrist_2_link") is None
     with pytest.raises(ValueError, match="unknown robot"):
         load_robot_setup(robot="r2d2")
 
@@ -163,7 +162,7 @@ def test_initial_joints():
 def _controller(**values):
     out = {"setpoints": [], "outcomes": [], "logs": []}
     ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(**values), SearchConfig(),
-                       lambda names, q: out["setpoints"].append(np.array(q)),
+                       lambda cmd: out["setpoints"].append(np.array(cmd.positions)),
                        lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
                        lambda level, text: out["logs"].append((level, text)))
     return ctl, out
@@ -188,7 +187,10 @@ def test_controller_never_emits_a_setpoint_that_fails_the_checks(mode):
         pass
     assert all(np.all(np.isfinite(q)) and not setpoint_problem(UR5, q) for q in out["setpoints"])
     if mode == "direct":
-        assert out["outcomes"] == [(False, "setpoint failed the checks")]
+        assert out["setpoints"] == []
+        assert len(out["outcomes"]) == 1 and out["outcomes"][0][0] is False
+        assert out["outcomes"][0][1].startswith("setpoint failed the checks: the setpoint "
+                                                "contains NaN")
         assert any(level == "error" and "not published" in text for level, text in out["logs"])
     else:  # the servo run refuses the waypoint before moving toward it
         assert out["setpoints"] == []

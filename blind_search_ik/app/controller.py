@@ -1,10 +1,11 @@
-"""The node's logic with no ROS import: targets, solves, servo runs, checked setpoints.
+"""The node's logic with no ROS import: targets, solves, motions, checked commands.
 
 :class:`IkController` owns the robot, the joints and the target in progress.
-The node feeds it (robot setups, measured joints, targets, timer ticks) and
-gives it two sinks: ``emit_setpoint(names, q)`` and ``emit_outcome(ok,
-rejected, reason, values)``. Every setpoint is checked right before it goes to
-the sink (:func:`motion.setpoint_problem`); one that fails is not emitted.
+The node feeds it (robot setups, measured joints, targets, timer ticks, stop)
+and gives it two sinks: ``emit_setpoint(command)`` (a
+:class:`commands.Command`) and ``emit_outcome(ok, rejected, reason, values)``.
+Every command is checked right before it goes to the sink
+(:func:`commands.command_problem`); one that fails is not emitted.
 """
 
 from __future__ import annotations
@@ -16,31 +17,46 @@ import numpy as np
 from ..core.checks import reach_problem
 from ..core.config import SearchConfig
 from ..core.search import BlindSearchSolver, Tracker
-from .motion import ServoRun, outcome_values, setpoint_problem, step_caps
+from .commands import (Command, JointRun, command_order, command_problem, rest_to_rest_time,
+                       velocity_caps)
+from .motion import ServoRun, outcome_values, step_caps
 from .robot_setup import RobotSetup, initial_joints
 from .settings import NodeSettings
+from .status import COUNTERS, OutcomeWindow
 from .targets import UnknownFrame, frame_transform
+
+NO_MODEL = "no robot model yet"
 
 
 class IkController:
     """Newest-target-wins IK for one chain, in ``direct`` or ``servo`` mode.
 
+    No command moves a joint faster than ``velocity_limit_scale`` x its URDF
+    velocity: in servo mode the run is capped; in direct mode a far solution
+    goes out as one trajectory point whose time covers the move
+    (``trajectory``), or as a :class:`commands.JointRun` of capped steps at
+    ``control_rate`` (the other types). A target's flag comes when its last
+    command is out.
+
     Attributes:
-        setup: the current robot (model, chain, label).
+        setup: the current robot (model, chain, label), or None before one arrives.
         q: ``(n,)`` current commanded joints: the last setpoint, or before
             the first one ``initial_positions`` / mid-limits / measured joints.
-        stats: counters ``received, solved, failed, rejected, dropped``.
+        motion: the servo run or joint run in progress (ticked), or None.
+        stats: counters since start (:data:`status.COUNTERS`).
+        window: the targets finished since the last periodic status.
     """
 
-    def __init__(self, setup: RobotSetup, settings: NodeSettings, config: SearchConfig,
+    def __init__(self, setup: RobotSetup | None, settings: NodeSettings, config: SearchConfig,
                  emit_setpoint: Callable, emit_outcome: Callable, log: Callable):
-        """Start on a robot.
+        """Start on a robot, or with none (every target is refused until one is installed).
 
         Args:
-            setup: the robot.
+            setup: the robot, or None.
             settings: the node's own settings (mode, control rate, caps, ...).
             config: the search configuration.
-            emit_setpoint: ``emit_setpoint(joint_names, q)`` publishes a setpoint.
+            emit_setpoint: ``emit_setpoint(command)`` publishes a
+                :class:`commands.Command`.
             emit_outcome: ``emit_outcome(ok, rejected, reason, values)`` publishes
                 the error flag and diagnostics of a finished target.
             log: ``log(level, text)`` with level ``"info"``, ``"warning"`` or ``"error"``.
@@ -50,24 +66,42 @@ class IkController:
         """
         self.settings, self.config = settings, config
         self._emit_setpoint, self._emit_outcome, self._log = emit_setpoint, emit_outcome, log
-        self.stats = dict.fromkeys(("received", "solved", "failed", "rejected", "dropped"), 0)
-        self.setup = self.q = self.last_pub = self.measured = None
-        self.servo = self._servo_info = self._pending = self._solvers = None
-        self.install(setup, strict=True)
+        self.stats = dict.fromkeys(COUNTERS, 0)
+        self.window = OutcomeWindow()
+        self.setup = self.q = self.last_pub = self.measured = self._order = None
+        self.motion = self._motion_info = self._pending = self._solvers = None
+        self._order_problem, self._last_vel = "", None
+        if setup is None:
+            self._log("warning", f"{NO_MODEL}: waiting for robot_description")
+        else:
+            self.install(setup, strict=True)
 
     # ------------------------------------------------------------ inputs
     def configure(self, settings: NodeSettings, config: SearchConfig) -> None:
         """New settings; the solvers are rebuilt before the next solve."""
+        old_mode = self.settings.mode
         self.settings, self.config, self._solvers = settings, config, None
-        if settings.mode != "servo":
-            self._drop_servo()
-        elif self.servo is not None:  # a run in progress keeps going under the new caps
-            self.servo.caps = self.caps()
+        if settings.mode != old_mode:
+            self._drop_motion()
+        elif self.motion is not None:  # a run in progress keeps going under the new caps
+            self.motion.caps = self.caps()
+        self._update_order()
 
-    def install(self, setup: RobotSetup, strict: bool = False) -> None:
-        """Switch robots; keep the joints when the chain has the same joint names."""
-        old, chain = self.setup, setup.chain
+    def install(self, setup: RobotSetup | None, strict: bool = False) -> None:
+        """Switch robots (None: no robot); keep the joints when the joint names match."""
+        old = self.setup
         self.setup, self._solvers = setup, None
+        if self.motion is not None:
+            self.motion = None
+            self._end(self._motion_info, "failed", "robot model replaced during the motion", [])
+        if self._pending is not None:
+            self.stats["dropped"] += 1
+            self._pending = None
+        if setup is None:
+            self.q = self.last_pub = self.measured = self._order = None
+            self._log("warning", f"{NO_MODEL}: waiting for robot_description")
+            return
+        chain = setup.chain
         if old is not None and old.chain.joint_names == chain.joint_names:
             self.q = chain.clamp(self.q)
         else:
@@ -79,17 +113,26 @@ class IkController:
                 self._log("warning", f"{exc}; starting from mid-limits")
                 self.q = chain.mid.copy()
             self.last_pub = self.measured = None
-        if self.servo is not None:
-            self.servo = None
-            self._end(self._servo_info, False, "robot model replaced during the motion", [])
-        if self._pending is not None:
-            self.stats["dropped"] += 1
-            self._pending = None
+        self._update_order()
         self._log("info", f"robot {setup.label} from {setup.source}: joints "
                           f"{', '.join(chain.joint_names)}")
 
+    def _update_order(self) -> None:
+        """Output order of the commands; a bad ``command_joints`` blocks every command."""
+        if self.setup is None:
+            return
+        try:
+            self._order = command_order(self.setup.chain.joint_names,
+                                        self.settings.command_joints)
+            self._order_problem = ""
+        except ValueError as exc:
+            self._order, self._order_problem = None, str(exc)
+            self._log("error", f"no command can be published: {exc}")
+
     def set_measured(self, positions: dict | None) -> None:
         """Measured joints by name (None to forget them); they seed solves and frames."""
+        if self.setup is None:
+            return
         self.measured = positions
         if positions is not None and self.last_pub is None:  # start where the robot is
             self.q = self.setup.chain.clamp(
@@ -114,6 +157,9 @@ class IkController:
             True if the target was queued (call :meth:`work`).
         """
         self.stats["received"] += 1
+        if self.setup is None:
+            self._end(info, "rejected", NO_MODEL, [])
+            return False
         if not problem:
             chain = self.setup.chain
             joints = dict(self.measured or {}, **dict(zip(chain.joint_names, self.current_q())))
@@ -122,8 +168,7 @@ class IkController:
             except UnknownFrame as exc:
                 problem = str(exc)
         if problem:
-            self.stats["rejected"] += 1
-            self._end(info, False, f"invalid target: {problem}", [], rejected=True)
+            self._end(info, "rejected", f"invalid target: {problem}", [])
             return False
         if self._pending is not None:
             self.stats["dropped"] += 1
@@ -142,73 +187,129 @@ class IkController:
         """Solve the newest target (direct) or start its servo run.
 
         Returns:
-            True if a servo run started (call :meth:`tick` every control period).
+            True if a motion is in progress (call :meth:`tick` every control period).
         """
         if self._pending is None:
             return False
         (T, info), self._pending = self._pending, None
         direct, local = self._get_solvers()
         chain, cfg, v = self.setup.chain, self.config, self.settings
+        self._drop_motion()  # the newest target wins
         if v.mode == "direct":
             result = direct.solve(T, self.current_q())
-            ok = result.success and self._publish(result.q, servo=False)
-            reason = result.reason if ok or not result.success else "setpoint failed the checks"
-            self._end(info, ok, reason, [result])
-            return False
-        self._drop_servo()
+            if not result.success:
+                self._end(info, "failed", result.reason, [result])
+                return False
+            if v.command_out_type == "trajectory" or self.caps() is None:
+                duration = rest_to_rest_time(self.q, result.q, self._vcaps(), self._period())
+                problem = self._publish(result.q, duration=duration)
+                self._end(info, "failed" if problem else "solved",
+                          f"setpoint failed the checks: {problem}" if problem else result.reason,
+                          [result])
+                return False
+            self.motion = JointRun(self.q, result.q, self.caps())
+            self.motion.solves.append(result)
+            self._motion_info = info
+            return self.tick()
         far = reach_problem(chain, T, cfg.etol)
         if far:
-            self._end(info, False, far, [])
+            self._end(info, "failed", far, [])
             return False
-        dt = 1.0 / v.control_rate
-        self.servo = ServoRun(chain, local.solve, T, self.q, v.servo_linear_speed * dt,
-                              v.servo_angular_speed * dt, self.caps(),
-                              cfg.waypoint_tolerance, cfg.position_only)
-        self._servo_info = info
+        dt = self._period()
+        self.motion = ServoRun(chain, local.solve, T, self.q, v.servo_linear_speed * dt,
+                               v.servo_angular_speed * dt, self.caps(),
+                               cfg.waypoint_tolerance, cfg.position_only)
+        self._motion_info = info
         return True
 
     def tick(self) -> bool:
-        """One servo period: emit the next setpoint. Returns False when no run is active."""
-        run = self.servo
+        """One control period: emit the next command. Returns False when no motion is active."""
+        run = self.motion
         if run is None:
             return False
         step = run.step()
-        if step.failed or not self._publish(step.q, servo=True):
-            self.servo = None
-            reason = step.reason if step.failed else "setpoint failed the checks"
-            self._end(self._servo_info, False, reason, run.solves)
+        problem = "" if step.failed else self._publish(step.q, moving=not step.done)
+        if step.failed or problem:
+            self.motion = None
+            reason = step.reason if step.failed else f"setpoint failed the checks: {problem}"
+            self._end(self._motion_info, "failed", reason, run.solves)
         elif step.done:
-            self.servo = None
-            self._end(self._servo_info, True, run.solves[-1].reason, run.solves)
-        return self.servo is not None
+            self.motion = None
+            self._end(self._motion_info, "solved", run.solves[-1].reason, run.solves)
+        return self.motion is not None
+
+    def stop(self) -> str:
+        """End the motion at once (the last command holds) and drop the pending target.
+
+        Each dropped target is finished with the flag raised and the reason
+        ``"stopped"``; the controller stays ready for the next target.
+
+        Returns:
+            What was stopped, or ``"nothing to stop"``.
+        """
+        what = []
+        if self.motion is not None:
+            run, self.motion = self.motion, None
+            self._end(self._motion_info, "stopped", "stopped", run.solves)
+            what.append("the motion in progress")
+        if self._pending is not None:
+            (_, info), self._pending = self._pending, None
+            self._end(info, "stopped", "stopped", [])
+            what.append("the pending target")
+        return f"stopped {' and '.join(what)}" if what else "nothing to stop"
 
     def caps(self):
-        """``(n,)`` largest joint change per servo setpoint [rad or m], or None (off)."""
-        return step_caps(self.setup.chain, 1.0 / self.settings.control_rate,
-                         self.settings.velocity_limit_scale)
+        """``(n,)`` largest joint change per control period [rad or m], or None (off)."""
+        return step_caps(self.setup.chain, self._period(), self.settings.velocity_limit_scale)
 
-    def _drop_servo(self) -> None:
-        if self.servo is not None:
+    def _vcaps(self):
+        return velocity_caps(self.setup.chain, self.settings.velocity_limit_scale)
+
+    def _period(self) -> float:
+        return 1.0 / self.settings.control_rate
+
+    def _drop_motion(self) -> None:
+        if self.motion is not None:
             self.stats["dropped"] += 1
-            self.servo = None
+            self.motion = None
 
     # ------------------------------------------------------------ outputs
-    def _publish(self, q, servo: bool) -> bool:
-        """Check a setpoint and emit it; False (and an error log) if a check fails."""
-        chain = self.setup.chain
-        problem = setpoint_problem(chain, q, self.last_pub if servo else None,
-                                   self.caps() if servo else None)
+    def _publish(self, q, moving: bool = False, duration: float | None = None) -> str:
+        """Check a command and emit it; returns ``""``, or the problem (logged, not emitted).
+
+        Args:
+            q: ``(n,)`` positions in chain order.
+            moving: a step of a motion that goes on (trajectory: the point's
+                velocity is the step's; else zero).
+            duration: time_from_start of a trajectory point [s]; default one period.
+        """
+        chain, period = self.setup.chain, self._period()
+        q = np.asarray(q, dtype=float)
+        prev = self.last_pub if self.last_pub is not None else self.q
+        trajectory = self.settings.command_out_type == "trajectory"
+        tfs = period if duration is None else duration
+        v = (q - prev) / tfs if moving else np.zeros(chain.n)
+        v_prev = self._last_vel if self.last_pub is not None else np.zeros(chain.n)
+        if trajectory and not moving and not np.any(v_prev):  # from rest to rest
+            tfs = max(tfs, rest_to_rest_time(prev, q, self._vcaps(), period))
+        problem = self._order_problem if self._order is None else command_problem(
+            chain, q, prev, self._vcaps(), period, trajectory, v, tfs, v_prev)
         if problem:
             self._log("error", f"setpoint not published: {problem}")
-            return False
-        self._emit_setpoint(chain.joint_names, q)
-        self.q = self.last_pub = np.array(q, dtype=float)
-        return True
+            return problem
+        order = self._order
+        self._emit_setpoint(Command(tuple(chain.joint_names[i] for i in order), q[order].copy(),
+                                    v[order].copy() if trajectory else None,
+                                    tfs if trajectory else 0.0))
+        self.q, self.last_pub, self._last_vel = q.copy(), q.copy(), v
+        return ""
 
-    def _end(self, info: dict, ok: bool, reason: str, solves: list,
-             rejected: bool = False) -> None:
-        if not rejected:
-            self.stats["solved" if ok else "failed"] += 1
+    def _end(self, info: dict, kind: str, reason: str, solves: list) -> None:
+        """Finish a target: count it, add it to the window, emit its outcome."""
+        self.stats[kind] += 1
+        self.window.add(kind, sum(r.solve_time for r in solves) if solves else None)
+        ok, rejected = kind == "solved", kind == "rejected"
         values = outcome_values(ok, rejected, reason, dict(info, mode=self.settings.mode),
                                 solves, self.stats)
+        values["outcome"] = kind
         self._emit_outcome(ok, rejected, reason, values)

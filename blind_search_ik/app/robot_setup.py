@@ -1,8 +1,9 @@
 """Robot set-up for the node, with no ROS import: which robot, which chain, where to start.
 
 :func:`load_robot_setup` picks the robot model from the node's parameters (URDF
-text, URDF file, bundled robot, a ``robot_description`` message, or the
-default bundled robot) and cuts the chain out of it.
+text, URDF file, bundled robot, or a ``robot_description`` message) and cuts
+the chain out of it. With none of them there is no robot: the node never
+falls back to a bundled arm on its own.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.chain import Chain
-from ..core.robots import DEFAULT_ROBOT, robot_path, robot_spec
+from ..core.robots import robot_path, robot_spec
 from ..core.urdf import RobotModel, URDFError
 
 
@@ -62,28 +63,33 @@ class RobotSetup:
         model: the parsed URDF.
         chain: the serial chain ``base_link -> tip_link``.
         label: short text for logs and diagnostics (robot name and chain ends).
-        source: ``"robot_description"``, ``"urdf_path"``, ``"robot"``,
-            ``"topic"`` or ``"default"``.
+        source: ``"robot_description"``, ``"urdf_path"``, ``"robot"`` or ``"topic"``.
+        name: the robot's name (the bundled name, or the URDF's ``<robot name>``),
+            the diagnostics' ``hardware_id``.
     """
 
     model: RobotModel
     chain: Chain
     label: str
     source: str
+    name: str = ""
 
 
 def load_robot_setup(robot: str = "", robot_description: str = "", urdf_path: str = "",
                      base_link: str = "", tip_link: str = "",
-                     topic_xml: str | None = None) -> RobotSetup:
+                     topic_xml: str | None = None) -> RobotSetup | None:
     """Load the robot the node's parameters ask for.
 
     The first of these that is set wins: ``robot_description`` (URDF XML),
     ``urdf_path``, ``robot`` (a bundled robot), ``topic_xml`` (the last
-    ``robot_description`` message), and else the default bundled robot
-    (``DEFAULT_ROBOT``). ``base_link`` / ``tip_link`` override the chain ends;
-    when empty, a bundled robot uses its own ends and a URDF uses its root and
-    :func:`default_tip`. For the default robot the given ends are used only if
-    both are links of it (they are meant for the URDF still to come).
+    ``robot_description`` message). With none of them there is no robot
+    (None): a bundled arm is used only when asked for by name.
+    ``base_link`` / ``tip_link`` override the chain ends; when empty, a
+    bundled robot uses its own ends and a URDF uses its root and
+    :func:`default_tip`.
+
+    Returns:
+        The set-up, or None when nothing names a robot yet.
 
     Raises:
         URDFError: for an unreadable URDF or chain ends that do not form a chain.
@@ -98,22 +104,20 @@ def load_robot_setup(robot: str = "", robot_description: str = "", urdf_path: st
     elif topic_xml:
         xml, source = topic_xml, "topic"
     else:
-        setup = _bundled(DEFAULT_ROBOT, "", "", "default")
-        if base_link and tip_link and {base_link, tip_link} <= set(setup.model.links):
-            setup = _bundled(DEFAULT_ROBOT, base_link, tip_link, "default")
-        return setup
+        return None
     model = RobotModel.load(xml)
     base = base_link or root_link(model)
     tip = tip_link or default_tip(model, base)
     chain = model.chain(base, tip)
-    return RobotSetup(model, chain, f"{robot_name(model)} ({base} -> {tip})", source)
+    name = robot_name(model)
+    return RobotSetup(model, chain, f"{name} ({base} -> {tip})", source, name)
 
 
 def _bundled(name: str, base_link: str, tip_link: str, source: str) -> RobotSetup:
     spec = robot_spec(name)
     model = RobotModel.load(robot_path(name))
     base, tip = base_link or spec.base_link, tip_link or spec.tip_link
-    return RobotSetup(model, model.chain(base, tip), f"{name} ({base} -> {tip})", source)
+    return RobotSetup(model, model.chain(base, tip), f"{name} ({base} -> {tip})", source, name)
 
 
 def robot_name(model: RobotModel) -> str:

@@ -10,17 +10,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from ..core.robots import DEFAULT_ROBOT, ROBOTS
+from ..core.robots import ROBOTS
+from .commands import COMMAND_TYPES
 
 MODES = ("direct", "servo")
-# Default of a parameter that is a list of floats and starts unset.
+# Defaults of parameters that are lists (of floats, of strings) and start unset.
 DOUBLE_ARRAY = "double array"
+STRING_ARRAY = "string array"
 
 # name -> (default, lower, upper, unit, description); lower None for str/bool/arrays.
 NODE_SPEC = {
     "robot": ("", None, None, "-", f"bundled robot ({', '.join(ROBOTS)}); used when "
-              "robot_description and urdf_path are empty. All three empty: start on "
-              f"{DEFAULT_ROBOT} and switch to the robot_description topic's robot"),
+              "robot_description and urdf_path are empty. All three empty: no robot until "
+              "the robot_description topic brings one; targets before that are refused "
+              "(flag raised, 'no robot model yet')"),
     "robot_description": ("", None, None, "-", "URDF XML text, as robot_state_publisher "
                           "takes it; wins over urdf_path and robot"),
     "urdf_path": ("", None, None, "-", "URDF file path; used when robot_description is empty"),
@@ -33,12 +36,24 @@ NODE_SPEC = {
              "control_rate"),
     "control_rate": (50.0, 1.0, 1000.0, "Hz", "servo setpoint rate; the period is the dt "
                      "of the velocity cap"),
-    "velocity_limit_scale": (1.0, 0.0, 1.0, "-", "servo: fraction of the URDF velocity "
-                             "limits a joint may use per setpoint; 0 turns the cap off"),
+    "velocity_limit_scale": (1.0, 0.0, 1.0, "-", "fraction of the URDF velocity limits "
+                             "no command may exceed, in every mode and output type. "
+                             "WARNING: 0 turns every cap off, so a far solution goes out "
+                             "as one unbounded jump: for pure IK use, never on hardware"),
     "servo_linear_speed": (0.25, 1e-4, 10.0, "m/s", "servo: tip speed along the line"),
     "servo_angular_speed": (1.0, 1e-4, 50.0, "rad/s", "servo: tip rotation speed"),
     "use_joint_states": (False, None, None, "-", "seed solves and frame transforms from the "
                          "joint_states topic (matched by joint name)"),
+    "command_out_type": ("joint_state", None, None, "-", "message type of the commands "
+                         "(moveit_servo's name): 'joint_state' sensor_msgs/JointState, "
+                         "'trajectory' trajectory_msgs/JointTrajectory (for "
+                         "joint_trajectory_controller), 'multi_array' std_msgs/"
+                         "Float64MultiArray in command_joints order (for "
+                         "forward_position_controller)"),
+    "command_out_topic": ("joint_setpoints", None, None, "-", "topic of the commands"),
+    "command_joints": (STRING_ARRAY, None, None, "-", "joint order of the commands (the "
+                       "controller's 'joints' parameter); unset or []: chain order. Each "
+                       "chain joint exactly once"),
     "initial_positions": (DOUBLE_ARRAY, None, None, "rad or m",
                           "joints before the first setpoint, base to tip; unset or []: "
                           "mid-limits"),
@@ -59,6 +74,8 @@ class NodeSettings:
         use_joint_states: seed from the measured joints.
         initial_positions: ``n`` joints before the first setpoint [rad or m];
             empty: mid-limits.
+        command_out_type: one of :data:`commands.COMMAND_TYPES`.
+        command_joints: output joint order; empty: chain order.
     """
 
     mode: str = "direct"
@@ -68,10 +85,15 @@ class NodeSettings:
     servo_angular_speed: float = 1.0
     use_joint_states: bool = False
     initial_positions: tuple = ()
+    command_out_type: str = "joint_state"
+    command_joints: tuple = ()
 
     def __post_init__(self):
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if self.command_out_type not in COMMAND_TYPES:
+            raise ValueError(f"command_out_type must be one of {COMMAND_TYPES}, got "
+                             f"{self.command_out_type!r}")
         for f in fields(self):
             spec = NODE_SPEC[f.name]
             if spec[1] is None:
@@ -83,6 +105,8 @@ class NodeSettings:
                                  f"got {value!r}")
         object.__setattr__(self, "initial_positions",
                            tuple(float(v) for v in (self.initial_positions or ())))
+        object.__setattr__(self, "command_joints",
+                           tuple(str(v) for v in (self.command_joints or ())))
 
     @classmethod
     def from_values(cls, values: dict) -> "NodeSettings":

@@ -1,11 +1,10 @@
-"""The ``blind_search_ik`` node: PoseStamped targets in, JointState setpoints and ik_error out."""
+"""The ``blind_search_ik`` node: PoseStamped targets in, controller commands and ik_error out."""
 
 from __future__ import annotations
 
 import sys
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
@@ -15,14 +14,20 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
+from std_srvs.srv import Trigger
 
-from ..app.controller import IkController
+from ..app.commands import command_order
+from ..app.controller import NO_MODEL, IkController
 from ..app.robot_setup import initial_joints, load_robot_setup
 from . import conversions as conv
 from . import params
+from .commands import MESSAGE_TYPES, command_message
+from .diagnostics import DiagnosticsTask
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
+# Best effort accepts both best-effort and reliable publishers (teleop often uses best effort).
+TARGET_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 TOPIC_SOURCES = ("robot", "robot_description", "urdf_path")
 
 
@@ -31,34 +36,31 @@ class BlindSearchIkNode(Node):
 
     Robot model: the ``robot_description`` parameter (URDF XML), else
     ``urdf_path``, else the bundled robot ``robot``. With none of the three set
-    the node starts on the bundled ``DEFAULT_ROBOT`` (ur5), so it is useful with
-    no configuration, and subscribes to the ``robot_description`` topic
-    (std_msgs/String, TRANSIENT_LOCAL, depth 1): each different message
-    replaces the robot (a bad one is logged and ignored). Setting any of the
-    three parameters turns the topic off.
+    there is no robot: the node subscribes to the ``robot_description`` topic
+    (std_msgs/String, TRANSIENT_LOCAL, depth 1) and refuses every target
+    (flag raised, reason "no robot model yet") until a URDF arrives; each
+    different message replaces the robot (a bad one is logged and ignored).
+    Setting any of the three parameters turns the topic off.
 
     Topics (relative names): ``target_pose`` in (geometry_msgs/PoseStamped,
-    depth 1); ``joint_setpoints`` out (sensor_msgs/JointState: chain joint
-    names, positions, node-clock stamp); ``ik_error`` out (std_msgs/Bool, one
-    per finished target: True failed or rejected, False solved);
-    ``/diagnostics`` out (one status per finished target); ``joint_states`` in
-    (best effort) when ``use_joint_states`` is true.
+    depth 1, best effort: reliable publishers connect too); the commands out
+    on ``command_out_topic`` as ``command_out_type`` (``ros.commands``);
+    ``ik_error`` out (std_msgs/Bool, one per finished target: True failed,
+    rejected or stopped, False solved); ``/diagnostics`` out (one status per
+    second, ``ros.diagnostics``); ``joint_states`` in (best effort) when
+    ``use_joint_states`` is true. Service ``~/stop`` (std_srvs/Trigger).
 
     Targets: the newest wins. A target waiting for the solver, or being
-    approached in servo mode, is dropped without a flag when a newer valid one
-    arrives (``targets_dropped`` in the diagnostics). An invalid target (NaN, a
-    zero quaternion, ``|norm - 1| > 1e-3``, an unknown frame) is rejected at
-    once (flag True, error diagnostics, throttled warning) and does not disturb
-    the target in progress. A frame other than "" or the base link is resolved
-    through the URDF at the current joints (measured with ``use_joint_states``,
-    else the last setpoint) when the target arrives. ``mode: direct`` publishes
-    only the final solution; ``mode: servo`` streams setpoints at
-    ``control_rate`` from the last setpoint along a straight line
-    (``motion.ServoRun``). Every setpoint is checked right before publishing
-    (finite, within limits, and in servo mode within ``velocity_limit_scale *
-    velocity / control_rate`` of the previous one); one that fails is dropped
-    and flagged. Parameter changes are validated in the on-set callback and
-    take effect before the next solve.
+    approached, is dropped without a flag when a newer valid one arrives
+    (``targets_dropped``). An invalid target (NaN, a zero quaternion, ``|norm
+    - 1| > 1e-3``, an unknown frame) is rejected at once (flag True,
+    throttled warning) and does not disturb the target in progress. A frame
+    other than "" or the base link is resolved through the URDF at the
+    current joints when the target arrives. No command asks a joint to move
+    faster than ``velocity_limit_scale`` x its URDF limit (``app.commands``);
+    every command is checked right before publishing and one that fails is
+    dropped and flagged. Parameter changes are validated in the on-set
+    callback and take effect before the next solve.
     """
 
     def __init__(self, **kwargs):
@@ -74,18 +76,23 @@ class BlindSearchIkNode(Node):
         super().__init__("blind_search_ik", **kwargs)
         params.declare(self)
         values = params.current_values(self)
+        for warning in params.alias_conflicts(values):
+            self.get_logger().warning(warning)
         aliased = params.startup_aliases(values)
         values.update(aliased)
         params.check_node_values(values)
         self._values, self._candidate, self._topic_xml = values, None, None
         self._timer = self._rate = self._js_sub = self._rd_sub = None
-        self._setpoints = self.create_publisher(JointState, "joint_setpoints", 10)
+        self._commands, self._command_kind = None, None
         self._flags = self.create_publisher(Bool, "ik_error", 10)
-        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.ik = IkController(load_robot_setup(**self._model_args(values)),
-                               params.node_settings(values), params.search_config(values), self._emit_setpoint,
-                               self._emit_outcome, self._log)
-        self.create_subscription(PoseStamped, "target_pose", self._on_target, 1)
+        setup = load_robot_setup(**self._model_args(values))
+        if setup is not None:
+            command_order(setup.chain.joint_names, values["command_joints"])
+        self.ik = IkController(setup, params.node_settings(values), params.search_config(values),
+                               self._emit_setpoint, self._emit_outcome, self._log)
+        self.create_subscription(PoseStamped, "target_pose", self._on_target, TARGET_QOS)
+        self.create_service(Trigger, "~/stop", self._on_stop)
+        self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)
         self._wake = self.create_guard_condition(self._work)
         self._apply(values)
         self.add_pre_set_parameters_callback(params.mirror_aliases)
@@ -107,33 +114,42 @@ class BlindSearchIkNode(Node):
             params.check_node_values(values)
             params.search_config(values)
             params.node_settings(values)
-            setup = None
+            candidate, setup = None, self.ik.setup
             if names & set(params.MODEL_PARAMS):
                 setup = load_robot_setup(**self._model_args(values), topic_xml=self._topic_xml)
-            if "initial_positions" in names:
-                initial_joints((setup or self.ik.setup).chain, values["initial_positions"])
+                candidate = (setup,)
+            if setup is not None and "initial_positions" in names:
+                initial_joints(setup.chain, values["initial_positions"])
+            if setup is not None and (candidate or "command_joints" in names):
+                command_order(setup.chain.joint_names, values["command_joints"])
         except ValueError as exc:
             self.get_logger().warning(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
-        self._candidate = setup
+        self._candidate = candidate
         return SetParametersResult(successful=True)
 
     def _post_set(self, changed: list) -> None:
-        setup, self._candidate = self._candidate, None
+        candidate, self._candidate = self._candidate, None
         self._apply(dict(self._values, **{p.name: p.value for p in changed}))
-        if setup is not None:
-            self.ik.install(setup)
+        if candidate is not None:
+            self.ik.install(candidate[0])
 
     def _apply(self, values: dict) -> None:
         """Take accepted parameter values: controller, timer and optional subscriptions."""
         self._values = values
         self.ik.configure(params.node_settings(values), params.search_config(values))
+        kind = (values["command_out_type"], values["command_out_topic"].strip())
+        if kind != self._command_kind:
+            if self._commands is not None:
+                self.destroy_publisher(self._commands)
+            self._commands = self.create_publisher(MESSAGE_TYPES[kind[0]], kind[1], 10)
+            self._command_kind = kind
         if self._rate != values["control_rate"]:
             if self._timer is not None:
                 self.destroy_timer(self._timer)
             self._rate = values["control_rate"]
             self._timer = self.create_timer(1.0 / self._rate, self._tick)
-            if self.ik.servo is None:
+            if self.ik.motion is None:
                 self._timer.cancel()
         self._js_sub = self._toggle(self._js_sub, values["use_joint_states"], JointState,
                                     "joint_states", self._on_joint_states, qos_profile_sensor_data)
@@ -160,13 +176,16 @@ class BlindSearchIkNode(Node):
         try:
             setup = load_robot_setup(**self._model_args(self._values), topic_xml=msg.data)
         except ValueError as exc:
+            keeping = self.ik.setup.label if self.ik.setup is not None else "none"
             self.get_logger().error(f"robot_description message ignored, keeping robot "
-                                    f"{self.ik.setup.label}: {exc}")
+                                    f"{keeping}: {exc}")
             return
         self._topic_xml = msg.data
         self.ik.install(setup)
 
     def _on_joint_states(self, msg: JointState) -> None:
+        if self.ik.setup is None:
+            return
         positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names)
         if problem:
             self.get_logger().warning(f"joint_states message ignored: {problem}",
@@ -188,18 +207,26 @@ class BlindSearchIkNode(Node):
         if not self.ik.tick():
             self._timer.cancel()
 
+    def _on_stop(self, request, response):
+        """``~/stop``: end the motion (the last command holds), drop the pending target."""
+        response.message = self.ik.stop()
+        response.success = True
+        self._timer.cancel()
+        self.get_logger().info(f"~/stop: {response.message}")
+        return response
+
+    def _problem(self) -> str:
+        """Why the node cannot work now (for the periodic status), or ``""``."""
+        return f"{NO_MODEL}: waiting for robot_description" if self.ik.setup is None else ""
+
     # ------------------------------------------------------------ outputs
-    def _emit_setpoint(self, names, q) -> None:
-        self._setpoints.publish(conv.joint_state(names, q, self.get_clock().now().to_msg()))
+    def _emit_setpoint(self, command) -> None:
+        self._commands.publish(command_message(self._command_kind[0], command,
+                                               self.get_clock().now().to_msg()))
 
     def _emit_outcome(self, ok: bool, rejected: bool, reason: str, values: dict) -> None:
-        """Publish a finished target's error flag and diagnostics; log a failure."""
+        """Publish a finished target's error flag; log a failure with its reason."""
         self._flags.publish(Bool(data=not ok))
-        level = DiagnosticStatus.OK if ok else (
-            DiagnosticStatus.ERROR if rejected else DiagnosticStatus.WARN)
-        self._diag.publish(conv.diagnostics(
-            self.get_clock().now().to_msg(), f"{self.get_fully_qualified_name()}: ik",
-            self.ik.setup.label, level, reason, values))
         if not ok:
             self.get_logger().warning(f"target in frame {values['frame_id']!r} "
                                       f"{values['outcome']}: {reason}", throttle_duration_sec=1.0)

@@ -14,17 +14,21 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from ..app.settings import DOUBLE_ARRAY, MODEL_PARAMS, MODES, NODE_SPEC, NodeSettings
+from ..app.commands import COMMAND_TYPES
+from ..app.settings import DOUBLE_ARRAY, MODEL_PARAMS, MODES, NODE_SPEC, STRING_ARRAY, NodeSettings
 from ..core.config import CHOICES, SPEC, SearchConfig
 from ..core.robots import ROBOTS
 
 __all__ = ["NODE_SPEC", "MODEL_PARAMS", "MODES", "ALIASES", "all_specs", "declare",
-           "current_values", "mirror_aliases", "startup_aliases", "search_config", "node_settings",
+           "current_values", "mirror_aliases", "startup_aliases", "alias_conflicts",
+           "search_config", "node_settings",
            "check_node_values", "default_yaml"]
 
 # MoveIt's names -> SearchConfig fields; both names stay equal (the pre-set hook).
 ALIASES = {"kinematics_solver_timeout": "timeout", "position_only_ik": "position_only"}
 CONFIG_DEFAULTS = {f.name: f.default for f in fields(SearchConfig)}
+ARRAY_TYPES = {DOUBLE_ARRAY: Parameter.Type.DOUBLE_ARRAY, STRING_ARRAY: Parameter.Type.STRING_ARRAY}
+CHOICE_PARAMS = {"mode": MODES, "command_out_type": COMMAND_TYPES}
 
 
 def all_specs() -> dict:
@@ -37,8 +41,8 @@ def all_specs() -> dict:
         out[alias] = (CONFIG_DEFAULTS[field], lo, hi, unit, f"MoveIt name of {field}; "
                       f"setting either sets both", choices)
     for name, (default, lo, hi, unit, text) in NODE_SPEC.items():
-        default = Parameter.Type.DOUBLE_ARRAY if default == DOUBLE_ARRAY else default
-        out[name] = (default, lo, hi, unit, text, MODES if name == "mode" else None)
+        default = ARRAY_TYPES.get(default, default)
+        out[name] = (default, lo, hi, unit, text, CHOICE_PARAMS.get(name))
     return out
 
 
@@ -46,7 +50,7 @@ def descriptor(name: str, default, lower, upper, unit: str, text: str,
                choices=None) -> ParameterDescriptor:
     """ParameterDescriptor with the unit, the range and the choices in it."""
     d = ParameterDescriptor(name=name, description=f"{text} [{unit}]")
-    if isinstance(default, bool) or default is Parameter.Type.DOUBLE_ARRAY:
+    if isinstance(default, bool) or isinstance(default, Parameter.Type):
         return d
     if isinstance(default, int):
         d.integer_range = [IntegerRange(from_value=int(lower), to_value=int(upper), step=1)]
@@ -67,6 +71,8 @@ def declare(node) -> None:
         d = descriptor(name, default, lo, hi, unit, text, choices)
         if default is Parameter.Type.DOUBLE_ARRAY:
             d.type = ParameterType.PARAMETER_DOUBLE_ARRAY
+        elif default is Parameter.Type.STRING_ARRAY:
+            d.type = ParameterType.PARAMETER_STRING_ARRAY
         node.declare_parameter(name, default, d)
 
 
@@ -109,6 +115,22 @@ def startup_aliases(values: dict) -> dict:
     return changes
 
 
+def alias_conflicts(values: dict) -> list:
+    """Warnings for alias pairs whose two names were both given, with different values.
+
+    Call with the values as set at startup, before :func:`startup_aliases` is applied.
+    """
+    out = []
+    for alias, field in ALIASES.items():
+        default = CONFIG_DEFAULTS[field]
+        if values[alias] != values[field] and values[alias] != default and \
+                values[field] != default:
+            out.append(f"{field} ({values[field]!r}) and its MoveIt name {alias} "
+                       f"({values[alias]!r}) were both set, to different values; "
+                       f"using {field}: {values[field]!r}")
+    return out
+
+
 def search_config(values: dict) -> SearchConfig:
     """Build the SearchConfig from parameter values (raises ValueError naming the field)."""
     return SearchConfig(**{name: values[name] for name in SPEC})
@@ -117,7 +139,7 @@ def search_config(values: dict) -> SearchConfig:
 def node_settings(values: dict) -> NodeSettings:
     """Build the node's NodeSettings from parameter values (raises ValueError naming it)."""
     return NodeSettings.from_values(dict(values, initial_positions=values["initial_positions"]
-                                         or ()))
+                                         or (), command_joints=values["command_joints"] or ()))
 
 
 def check_node_values(values: dict) -> None:
@@ -126,8 +148,12 @@ def check_node_values(values: dict) -> None:
     Raises:
         ValueError: naming the parameter and what is allowed.
     """
-    if values["mode"] not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {values['mode']!r}")
+    for name, choices in CHOICE_PARAMS.items():
+        if values[name] not in choices:
+            raise ValueError(f"{name} must be one of {choices}, got {values[name]!r}")
+    topic = values["command_out_topic"].strip()
+    if not topic or any(c.isspace() for c in topic):
+        raise ValueError(f"command_out_topic must be a topic name, got {values['command_out_topic']!r}")
     robot = values["robot"].strip()
     if robot and robot not in ROBOTS:
         raise ValueError(f"robot: unknown bundled robot {robot!r}; known robots: "
@@ -142,11 +168,16 @@ def default_yaml() -> str:
     """
     lines = ["# Parameters of the blind_search_ik node, all at their defaults.",
              "# Use: blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml",
-             "blind_search_ik:", "  ros__parameters:"]
+             "# '/**' matches the node under any namespace and name. MoveIt's names",
+             f"# ({', '.join(f'{a} for {f}' for a, f in ALIASES.items())}) are left out:",
+             "# setting either name of a pair sets both.",
+             "/**:", "  ros__parameters:"]
     for name, (default, lo, hi, unit, text, choices) in all_specs().items():
+        if name in ALIASES:
+            continue
         d = descriptor(name, default, lo, hi, unit, text, choices)
         lines.append(f"    # {d.description}")
-        if default is Parameter.Type.DOUBLE_ARRAY:
+        if isinstance(default, Parameter.Type):
             value = "[]"
         elif isinstance(default, bool):
             value = "true" if default else "false"
