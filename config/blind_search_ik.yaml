@@ -1,6 +1,9 @@
 # Parameters of the blind_search_ik node, all at their defaults.
 # Use: blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml
-blind_search_ik:
+# '/**' matches the node under any namespace and name. MoveIt's names
+# (kinematics_solver_timeout for timeout, position_only_ik for position_only) are left out:
+# setting either name of a pair sets both.
+/**:
   ros__parameters:
     # position tolerance etol: the tip must end within this distance of the target (paper: 0.02 mm) [m]; range [1e-09, 1]
     etol: 2.0e-05
@@ -54,11 +57,7 @@ blind_search_ik:
     position_only: false
     # implementation of the hot loops (FK, grid search): 'numpy', 'numba' (compiled, 2-3x faster solves; needs the optional numba package, else numpy) or 'auto' (numba when it imports); the same search up to rounding [-]; one of numpy, numba, auto
     kernel: "auto"
-    # MoveIt name of timeout; setting either sets both [s]; range [0.0001, 3600]
-    kinematics_solver_timeout: 2.0
-    # MoveIt name of position_only; setting either sets both [-]
-    position_only_ik: false
-    # bundled robot (paper_leg, ur5, panda, gantry, snake12); used when robot_description and urdf_path are empty. All three empty: start on ur5 and switch to the robot_description topic's robot [-]
+    # bundled robot (paper_leg, ur5, panda, gantry, snake12); used when robot_description and urdf_path are empty. All three empty: no robot until the robot_description topic brings one; targets before that are refused (flag raised, 'no robot model yet') [-]
     robot: ""
     # URDF XML text, as robot_state_publisher takes it; wins over urdf_path and robot [-]
     robot_description: ""
@@ -72,7 +71,7 @@ blind_search_ik:
     mode: "direct"
     # servo setpoint rate; the period is the dt of the velocity cap [Hz]; range [1, 1000]
     control_rate: 50.0
-    # servo: fraction of the URDF velocity limits a joint may use per setpoint; 0 turns the cap off [-]; range [0, 1]
+    # fraction of the URDF velocity limits no command may exceed, in every mode and output type. WARNING: 0 turns every cap off, so a far solution goes out as one unbounded jump: for pure IK use, never on hardware [-]; range [0, 1]
     velocity_limit_scale: 1.0
     # servo: tip speed along the line [m/s]; range [0.0001, 10]
     servo_linear_speed: 0.25
@@ -80,5 +79,11 @@ blind_search_ik:
     servo_angular_speed: 1.0
     # seed solves and frame transforms from the joint_states topic (matched by joint name) [-]
     use_joint_states: false
+    # message type of the commands (moveit_servo's name): 'joint_state' sensor_msgs/JointState, 'trajectory' trajectory_msgs/JointTrajectory (for joint_trajectory_controller), 'multi_array' std_msgs/Float64MultiArray in command_joints order (for forward_position_controller) [-]; one of joint_state, trajectory, multi_array
+    command_out_type: "joint_state"
+    # topic of the commands [-]
+    command_out_topic: "joint_setpoints"
+    # joint order of the commands (the controller's 'joints' parameter); unset or []: chain order. Each chain joint exactly once [-]
+    command_joints: []
     # joints before the first setpoint, base to tip; unset or []: mid-limits [rad or m]
     initial_positions: []

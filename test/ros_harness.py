@@ -145,7 +145,7 @@ class Rig:
         self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 10)
         self.joint_pub = self.client.create_publisher(JointState, "joint_states", 10)
         self.description_pub = self.client.create_publisher(String, "robot_description", LATCHED)
-        get = lambda name: self.node.get_parameter(name).value  # noqa: E731
+        get = lambda name: self.node.get_parameter_or(name).value  # noqa: E731
         kind = get("command_out_type")
         msg_type = {"joint_state": JointState, "trajectory": JointTrajectory,
                     "multi_array": Float64MultiArray}[kind]
@@ -165,7 +165,7 @@ class Rig:
     # ------------------------------------------------------------ recording
     def _on_command(self, kind: str, msg) -> None:
         """Check one command of any type against the limits and caps, and record it."""
-        get = lambda name: self.node.get_parameter(name).value  # noqa: E731
+        get = lambda name: self.node.get_parameter_or(name).value  # noqa: E731
         velocity = tfs = None
         stamp = None
         if kind == "joint_state":

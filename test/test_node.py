@@ -30,16 +30,19 @@ def ur5(ros):
 
 
 def test_target_gives_setpoint_within_tolerance(rig, ros):
-    """A reachable target gives one JointState, for the chain's joints, whose FK meets the
-    tolerances."""
+    """A reachable target far from the start (mid-limits) goes out as JointStates for the
+    chain's joints, capped steps at control_rate (the harness checks each), as many as the
+    slowest joint needs, and the last one's FK meets the tolerances."""
     r = rig()
     T = tool_down([0.45, 0.1, 0.35])
     out = r.solve(T)
     assert out.flag is False
-    assert len(out.setpoints) == 1
-    sp = out.setpoints[0]
-    assert tuple(sp.name) == UR5_JOINTS
+    sp = out.setpoints[-1]
+    assert tuple(sp.msg.name) == UR5_JOINTS
     assert_reaches(ur5(ros), sp.position, T, ETOL, OTOL)
+    chain = ur5(ros)
+    steps = np.max(np.abs(np.array(sp.position) - chain.mid) / (chain.velocity / 50.0))
+    assert steps > 2 and len(out.setpoints) == math.ceil(steps)
     d = out.diag
     assert d["outcome"] == "solved" and d["reason"] == "converged"
     for key in ("position_error", "orientation_error", "iterations", "solve_time"):
@@ -163,13 +166,14 @@ def test_newest_target_wins(rig, ros):
     assert_reaches(ur5(ros), r.setpoints[-1].position, targets[-1], ETOL, OTOL)
 
 
-def test_diagnostics_carry_the_numbers_of_each_solve(rig, ros):
-    """Each target's DiagnosticStatus holds errors, iterations, solve time, reason and counters."""
+def test_outcome_carries_the_numbers_of_each_solve(rig, ros):
+    """Each target's outcome (the sink behind the flag and the log) holds errors, iterations,
+    solve time, reason and counters."""
     r = rig()
     ok = r.solve(tool_down([0.45, 0.1, 0.35])).diag
     bad = r.solve(tool_down([2.0, 0.0, 0.0])).diag
-    assert ok["level"] == b"\x00" and bad["level"] == b"\x01"
+    assert ok["outcome"] == "solved" and bad["outcome"] == "failed"
     assert int(ok["iterations"]) >= 0 and float(ok["solve_time"]) > 0
-    assert bad["outcome"] == "failed" and bad["message"] == bad["reason"]
+    assert bad["message"] == bad["reason"] and "out of reach" in bad["reason"]
     assert int(bad["targets_received"]) == 2 and int(bad["targets_solved"]) == 1
     assert int(bad["targets_failed"]) == 1

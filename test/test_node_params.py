@@ -23,7 +23,7 @@ from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 
 def _yaml_params():
     with open(YAML_PATH, encoding="utf-8") as f:
-        return yaml.safe_load(f)["blind_search_ik"]["ros__parameters"]
+        return yaml.safe_load(f)["/**"]["ros__parameters"]
 
 
 def test_every_search_config_field_has_a_descriptor_from_spec(rig):
@@ -42,17 +42,23 @@ def test_every_search_config_field_has_a_descriptor_from_spec(rig):
 
 
 def test_yaml_lists_every_parameter_at_its_default(rig, ros):
-    """config/blind_search_ik.yaml holds every declared parameter with the node's default value."""
+    """config/blind_search_ik.yaml (key /**) holds every declared parameter but the MoveIt alias
+    names, each with the node's default value (the node runs with robot:=ur5; the file has
+    robot: "")."""
     node = rig().node
     plain = ros.plain_node("plain", ros.namespace())  # rclpy's own parameters, to leave out
     builtin = set(plain.list_parameters([], 0).names)
     declared = set(node.list_parameters([], 0).names) - builtin
     params = _yaml_params()
-    assert set(params) == declared, REGENERATE
+    assert set(params) == declared - {"kinematics_solver_timeout", "position_only_ik"}, REGENERATE
     for name, value in params.items():
-        if name == "initial_positions":
+        if name in ("initial_positions", "command_joints"):
+            kind = "DOUBLE" if name == "initial_positions" else "STRING"
             assert value == [] and node.describe_parameter(name).type == \
-                ParameterType.PARAMETER_DOUBLE_ARRAY
+                getattr(ParameterType, f"PARAMETER_{kind}_ARRAY")
+            continue
+        if name == "robot":
+            assert value == "" and node.get_parameter(name).value == "ur5"
             continue
         assert node.get_parameter(name).value == value, f"{name}: {REGENERATE}"
 
@@ -109,14 +115,15 @@ def test_mode_update_switches_to_servo(rig, ros):
     r = rig(initial_positions=[0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
     chain = ros.chains[tuple(r.node.ik.setup.chain.joint_names)]
     T1 = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35])
-    assert len(r.solve(T1).setpoints) == 1
+    assert r.solve(T1).flag is False
     assert all(res.successful for res in r.set_params(mode="servo"))
+    n0 = len(r.setpoints)
     T2 = make_transform(TOOL_DOWN, [0.45, 0.1, 0.30])
     out = r.solve(T2)
     assert out.flag is False
     assert r.spin_until(lambda: np.allclose(chain.fk(np.array(r.setpoints[-1].position))[:3, 3],
                                             T2[:3, 3], atol=2e-5))
-    assert len(r.setpoints) > 3
+    assert len(r.setpoints) - n0 > 3
 
 
 @pytest.mark.parametrize("name, value, words", [

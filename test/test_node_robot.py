@@ -17,7 +17,8 @@ LEG = ("theta1", "theta2", "theta3")
 
 
 def chain_names(rig):
-    return tuple(rig.node.ik.setup.chain.joint_names)
+    setup = rig.node.ik.setup
+    return () if setup is None else tuple(setup.chain.joint_names)
 
 
 def solve_known(rig, chain, q, frame_id=""):
@@ -37,7 +38,7 @@ def test_robot_description_topic_builds_and_replaces_the_chain(rig, ros):
     pub_node = ros.plain_node("description_publisher", ns)
     pub = pub_node.create_publisher(String, "robot_description", LATCHED)
     pub.publish(String(data=robot_urdf("paper_leg")))
-    r = rig(namespace=ns)  # no robot configured: starts on ur5, then takes the topic's robot
+    r = rig(namespace=ns, robot="")  # no robot configured: takes the topic's robot
     assert r.spin_until(lambda: chain_names(r) == LEG), chain_names(r)
     leg = ros.chains[LEG]
     assert r.node.ik.setup.chain.tip_link == "foot"  # the URDF root and the last link
@@ -55,15 +56,23 @@ def test_robot_description_topic_builds_and_replaces_the_chain(rig, ros):
 
 def test_bad_robot_description_message_is_ignored(rig, ros):
     """A malformed robot_description message is logged and ignored; the current robot keeps
-    working."""
+    working, and a good message after the bad ones is still taken."""
     ns = ros.namespace()
-    r = rig(namespace=ns)
-    r.description_pub.publish(String(data="<robot name='broken'><link name='a'>"))
-    r.description_pub.publish(String(data="<robot name='empty'><link name='only'/></robot>"))
-    ros.spin_briefly(10)
-    assert chain_names(r)[0] == "shoulder_pan_joint"
-    ur5 = ros.chains[chain_names(r)]
-    solve_known(r, ur5, [0.3, -1.2, 1.4, -1.8, -1.57, 0.2])
+    r = rig(namespace=ns, robot="")
+    r.description_pub.publish(String(data=robot_urdf("paper_leg")))
+    assert r.spin_until(lambda: r.node.ik.setup is not None)
+    seen = []
+    watcher = r.client.create_subscription(String, "robot_description", seen.append, LATCHED)
+    for bad in ("<robot name='broken'><link name='a'>",
+                "<robot name='empty'><link name='only'/></robot>"):
+        r.description_pub.publish(String(data=bad))
+        assert r.spin_until(lambda: seen and seen[-1].data == bad)
+    ros.spin_briefly()
+    assert chain_names(r) == LEG
+    solve_known(r, ros.chains[LEG], [0.2, -0.3, -0.9])
+    r.description_pub.publish(String(data=robot_urdf("ur5")))
+    assert r.spin_until(lambda: chain_names(r)[0] == "shoulder_pan_joint")
+    r.client.destroy_subscription(watcher)
 
 
 def test_robot_parameter_picks_a_bundled_robot(rig, ros):

@@ -232,7 +232,14 @@ class BlindSearchIkNode(Node):
                                       f"{values['outcome']}: {reason}", throttle_duration_sec=1.0)
 
     def _log(self, level: str, text: str) -> None:
-        getattr(self.get_logger(), level)(text)
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        logger = self.get_logger()
+        if level == "error":
+            logger.error(text)
+        elif level == "warning":
+            logger.warning(text)
+        else:
+            logger.info(text)
 
 
 def main(args=None) -> int:
