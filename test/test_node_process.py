@@ -23,8 +23,8 @@ from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 
 @pytest.fixture
 def node_process(ros):
-    """blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml on the module's
-    domain."""
+    """blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml -p robot:=ur5
+    on the module's domain."""
     if not os.path.exists(SCRIPT):
         message = (f"console script {SCRIPT} is missing; install the package first: "
                    f"{sys.executable} -m pip install {REPO}")
@@ -35,7 +35,8 @@ def node_process(ros):
                PYTHONPATH=os.pathsep.join([REPO] + [p for p in [os.environ.get("PYTHONPATH")]
                                                    if p]))  # run this tree's code
     proc = subprocess.Popen([SCRIPT, "--ros-args", "--params-file",
-                             os.path.join(REPO, "config", "blind_search_ik.yaml")],
+                             os.path.join(REPO, "config", "blind_search_ik.yaml"),
+                             "-p", "robot:=ur5"],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     yield proc
     if proc.poll() is None:

@@ -74,5 +74,5 @@ def test_demo_runs_and_reports(ros):
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, out + err
     assert "summary: 18 targets sent, 17 solved of 17 reachable, 1 out of reach" in out
-    assert "solve time per target: p50" in out and "demo: OK" in out
+    assert "time from a target to its flag: p50" in out and "demo: OK" in out
     assert "-> error flag: out of reach" in out

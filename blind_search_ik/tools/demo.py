@@ -1,12 +1,14 @@
 """``blind-search-ik demo``: the node on the bundled ur5 plus a client, in one process.
 
-The client streams a circle of targets with the tool pointing down (reachable
-for ur5) and one target out of reach, one target at a time: it sends a target,
-waits for its error flag, checks the setpoints itself with forward kinematics,
-and prints them as they arrive. At the end it prints a summary (targets sent
-and solved, worst errors, solve-time percentiles). Exit status 0 when every
-reachable target was solved within tolerance and the unreachable one was
-flagged with no setpoint, 1 otherwise.
+The node is started with ``robot: ur5`` (it has no default robot). The client
+streams a circle of targets with the tool pointing down (reachable for ur5)
+and one target out of reach, one target at a time: it sends a target, waits
+for its error flag, checks the setpoints itself with forward kinematics, and
+prints them as they arrive; the reason of a raised flag comes from the node's
+log on ``/rosout``. At the end it prints a summary (targets sent and solved,
+worst errors, percentiles of the time from a target to its flag). Exit status
+0 when every reachable target was solved within tolerance and the unreachable
+one was flagged with no setpoint, 1 otherwise.
 """
 
 from __future__ import annotations
@@ -21,7 +23,9 @@ import numpy as np
 
 from ..core import kinematics as kin
 from ..core.pose_error import orientation_error
-from ..core.robots import DEFAULT_ROBOT, ROBOTS, TOOL_DOWN, load_robot
+from ..core.robots import ROBOTS, TOOL_DOWN, load_robot
+
+ROBOT = "ur5"  # passed to the node explicitly: it has no default robot
 
 # ur5 "home": elbow up, tool pointing down (a good start, away from the
 # stretched-out singular mid-limit pose).
@@ -56,27 +60,27 @@ def _parser() -> argparse.ArgumentParser:
 
 
 class _Client:
-    """Publishes targets, records setpoints, flags and diagnostics (thread-safe)."""
+    """Publishes targets, records setpoints, flags and the node's warnings (thread-safe)."""
 
     def __init__(self, node, namespace: str, quiet: bool):
-        from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped
+        from rcl_interfaces.msg import Log
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Bool
 
         self.node, self.quiet, self.lock = node, quiet, threading.Condition()
-        self.setpoints, self.flags, self.diags = [], [], {}
-        self.prefix = f"{namespace}/blind_search_ik: "
+        self.setpoints, self.flags, self.warnings = [], [], []
+        self.logger = f"{namespace.strip('/').replace('/', '.')}.blind_search_ik"
         self.pub = node.create_publisher(PoseStamped, f"{namespace}/target_pose", 10)
         self.subs = [
             node.create_subscription(JointState, f"{namespace}/joint_setpoints", self._on_sp, 100),
-            node.create_subscription(Bool, f"{namespace}/ik_error", self._on_flag, 10),
-            node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 10)]
+            node.create_subscription(Bool, f"{namespace}/ik_error", self._on_flag, 10)]
+        self.log_sub = node.create_subscription(Log, "/rosout", self._on_log, 100)
 
     def connected(self) -> bool:
         """True once the node gets the targets and the client gets all of the node's outputs."""
         return bool(self.pub.get_subscription_count()) and all(
-            s.get_publisher_count() for s in self.subs)
+            s.get_publisher_count() for s in self.subs + [self.log_sub])
 
     def _on_sp(self, msg):
         with self.lock:
@@ -91,15 +95,12 @@ class _Client:
             self.flags.append(bool(msg.data))
             self.lock.notify_all()
 
-    def _on_diag(self, msg):
-        from ..ros.conversions import diagnostic_values
-
-        with self.lock:
-            for status in msg.status:
-                if status.name.startswith(self.prefix):
-                    values = diagnostic_values(status)
-                    self.diags[values.get("target_stamp")] = values
-            self.lock.notify_all()
+    def _on_log(self, msg):
+        """The node's warnings (a raised flag's reason is logged as one)."""
+        if msg.name == self.logger and msg.level >= 30:  # WARN
+            with self.lock:
+                self.warnings.append(msg.msg)
+                self.lock.notify_all()
 
     def wait(self, predicate, timeout: float) -> bool:
         with self.lock:
@@ -120,15 +121,15 @@ def main(argv=None) -> int:
     from rclpy.executors import MultiThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from ..ros.conversions import pose_stamped, stamp_text
+    from ..ros.conversions import pose_stamped
     from ..ros.node import BlindSearchIkNode
 
-    chain, _ = load_robot(DEFAULT_ROBOT)
-    spec = ROBOTS[DEFAULT_ROBOT]
+    chain, _ = load_robot(ROBOT)
+    spec = ROBOTS[ROBOT]
     namespace = f"/blind_search_ik_demo_{os.getpid()}"
     rclpy.init(domain_id=args.domain_id)
     ik = BlindSearchIkNode(namespace=namespace, parameter_overrides=[
-        Parameter("robot", value=DEFAULT_ROBOT), Parameter("mode", value=args.mode),
+        Parameter("robot", value=ROBOT), Parameter("mode", value=args.mode),
         Parameter("initial_positions", value=HOME)])
     client_node = rclpy.create_node(f"blind_search_ik_demo_client_{os.getpid()}")
     client = _Client(client_node, namespace, args.quiet)
@@ -147,29 +148,29 @@ def main(argv=None) -> int:
                 print("demo: the client and the node did not connect", file=sys.stderr)
                 return 1
             time.sleep(0.02)
-        print(f"demo: {len(targets)} targets for {DEFAULT_ROBOT} ({spec.base_link} -> "
+        print(f"demo: {len(targets)} targets for {ROBOT} ({spec.base_link} -> "
               f"{spec.tip_link}), mode {args.mode}", flush=True)
         for i, (T, reachable) in enumerate(targets):
             started = time.monotonic()
-            n_sp, n_flags = len(client.setpoints), len(client.flags)
+            n_sp, n_flags, n_warn = len(client.setpoints), len(client.flags), len(client.warnings)
             msg = pose_stamped(T, spec.base_link, client_node.get_clock().now().to_msg())
-            stamp = stamp_text(msg.header.stamp)
             client.pub.publish(msg)
-            got = client.wait(lambda: len(client.flags) > n_flags and stamp in client.diags,
-                              args.timeout)
+            got = client.wait(lambda: len(client.flags) > n_flags, args.timeout)
             flag = client.flags[n_flags] if len(client.flags) > n_flags else None
-            diag = client.diags.get(stamp, {})
             label = f"target {i + 1:2d}/{len(targets)} xyz {np.round(T[:3, 3], 3)}"
             if not got:
                 problems.append(f"{label}: no error flag within {args.timeout} s")
                 print(f"{label} -> no answer", flush=True)
                 continue
-            if "solve_time" in diag:
-                times.append(float(diag["solve_time"]))
-            if flag:
-                print(f"{label} -> error flag: {diag.get('reason', '?')}", flush=True)
+            times.append(time.monotonic() - started)
+            if flag:  # the reason is in the node's log (the flag can overtake it)
+                client.wait(lambda: len(client.warnings) > n_warn, args.timeout)
+                with client.lock:
+                    reason = client.warnings[-1].split(": ", 1)[-1] if len(
+                        client.warnings) > n_warn else "?"
+                print(f"{label} -> error flag: {reason}", flush=True)
                 if reachable:
-                    problems.append(f"{label}: reachable but flagged ({diag.get('reason')})")
+                    problems.append(f"{label}: reachable but flagged ({reason})")
                 elif len(client.setpoints) > n_sp:
                     problems.append(f"{label}: flagged but setpoints were published")
                 continue
@@ -199,8 +200,7 @@ def main(argv=None) -> int:
             if p_err > etol * (1 + 1e-6) or o_err > otol * (1 + 1e-6):
                 problems.append(f"{label}: setpoint misses by {p_err:.3g} m, {o_err:.3g} rad")
             print(f"{label} -> solved, {count} setpoint(s), error {p_err:.2e} m "
-                  f"{o_err:.2e} rad, {diag.get('iterations')} iterations, "
-                  f"{float(diag.get('solve_time', 'nan')) * 1e3:.1f} ms", flush=True)
+                  f"{o_err:.2e} rad, flag after {times[-1] * 1e3:.1f} ms", flush=True)
             time.sleep(max(0.0, 1.0 / args.rate - (time.monotonic() - started)))
     finally:
         executor.shutdown()
@@ -212,7 +212,7 @@ def main(argv=None) -> int:
           f"{len(targets) - reachable} out of reach")
     print(f"  worst errors (forward kinematics of the setpoints): {worst_p:.3g} m, {worst_o:.3g} "
           f"rad (tolerances {etol:g} m, {otol:g} rad)")
-    print(f"  solve time per target: {_percentiles(times)}")
+    print(f"  time from a target to its flag: {_percentiles(times)}")
     for p in problems:
         print(f"  PROBLEM: {p}")
     print("demo: OK" if not problems else "demo: FAILED")

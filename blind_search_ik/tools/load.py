@@ -2,7 +2,9 @@
 
 A client in this process publishes PoseStamped targets at ``--rate`` Hz for
 ``--duration`` seconds at a node started as a separate process (the
-``blind_search_ik_node`` console script on the bundled ur5, own ROS domain). Every
+``blind_search_ik_node`` console script with ``robot:=ur5`` and
+``velocity_limit_scale:=0.0``, own ROS domain: the load measures the IK, so
+every answer goes out as one command instead of capped steps). Every
 target lies on a circle, so FK of each setpoint tells which target it
 answers. Reported: targets sent, setpoints and flags received, latency from
 a target to the setpoint that answers it (percentiles), how many targets
@@ -48,8 +50,10 @@ def _start_node(domain: int):
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     from .demo import HOME
 
+    # Caps off: each answer is one command, so FK of a setpoint tells its target. Never on
+    # hardware: with the caps off a far solution is one unbounded jump.
     cmd = [exe, "--ros-args", "-p", "robot:=ur5", "-p", "mode:=direct", "-p",
-           f"initial_positions:={list(HOME)}"]
+           "velocity_limit_scale:=0.0", "-p", f"initial_positions:={list(HOME)}"]
     return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 
