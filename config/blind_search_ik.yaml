@@ -79,9 +79,9 @@
     servo_angular_speed: 1.0
     # seed solves and frame transforms from the joint_states topic (matched by joint name) [-]
     use_joint_states: false
-    # message type of the commands (moveit_servo's name): 'joint_state' sensor_msgs/JointState, 'trajectory' trajectory_msgs/JointTrajectory (for joint_trajectory_controller), 'multi_array' std_msgs/Float64MultiArray in command_joints order (for forward_position_controller) [-]; one of joint_state, trajectory, multi_array
+    # message type of the commands (moveit_servo's name): 'joint_state' sensor_msgs/JointState, 'trajectory' trajectory_msgs/JointTrajectory (for joint_trajectory_controller), 'multi_array' std_msgs/Float64MultiArray in command_joints order (for forward_position_controller) [-] (read-only: set at startup); one of joint_state, trajectory, multi_array
     command_out_type: "joint_state"
-    # topic of the commands [-]
+    # topic of the commands [-] (read-only: set at startup)
     command_out_topic: "joint_setpoints"
     # joint order of the commands (the controller's 'joints' parameter); unset or []: chain order. Each chain joint exactly once [-]
     command_joints: []

@@ -138,10 +138,8 @@ class BlindSearchIkNode(Node):
         """Take accepted parameter values: controller, timer and optional subscriptions."""
         self._values = values
         self.ik.configure(params.node_settings(values), params.search_config(values))
-        kind = (values["command_out_type"], values["command_out_topic"].strip())
-        if kind != self._command_kind:
-            if self._commands is not None:
-                self.destroy_publisher(self._commands)
+        if self._commands is None:  # command_out_type and _topic are read-only
+            kind = (values["command_out_type"], values["command_out_topic"].strip())
             self._commands = self.create_publisher(MESSAGE_TYPES[kind[0]], kind[1], 10)
             self._command_kind = kind
         if self._rate != values["control_rate"]:

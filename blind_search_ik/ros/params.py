@@ -29,6 +29,8 @@ ALIASES = {"kinematics_solver_timeout": "timeout", "position_only_ik": "position
 CONFIG_DEFAULTS = {f.name: f.default for f in fields(SearchConfig)}
 ARRAY_TYPES = {DOUBLE_ARRAY: Parameter.Type.DOUBLE_ARRAY, STRING_ARRAY: Parameter.Type.STRING_ARRAY}
 CHOICE_PARAMS = {"mode": MODES, "command_out_type": COMMAND_TYPES}
+# Fixed at startup (as in moveit_servo): the publisher's type and topic.
+READ_ONLY = ("command_out_type", "command_out_topic")
 
 
 def all_specs() -> dict:
@@ -49,7 +51,10 @@ def all_specs() -> dict:
 def descriptor(name: str, default, lower, upper, unit: str, text: str,
                choices=None) -> ParameterDescriptor:
     """ParameterDescriptor with the unit, the range and the choices in it."""
-    d = ParameterDescriptor(name=name, description=f"{text} [{unit}]")
+    d = ParameterDescriptor(name=name, description=f"{text} [{unit}]",
+                            read_only=name in READ_ONLY)
+    if d.read_only:
+        d.description += " (read-only: set at startup)"
     if isinstance(default, bool) or isinstance(default, Parameter.Type):
         return d
     if isinstance(default, int):
