@@ -1,0 +1,169 @@
+"""Safe defaults and fitting in: no robot until one is named, ~/stop, the 1 Hz status on
+/diagnostics, best-effort target publishers, alias pairs set to different values."""
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import Log
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from blind_search_ik.core.kinematics import make_transform
+from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
+from blind_search_ik.ros.conversions import pose_stamped
+from blind_search_ik.ros.node import BlindSearchIkNode
+from setpoint_checks import assert_reaches
+
+UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+       "wrist_2_joint", "wrist_3_joint")
+HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
+ETOL, OTOL = 2e-5, 1e-4
+OK, WARN, ERROR = b"\x00", b"\x01", b"\x02"
+
+
+def tool_down(xyz):
+    return make_transform(TOOL_DOWN, xyz)
+
+
+def next_status(r):
+    """Spin until the node's next 1 Hz status arrives; return it."""
+    n = len(r.statuses)
+    assert r.spin_until(lambda: len(r.statuses) > n), "no status on /diagnostics"
+    return r.statuses[n]
+
+
+def test_no_robot_until_one_is_named(rig, ros):
+    """With no robot configured, a target is refused with the flag raised and the reason
+    "no robot model yet" (counted as rejected, status ERROR); once robot_description arrives,
+    targets are solved."""
+    r = rig(robot="")
+    assert r.node.ik.setup is None
+    out = r.solve(tool_down([0.45, 0.1, 0.35]))
+    assert out.flag is True and out.setpoints == []
+    assert out.diag["reason"] == "no robot model yet" and out.diag["outcome"] == "rejected"
+    status = next_status(r)
+    assert status["level"] == ERROR and "no robot model yet" in status["message"]
+    assert status["hardware_id"] == "" and status["targets_rejected"] == "1"
+    r.description_pub.publish(String(data=robot_urdf("ur5")))
+    assert r.spin_until(lambda: r.node.ik.setup is not None)
+    chain = r.node.ik.setup.chain  # the URDF's root to its last link before a branch
+    assert chain.tip_link == "wrist_3_link"
+    T = chain.fk(np.array(HOME))
+    out = r.solve(T)
+    assert out.flag is False
+    assert_reaches(chain, out.setpoints[-1].position, T, ETOL, OTOL)
+
+
+def test_stop_during_servo_motion_holds_the_last_command(rig, ros):
+    """~/stop during a servo run ends it at once: the target's flag is raised with "stopped",
+    no command follows (a later status proves it), and the next target starts from the held
+    command."""
+    r = rig(mode="servo", velocity_limit_scale=0.1, initial_positions=HOME)
+    chain = ros.chains[UR5]
+    start = chain.fk(np.array(HOME))
+    stamp = r.send(make_transform(TOOL_DOWN, start[:3, 3] + [0.0, -0.2, 0.0]))
+    n_flags = len(r.flags)
+    assert r.spin_until(lambda: len(r.setpoints) >= 5)
+    assert r.stop() == "stopped the motion in progress"
+    n = len(r.setpoints)
+    assert r.spin_until(lambda: len(r.flags) > n_flags)
+    assert r.flags[n_flags:] == [True] and r.diags[stamp]["reason"] == "stopped"
+    status = next_status(r)
+    status = status if status["targets_stopped"] == "1" else next_status(r)
+    assert status["targets_stopped"] == "1"
+    assert len(r.setpoints) == n  # nothing was sent after the stop
+    held = np.array(r.setpoints[-1].position)
+    T = make_transform(TOOL_DOWN, chain.fk(held)[:3, 3] + [0.0, 0.0, -0.02])
+    assert r.solve(T).flag is False  # ready; the harness checks the step from the held command
+    assert r.spin_until(lambda: np.linalg.norm(
+        chain.fk(np.array(r.setpoints[-1].position))[:3, 3] - T[:3, 3]) <= ETOL)
+
+
+def test_stop_during_a_direct_move_drops_the_target(rig, ros):
+    """~/stop while a direct solution is still going out in capped steps ends the steps, raises
+    the flag with "stopped", and leaves the node ready."""
+    r = rig(velocity_limit_scale=0.05)  # from mid-limits: hundreds of steps at 50 Hz
+    stamp = r.send(tool_down([0.45, 0.1, 0.35]))
+    assert r.spin_until(lambda: len(r.setpoints) >= 3)
+    assert r.flags == []
+    assert r.stop() == "stopped the motion in progress"
+    n = len(r.setpoints)
+    assert r.spin_until(lambda: len(r.flags) == 1)
+    assert r.flags == [True] and r.diags[stamp]["reason"] == "stopped"
+    next_status(r)
+    assert len(r.setpoints) == n and r.node.ik.motion is None
+    assert r.set_params(velocity_limit_scale=1.0)[0].successful
+    T = tool_down([0.4, 0.1, 0.35])
+    out = r.solve(T)
+    assert out.flag is False
+    assert_reaches(ros.chains[UR5], out.setpoints[-1].position, T, ETOL, OTOL)
+
+
+def test_stop_with_nothing_to_stop(rig, ros):
+    """~/stop with no target in progress says so and raises no flag: the next target's flag is
+    the only new one."""
+    r = rig()
+    assert r.stop() == "nothing to stop"
+    out = r.solve(tool_down([0.45, 0.1, 0.35]))
+    assert out.flag is False and r.flags == [False]
+
+
+def test_status_once_a_second_with_counters_and_window(rig, ros):
+    """/diagnostics carries one status per second named '<node>: inverse kinematics' with
+    hardware_id the robot's name: OK when idle, WARN for a window with a failed target, the
+    counters since start, and the window's solve-time percentiles and success rate."""
+    r = rig()
+    status = next_status(r)
+    assert status["hardware_id"] == "ur5" and status["level"] == OK
+    assert status["window_targets"] == "0" and status["window_solve_time_p50_ms"] == "n/a"
+    assert r.solve(tool_down([0.45, 0.1, 0.35])).flag is False
+    assert r.solve(tool_down([2.0, 0.0, 0.0])).flag is True
+    while status["targets_failed"] != "1":
+        status = next_status(r)
+    assert status["level"] == WARN and "raised the flag" in status["message"]
+    assert status["targets_received"] == "2" and status["targets_solved"] == "1"
+    assert float(status["window_success_rate"]) in (0.0, 0.5)
+    assert float(status["window_solve_time_p99_ms"]) >= float(status["window_solve_time_p50_ms"])
+    later = next_status(r)
+    assert later["level"] == OK and later["window_targets"] == "0"
+    assert later["targets_received"] == "2" and "target_stamp" not in later
+
+
+def test_best_effort_target_publisher_connects(rig, ros):
+    """A best-effort target_pose publisher (as teleop tools use) is matched and its target
+    solved."""
+    r = rig()
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    pub = r.client.create_publisher(PoseStamped, "target_pose", qos)
+    assert r.spin_until(lambda: pub.get_subscription_count() > 0)
+    T = tool_down([0.45, 0.1, 0.35])
+    pub.publish(pose_stamped(T, "", r.client.get_clock().now().to_msg()))
+    assert r.spin_until(lambda: len(r.flags) == 1)
+    assert r.flags == [False]
+    assert_reaches(ros.chains[UR5], r.setpoints[-1].position, T, ETOL, OTOL)
+
+
+def test_alias_pair_set_to_different_values_warns(ros):
+    """Setting timeout and kinematics_solver_timeout to different values logs a warning naming
+    both; timeout wins and both names end equal."""
+    listener = ros.plain_node("rosout_listener", ros.namespace())
+    logs = []
+    latched = QoSProfile(depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         reliability=ReliabilityPolicy.RELIABLE)
+    listener.create_subscription(Log, "/rosout", logs.append, latched)
+    ns = ros.namespace()
+    node = BlindSearchIkNode(context=ros.context, namespace=ns, parameter_overrides=[
+        Parameter("robot", value="ur5"), Parameter("timeout", value=0.5),
+        Parameter("kinematics_solver_timeout", value=0.7)])
+    ros.executor.add_node(node)
+    try:
+        name = f"{ns.strip('/')}.blind_search_ik"
+        assert ros.spin_until(lambda: any(m.name == name and "kinematics_solver_timeout" in m.msg
+                                          for m in logs))
+        text = next(m.msg for m in logs if m.name == name and "kinematics_solver_timeout" in m.msg)
+        assert "timeout (0.5)" in text and "(0.7)" in text and "using timeout" in text
+        assert node.get_parameter("timeout").value == 0.5
+        assert node.get_parameter("kinematics_solver_timeout").value == 0.5
+    finally:
+        ros.executor.remove_node(node)
+        node.destroy_node()
