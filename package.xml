@@ -5,10 +5,11 @@
   <version>0.1.0</version>
   <description>
     Inverse kinematics for serial-link arms by Cubero's Blind Search method: a ROS-free
-    numpy core and a ROS 2 node (PoseStamped targets in, JointState setpoints and an
-    error flag out, live tuning through parameters).
+    numpy core and a ROS 2 node (PoseStamped targets in; JointState, JointTrajectory or
+    Float64MultiArray commands within the velocity limits and an error flag out; a stop
+    service; live tuning through parameters).
   </description>
-  <maintainer email="blind_search_ik@example.com">blind_search_ik maintainers</maintainer>
+  <maintainer email="maintainers@users.noreply.blindsearchik.example">Blindsearchik maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
@@ -17,13 +18,18 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <!-- yourdfpy (URDF parsing) has no rosdep key: it is installed from PyPI
-       (setup.py install_requires, or pip install yourdfpy). -->
+  <!-- yourdfpy (URDF parsing) through rosdep's pip key -->
+  <exec_depend>python3-yourdfpy-pip</exec_depend>
   <exec_depend>python3-lxml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <!-- PyYAML: test_node_params.py reads and writes parameter files -->
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -13,21 +13,21 @@ setup(
     package_data={package_name: ["core/robots/*.urdf"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
-        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name, ["package.xml", "LICENSE"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/robots", glob("blind_search_ik/core/robots/*.urdf")),
     ],
     python_requires=">=3.10",
     install_requires=["numpy", "yourdfpy"],
-    extras_require={"test": ["pytest", "hypothesis"],
+    extras_require={"test": ["pytest", "hypothesis", "PyYAML"],
                     # compiled kernels: SearchConfig.kernel "auto" (default) uses them
                     "fast": ["numba==0.68.1"],
                     # bench/run.py's peers, in their own venv (see bench/README.md)
                     "bench": ["pytracik==0.0.3", "ikpy==4.2.1", "pin==4.1.0",
                               "example-robot-data==6.0.0", "matplotlib==3.11.2", "lxml"]},
     zip_safe=True,
-    maintainer="blind_search_ik maintainers",
-    maintainer_email="blind_search_ik@example.com",
+    maintainer="Blindsearchik maintainers",
+    maintainer_email="maintainers@users.noreply.blindsearchik.example",
     description="Blind Search inverse kinematics (Cubero) for serial chains, with a ROS 2 node",
     license="Apache-2.0",
     entry_points={
