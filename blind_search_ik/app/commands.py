@@ -135,6 +135,40 @@ def command_problem(chain: Chain, q, q_prev, vcaps, period: float, trajectory: b
     return setpoint_problem(chain, q, q_prev, vcaps * period)
 
 
+def make_command(chain: Chain, order, q, prev, v_prev, vcaps, period: float, trajectory: bool,
+                 moving: bool, duration: float | None = None) -> tuple:
+    """Build one command from chain-order positions and check it (:func:`command_problem`).
+
+    Args:
+        chain: the chain.
+        order: chain indices in output order (:func:`command_order`).
+        q: ``(n,)`` positions, chain order.
+        prev: ``(n,)`` the previous command (or the assumed start).
+        v_prev: ``(n,)`` the previous point's velocities, or None (at rest).
+        vcaps: ``(n,)`` velocity caps [rad/s or m/s], or None (off).
+        period: the control period [s].
+        trajectory: build a trajectory point (velocities and time).
+        moving: a step of a motion that goes on: the point's velocity is the
+            step's mean velocity; else the point is at rest.
+        duration: the point's time_from_start [s]; default one period, and from
+            rest to rest at least :func:`rest_to_rest_time`.
+
+    Returns:
+        ``(command or None, velocities (n,) chain order, problem)``.
+    """
+    q, prev = np.asarray(q, dtype=float), np.asarray(prev, dtype=float)
+    tfs = period if duration is None else duration
+    v = (q - prev) / tfs if moving else np.zeros(chain.n)
+    if trajectory and not moving and (v_prev is None or not np.any(v_prev)):
+        tfs = max(tfs, rest_to_rest_time(prev, q, vcaps, period))
+    problem = command_problem(chain, q, prev, vcaps, period, trajectory, v, tfs, v_prev)
+    if problem:
+        return None, v, problem
+    return Command(tuple(chain.joint_names[i] for i in order), q[order].copy(),
+                   v[order].copy() if trajectory else None,
+                   tfs if trajectory else 0.0), v, ""
+
+
 class JointRun:
     """A straight move in joint space, one capped step per control period.
 
@@ -162,4 +196,4 @@ class JointRun:
 
 
 __all__ = ["COMMAND_TYPES", "CUBIC_PEAK", "Command", "command_order", "velocity_caps",
-           "rest_to_rest_time", "command_problem", "JointRun"]
+           "rest_to_rest_time", "command_problem", "make_command", "JointRun"]

@@ -17,8 +17,7 @@ import numpy as np
 from ..core.checks import reach_problem
 from ..core.config import SearchConfig
 from ..core.search import BlindSearchSolver, Tracker
-from .commands import (Command, JointRun, command_order, command_problem, rest_to_rest_time,
-                       velocity_caps)
+from .commands import JointRun, command_order, make_command, rest_to_rest_time, velocity_caps
 from .motion import ServoRun, outcome_values, step_caps
 from .robot_setup import RobotSetup, initial_joints
 from .settings import NodeSettings
@@ -283,25 +282,18 @@ class IkController:
                 velocity is the step's; else zero).
             duration: time_from_start of a trajectory point [s]; default one period.
         """
-        chain, period = self.setup.chain, self._period()
-        q = np.asarray(q, dtype=float)
-        prev = self.last_pub if self.last_pub is not None else self.q
-        trajectory = self.settings.command_out_type == "trajectory"
-        tfs = period if duration is None else duration
-        v = (q - prev) / tfs if moving else np.zeros(chain.n)
-        v_prev = self._last_vel if self.last_pub is not None else np.zeros(chain.n)
-        if trajectory and not moving and not np.any(v_prev):  # from rest to rest
-            tfs = max(tfs, rest_to_rest_time(prev, q, self._vcaps(), period))
-        problem = self._order_problem if self._order is None else command_problem(
-            chain, q, prev, self._vcaps(), period, trajectory, v, tfs, v_prev)
+        first = self.last_pub is None
+        command, v, problem = None, None, self._order_problem
+        if self._order is not None:
+            command, v, problem = make_command(
+                self.setup.chain, self._order, q, self.q if first else self.last_pub,
+                None if first else self._last_vel, self._vcaps(), self._period(),
+                self.settings.command_out_type == "trajectory", moving, duration)
         if problem:
             self._log("error", f"setpoint not published: {problem}")
             return problem
-        order = self._order
-        self._emit_setpoint(Command(tuple(chain.joint_names[i] for i in order), q[order].copy(),
-                                    v[order].copy() if trajectory else None,
-                                    tfs if trajectory else 0.0))
-        self.q, self.last_pub, self._last_vel = q.copy(), q.copy(), v
+        self._emit_setpoint(command)
+        self.q, self.last_pub, self._last_vel = np.array(q, float), np.array(q, float), v
         return ""
 
     def _end(self, info: dict, kind: str, reason: str, solves: list) -> None:
