@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseStamped
 from sensor_msgs.msg import JointState
 
@@ -45,15 +45,6 @@ def pose_stamped(T: np.ndarray, frame_id: str = "", stamp=None) -> PoseStamped:
     return msg
 
 
-def joint_state(names, q, stamp) -> JointState:
-    """sensor_msgs/JointState with names, positions [rad or m] and a stamp."""
-    msg = JointState()
-    msg.header.stamp = stamp
-    msg.name = list(names)
-    msg.position = [float(v) for v in q]
-    return msg
-
-
 def joint_positions(msg: JointState, required) -> tuple:
     """Read a measured JointState, matching by name.
 
@@ -86,22 +77,7 @@ def stamp_text(stamp) -> str:
     return f"{stamp.sec}.{stamp.nanosec:09d}"
 
 
-def diagnostics(stamp, name: str, hardware_id: str, level: bytes, message: str,
-                values: dict) -> DiagnosticArray:
-    """A DiagnosticArray with one status; ``values`` become KeyValue pairs."""
-    status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id)
-    status.values = [KeyValue(key=k, value=_text(v)) for k, v in values.items()]
-    out = DiagnosticArray(status=[status])
-    out.header.stamp = stamp
-    return out
-
-
 def diagnostic_values(status: DiagnosticStatus) -> dict:
     """key -> value text of a DiagnosticStatus."""
     return {kv.key: kv.value for kv in status.values}
 
-
-def _text(v) -> str:
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return str(v)
