@@ -77,8 +77,10 @@
     servo_linear_speed: 0.25
     # servo: tip rotation speed [rad/s]; range [0.0001, 50]
     servo_angular_speed: 1.0
-    # seed solves and frame transforms from the joint_states topic (matched by joint name) [-]
+    # seed solves, frame transforms and the start of every motion from the joint_states topic (matched by joint name); targets before the first complete message are refused. With real hardware, always turn this on [-]
     use_joint_states: false
+    # with use_joint_states: joint states older than this pause the motion (the last command holds) and raise the flag; fresh ones resume it. 0: never stale [s]; range [0, 60]
+    joint_states_timeout: 1.0
     # message type of the commands (moveit_servo's name): 'joint_state' sensor_msgs/JointState, 'trajectory' trajectory_msgs/JointTrajectory (for joint_trajectory_controller), 'multi_array' std_msgs/Float64MultiArray in command_joints order (for forward_position_controller) [-] (read-only: set at startup); one of joint_state, trajectory, multi_array
     command_out_type: "joint_state"
     # topic of the commands [-] (read-only: set at startup)

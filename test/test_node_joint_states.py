@@ -24,7 +24,7 @@ def other_branch(chain, T):
 def test_joint_states_seed_the_search(rig, ros):
     """With use_joint_states the search starts at the measured joints (names matched, extras
     ignored)."""
-    r = rig(use_joint_states=True)
+    r = rig(use_joint_states=True, joint_states_timeout=0.0)  # one joint_states message: never stale
     chain = ros.chains[UR5]
     T = chain.fk(Q_A)
     names = ["gripper_joint"] + list(reversed(UR5))  # any order, plus a joint off the chain
@@ -39,7 +39,7 @@ def test_joint_states_seed_the_search(rig, ros):
 def test_bad_joint_states_are_ignored(rig, ros):
     """Messages with missing names, mismatched lengths, duplicates or NaN are ignored; the last
     good one seeds."""
-    r = rig(use_joint_states=True)
+    r = rig(use_joint_states=True, joint_states_timeout=0.0)  # one joint_states message: never stale
     chain = ros.chains[UR5]
     T = chain.fk(Q_A)
     q_b = other_branch(chain, T)  # seeding from q_b would give q_b, not Q_A

@@ -10,6 +10,7 @@ Every command is checked right before it goes to the sink
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -25,6 +26,7 @@ from .status import COUNTERS, OutcomeWindow
 from .targets import UnknownFrame, frame_transform
 
 NO_MODEL = "no robot model yet"
+NO_JOINT_STATES = "no joint_states yet (use_joint_states is on)"
 
 
 class IkController:
@@ -47,7 +49,8 @@ class IkController:
     """
 
     def __init__(self, setup: RobotSetup | None, settings: NodeSettings, config: SearchConfig,
-                 emit_setpoint: Callable, emit_outcome: Callable, log: Callable):
+                 emit_setpoint: Callable, emit_outcome: Callable, log: Callable,
+                 clock: Callable | None = None):
         """Start on a robot, or with none (every target is refused until one is installed).
 
         Args:
@@ -59,6 +62,7 @@ class IkController:
             emit_outcome: ``emit_outcome(ok, rejected, reason, values)`` publishes
                 the error flag and diagnostics of a finished target.
             log: ``log(level, text)`` with level ``"info"``, ``"warning"`` or ``"error"``.
+            clock: ``clock() -> float`` [s] for the age of joint states; None: never stale.
 
         Raises:
             ValueError: if ``initial_positions`` do not fit the chain.
@@ -70,6 +74,7 @@ class IkController:
         self.setup = self.q = self.last_pub = self.measured = self._order = None
         self.motion = self._motion_info = self._pending = self._solvers = None
         self._order_problem, self._last_vel = "", None
+        self._clock, self._js_time, self._paused = clock, None, False
         if setup is None:
             self._log("warning", f"{NO_MODEL}: waiting for robot_description")
         else:
@@ -133,6 +138,7 @@ class IkController:
         if self.setup is None:
             return
         self.measured = positions
+        self._js_time = self._clock() if positions is not None and self._clock else None
         if positions is not None and self.last_pub is None:  # start where the robot is
             self.q = self.setup.chain.clamp(
                 np.array([positions[n] for n in self.setup.chain.joint_names]))
@@ -156,8 +162,8 @@ class IkController:
             True if the target was queued (call :meth:`work`).
         """
         self.stats["received"] += 1
-        if self.setup is None:
-            self._end(info, "rejected", NO_MODEL, [])
+        if self.setup is None or (self.settings.use_joint_states and self.measured is None):
+            self._end(info, "rejected", NO_MODEL if self.setup is None else NO_JOINT_STATES, [])
             return False
         if not problem:
             chain = self.setup.chain
@@ -178,8 +184,9 @@ class IkController:
     def _get_solvers(self):
         if self._solvers is None:
             chain, cfg = self.setup.chain, self.config
+            local = cfg.replace(restarts=0, timeout=min(cfg.timeout, self._period()))
             self._solvers = (Tracker(BlindSearchSolver(chain, cfg)),
-                             Tracker(BlindSearchSolver(chain, cfg.replace(restarts=0))))
+                             Tracker(BlindSearchSolver(chain, local)))
         return self._solvers
 
     def work(self) -> bool:
@@ -194,6 +201,8 @@ class IkController:
         direct, local = self._get_solvers()
         chain, cfg, v = self.setup.chain, self.config, self.settings
         self._drop_motion()  # the newest target wins
+        if v.use_joint_states and self.measured is not None:  # start where the robot is
+            self.q, self.last_pub = self.current_q(), None
         if v.mode == "direct":
             result = direct.solve(T, self.current_q())
             if not result.success:
@@ -217,7 +226,8 @@ class IkController:
         dt = self._period()
         self.motion = ServoRun(chain, local.solve, T, self.q, v.servo_linear_speed * dt,
                                v.servo_angular_speed * dt, self.caps(),
-                               cfg.waypoint_tolerance, cfg.position_only)
+                               cfg.waypoint_tolerance, cfg.position_only,
+                               max_overruns=max(0, math.ceil(cfg.timeout / dt) - 1))
         self._motion_info = info
         return True
 
@@ -226,7 +236,20 @@ class IkController:
         run = self.motion
         if run is None:
             return False
+        stale = self.joint_states_problem()
+        if stale or self._paused:
+            if stale and not self._paused:  # hold the last command, raise the flag once
+                values = dict(self._motion_info, outcome="paused", reason=stale)
+                self._emit_outcome(False, False, stale, values)
+            elif not stale:
+                self._log("info", "joint_states are fresh again: the motion resumes")
+            self._paused = bool(stale)
+            if stale:
+                return True
         step = run.step()
+        if step.overrun:
+            self.stats["overruns"] += 1
+            return True
         problem = "" if step.failed else self._publish(step.q, moving=not step.done)
         if step.failed or problem:
             self.motion = None
@@ -256,6 +279,17 @@ class IkController:
             self._end(info, "stopped", "stopped", [])
             what.append("the pending target")
         return f"stopped {' and '.join(what)}" if what else "nothing to stop"
+
+    def joint_states_problem(self) -> str:
+        """Why the measured joints cannot be trusted now (stale), or ``""``."""
+        v = self.settings
+        if not v.use_joint_states or v.joint_states_timeout <= 0 or self._js_time is None:
+            return ""
+        age = self._clock() - self._js_time
+        if age <= v.joint_states_timeout:
+            return ""
+        return (f"joint_states stale: the last one is {age:.2f} s old (joint_states_timeout "
+                f"{v.joint_states_timeout:g} s); holding the last command")
 
     def caps(self):
         """``(n,)`` largest joint change per control period [rad or m], or None (off)."""

@@ -20,6 +20,7 @@ from ..core import kinematics as kin
 from ..core.chain import Chain
 from ..core.pose_error import orientation_error
 from ..core.result import SearchResult
+from ..core.search.problem import TIME_SPENT
 from ..core.search.waypoints import segment_count, waypoint_orientation_tolerance
 
 # Slack of the setpoint checks: limits [rad or m], and relative for the velocity.
@@ -107,11 +108,13 @@ class ServoStep:
     """One control period of a servo run.
 
     Attributes:
-        q: the setpoint to publish, or None (on failure).
+        q: the setpoint to publish, or None (on failure or overrun).
         done: True when ``q`` is the solution of the target itself.
         failed: True when a waypoint could not be solved; the run is over.
         result: the solve of this period, or None if the period only moved.
         reason: why the run failed, or ``""``.
+        overrun: the waypoint's solve ran out of its period: nothing new this
+            period; the next one goes on from the best joints found.
     """
 
     q: np.ndarray | None
@@ -119,6 +122,7 @@ class ServoStep:
     failed: bool
     result: SearchResult | None
     reason: str = ""
+    overrun: bool = False
 
 
 class ServoRun:
@@ -126,7 +130,8 @@ class ServoRun:
 
     def __init__(self, chain: Chain, solve: Callable[[np.ndarray, np.ndarray], SearchResult],
                  T_goal: np.ndarray, q_start, linear_step: float, angular_step: float,
-                 caps: np.ndarray | None, waypoint_tolerance: float, position_only: bool):
+                 caps: np.ndarray | None, waypoint_tolerance: float, position_only: bool,
+                 max_overruns: int = 0):
         """Plan the line from the tip's pose at ``q_start`` to ``T_goal``.
 
         Args:
@@ -140,6 +145,8 @@ class ServoRun:
             waypoint_tolerance: position tolerance of intermediate waypoints [m];
                 the orientation tolerance follows from it as in the solver.
             position_only: ignore orientation.
+            max_overruns: how many periods in a row a waypoint's solve may run
+                out of its time budget (each one an overrun) before the run fails.
         """
         self.chain, self._solve, self.caps = chain, solve, caps
         self.q = np.array(q_start, dtype=float)
@@ -153,6 +160,7 @@ class ServoRun:
                                                          chain.length_scale())
         self.position_only = position_only
         self.solves: list = []
+        self.max_overruns, self._overruns, self._seed = max_overruns, 0, None
 
     def step(self) -> ServoStep:
         """Advance one control period; solve the next waypoint once the last is reached."""
@@ -162,12 +170,17 @@ class ServoRun:
             final = self.index >= self.pieces
             T = self.T_goal if final else kin.interpolate_pose(
                 self.T_start, self.T_goal, self.index / self.pieces)
-            result = self._solve(T, self.q)
+            result = self._solve(T, self.q if self._seed is None else self._seed)
             self.solves.append(result)
             near = result.position_error <= self.wp_tol and (
                 self.position_only or result.orientation_error <= self.wp_ori_tol)
             if not (result.success or (near and not final)):
+                if TIME_SPENT in result.reason and self._overruns < self.max_overruns:
+                    self._overruns += 1  # go on from the best joints next period
+                    self.index, self._seed = self.index - 1, np.array(result.q, dtype=float)
+                    return ServoStep(None, False, False, result, overrun=True)
                 return ServoStep(None, False, True, result, result.reason)
+            self._overruns, self._seed = 0, None
             problem = setpoint_problem(self.chain, result.q)
             if problem:
                 return ServoStep(None, False, True, result,

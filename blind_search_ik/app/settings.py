@@ -42,8 +42,13 @@ NODE_SPEC = {
                              "as one unbounded jump: for pure IK use, never on hardware"),
     "servo_linear_speed": (0.25, 1e-4, 10.0, "m/s", "servo: tip speed along the line"),
     "servo_angular_speed": (1.0, 1e-4, 50.0, "rad/s", "servo: tip rotation speed"),
-    "use_joint_states": (False, None, None, "-", "seed solves and frame transforms from the "
-                         "joint_states topic (matched by joint name)"),
+    "use_joint_states": (False, None, None, "-", "seed solves, frame transforms and the start "
+                         "of every motion from the joint_states topic (matched by joint "
+                         "name); targets before the first complete message are refused. "
+                         "With real hardware, always turn this on"),
+    "joint_states_timeout": (1.0, 0.0, 60.0, "s", "with use_joint_states: joint states older "
+                             "than this pause the motion (the last command holds) and raise "
+                             "the flag; fresh ones resume it. 0: never stale"),
     "command_out_type": ("joint_state", None, None, "-", "message type of the commands "
                          "(moveit_servo's name): 'joint_state' sensor_msgs/JointState, "
                          "'trajectory' trajectory_msgs/JointTrajectory (for "
@@ -72,6 +77,7 @@ class NodeSettings:
         servo_linear_speed: tip speed along the servo line [m/s].
         servo_angular_speed: tip rotation speed [rad/s].
         use_joint_states: seed from the measured joints.
+        joint_states_timeout: joint states older than this are stale [s]; 0: never.
         initial_positions: ``n`` joints before the first setpoint [rad or m];
             empty: mid-limits.
         command_out_type: one of :data:`commands.COMMAND_TYPES`.
@@ -84,6 +90,7 @@ class NodeSettings:
     servo_linear_speed: float = 0.25
     servo_angular_speed: float = 1.0
     use_joint_states: bool = False
+    joint_states_timeout: float = 1.0
     initial_positions: tuple = ()
     command_out_type: str = "joint_state"
     command_joints: tuple = ()

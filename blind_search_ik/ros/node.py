@@ -89,7 +89,8 @@ class BlindSearchIkNode(Node):
         if setup is not None:
             command_order(setup.chain.joint_names, values["command_joints"])
         self.ik = IkController(setup, params.node_settings(values), params.search_config(values),
-                               self._emit_setpoint, self._emit_outcome, self._log)
+                               self._emit_setpoint, self._emit_outcome, self._log,
+                               clock=lambda: self.get_clock().now().nanoseconds * 1e-9)
         self.create_subscription(PoseStamped, "target_pose", self._on_target, TARGET_QOS)
         self.create_service(Trigger, "~/stop", self._on_stop)
         self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)
@@ -215,7 +216,11 @@ class BlindSearchIkNode(Node):
 
     def _problem(self) -> str:
         """Why the node cannot work now (for the periodic status), or ``""``."""
-        return f"{NO_MODEL}: waiting for robot_description" if self.ik.setup is None else ""
+        if self.ik.setup is None:
+            return f"{NO_MODEL}: waiting for robot_description"
+        if self.ik.settings.use_joint_states and self.ik.measured is None:
+            return "no joint_states yet: targets are refused until a complete message arrives"
+        return self.ik.joint_states_problem()
 
     # ------------------------------------------------------------ outputs
     def _emit_setpoint(self, command) -> None:
