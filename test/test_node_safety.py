@@ -167,3 +167,22 @@ def test_alias_pair_set_to_different_values_warns(ros):
     finally:
         ros.executor.remove_node(node)
         node.destroy_node()
+
+
+def test_use_joint_states_refuses_targets_before_the_first_joint_states(rig, ros):
+    """With use_joint_states, a target before any complete joint_states is refused with the
+    reason (status ERROR); after one arrives the same target is solved from the measured
+    joints."""
+    r = rig(use_joint_states=True, joint_states_timeout=0.0)
+    chain = ros.chains[UR5]
+    T = chain.fk(np.array(HOME))
+    out = r.solve(T)
+    assert out.flag is True and out.setpoints == []
+    assert out.diag["reason"] == "no joint_states yet (use_joint_states is on)"
+    status = next_status(r)
+    assert status["level"] == ERROR and "no joint_states yet" in status["message"]
+    r.publish_joints(UR5, HOME)
+    assert r.spin_until(lambda: r.node.ik.measured is not None)
+    out = r.solve(T)
+    assert out.flag is False and len(out.setpoints) == 1
+    assert np.allclose(out.setpoints[0].position, HOME, atol=1e-3)
