@@ -73,6 +73,8 @@
     control_rate: 50.0
     # fraction of the URDF velocity limits no command may exceed, in every mode and output type. WARNING: 0 turns every cap off, so a far solution goes out as one unbounded jump: for pure IK use, never on hardware [-]; range [0, 1]
     velocity_limit_scale: 1.0
+    # streamed motions (servo, and direct steps) ramp up and down: a joint takes this long to reach its velocity cap from rest, so no step of the commanded velocity exceeds cap / acceleration_time x period (URDF has no acceleration limits); 0 turns the ramp off [s]; range [0, 10]
+    acceleration_time: 0.2
     # servo: tip speed along the line [m/s]; range [0.0001, 10]
     servo_linear_speed: 0.25
     # servo: tip rotation speed [rad/s]; range [0.0001, 50]

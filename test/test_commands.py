@@ -15,6 +15,7 @@ from blind_search_ik.core.config import SearchConfig
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.ros.params import ALIASES, CONFIG_DEFAULTS, alias_conflicts
+from setpoint_checks import assert_reaches
 
 UR5, _ = load_robot("ur5")
 HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
@@ -257,3 +258,45 @@ def test_servo_waypoint_solve_is_bounded_by_the_period_and_overruns_are_counted(
     assert np.allclose(seeds[0], HOME) and np.allclose(seeds[1], HOME + 1e-4)
     assert np.allclose(seeds[2], HOME + 2e-4)  # each retry goes on from the best joints
     assert out["outcomes"][-1][0] is True and len(out["commands"]) >= 2
+
+
+def _steps_of(q0, commands):
+    """Per-period steps of a command stream that starts and ends at rest at ``q0`` / the end."""
+    qs = np.vstack([q0] + [c.positions for c in commands])
+    steps = np.diff(qs, axis=0)
+    return np.vstack([np.zeros(qs.shape[1]), steps, np.zeros(qs.shape[1])])
+
+
+@pytest.mark.parametrize("mode, kind", [("direct", "joint_state"), ("direct", "multi_array"),
+                                        ("servo", "joint_state"), ("servo", "trajectory"),
+                                        ("servo", "multi_array")])
+def test_streamed_steps_ramp_under_the_acceleration_cap(mode, kind):
+    """No change of the commanded joint velocity between two periods exceeds cap /
+    acceleration_time x period: from rest, through a newer target that replaces the run in
+    progress, to rest on the target; with the ramp off the first step is a jump."""
+    params = dict(mode=mode, command_out_type=kind, initial_positions=list(HOME),
+                  velocity_limit_scale=0.5)
+    caps = velocity_caps(UR5, 0.5) * 0.02
+    acc = caps * 0.02 / 0.3
+    far = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35] if mode == "direct" else
+                         UR5.fk(HOME)[:3, 3] + [0.0, -0.15, 0.0])
+    near = make_transform(TOOL_DOWN, UR5.fk(HOME)[:3, 3] + [0.02, -0.03, -0.02])
+    ctl, out = _controller(acceleration_time=0.3, **params)
+    assert ctl.submit(far, "", {}) and ctl.work()
+    for _ in range(12):
+        assert ctl.tick()
+    assert ctl.submit(near, "", {}) and ctl.work()  # the newest wins, at the current speed
+    while ctl.tick():
+        pass
+    assert [ok for ok, _ in out["outcomes"]] == [True] and ctl.stats["dropped"] == 1
+    steps = _steps_of(HOME, out["commands"])
+    assert np.all(np.abs(np.diff(steps, axis=0)) <= acc * (1 + 1e-9) + 1e-15)
+    assert np.all(np.abs(steps) <= caps * (1 + 1e-9))
+    last = out["commands"][-1].positions
+    assert np.max(np.abs(steps[12]) / acc) > 2  # moving fast when the newer target came
+    ctl.submit(near, "", {})
+    assert_reaches(UR5, last, near, 2e-5, 1e-4)
+    ctl0, out0 = _controller(acceleration_time=0.0, **params)
+    assert ctl0.submit(far, "", {}) and ctl0.work()
+    ctl0.tick()
+    assert np.any(np.abs(_steps_of(HOME, out0["commands"][:1])[1]) > acc * 2)

@@ -116,15 +116,18 @@ def test_status_once_a_second_with_counters_and_window(rig, ros):
     status = next_status(r)
     assert status["hardware_id"] == "ur5" and status["level"] == OK
     assert status["window_targets"] == "0" and status["window_solve_time_p50_ms"] == "n/a"
+    n = len(r.statuses)
     assert r.solve(tool_down([0.45, 0.1, 0.35])).flag is False
     assert r.solve(tool_down([2.0, 0.0, 0.0])).flag is True
-    while status["targets_failed"] != "1":
-        status = next_status(r)
+    assert r.spin_until(lambda: any(st["targets_failed"] == "1" for st in r.statuses[n:]))
+    status = next(st for st in r.statuses[n:] if st["targets_failed"] == "1")  # its window
     assert status["level"] == WARN and "raised the flag" in status["message"]
     assert status["targets_received"] == "2" and status["targets_solved"] == "1"
     assert float(status["window_success_rate"]) in (0.0, 0.5)
     assert float(status["window_solve_time_p99_ms"]) >= float(status["window_solve_time_p50_ms"])
-    later = next_status(r)
+    index = r.statuses.index(status)
+    assert r.spin_until(lambda: len(r.statuses) > index + 1)
+    later = r.statuses[index + 1]
     assert later["level"] == OK and later["window_targets"] == "0"
     assert later["targets_received"] == "2" and "target_stamp" not in later
 

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.chain import Chain
-from .motion import VELOCITY_SLACK, ServoStep, cap_step, setpoint_problem
+from .motion import VELOCITY_SLACK, ServoStep, setpoint_problem
+from .ramp import ramp_step
 
 COMMAND_TYPES = ("joint_state", "trajectory", "multi_array")
 # Peak velocity of a cubic from rest to rest, over its mean velocity.
@@ -174,24 +175,29 @@ class JointRun:
 
     Used in direct mode for position commands: a far solution is reached in
     steps of at most ``vcap * period`` per joint, all joints scaled by one
-    factor (:func:`motion.cap_step`), so the move is a straight line in
-    joint space at the speed of the slowest joint.
+    factor (:func:`ramp.ramp_step`), so the move is a straight line in joint
+    space at the speed of the slowest joint, ramped up and down under the
+    acceleration cap.
     """
 
-    def __init__(self, q_start, q_goal, caps: np.ndarray | None):
+    def __init__(self, q_start, q_goal, caps: np.ndarray | None, acc=None, dq_start=None):
         """Args:
             q_start: ``(n,)`` the last command.
             q_goal: ``(n,)`` the solution.
             caps: ``(n,)`` largest change per period [rad or m], or None.
+            acc: ``(n,)`` largest change of the step per period, or None.
+            dq_start: ``(n,)`` the step before the run; None: from rest.
         """
         self.q = np.array(q_start, dtype=float)
         self.q_goal = np.array(q_goal, dtype=float)
-        self.caps = caps
+        self.caps, self.acc = caps, acc
+        self.dq = np.zeros(self.q.shape) if dq_start is None else np.array(dq_start, float)
         self.solves: list = []
 
     def step(self) -> ServoStep:
-        """The next command toward the goal."""
-        self.q, reached = cap_step(self.q, self.q_goal, self.caps)
+        """The next command toward the goal (arriving at rest)."""
+        q_next, reached = ramp_step(self.q, self.q_goal, self.dq, self.caps, self.acc, True)
+        self.dq, self.q = q_next - self.q, q_next
         return ServoStep(self.q.copy(), reached, False, None)
 
 

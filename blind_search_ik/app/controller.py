@@ -88,7 +88,7 @@ class IkController:
         if settings.mode != old_mode:
             self._drop_motion()
         elif self.motion is not None:  # a run in progress keeps going under the new caps
-            self.motion.caps = self.caps()
+            self.motion.caps, self.motion.acc = self.caps(), self._acc()
         self._update_order()
 
     def install(self, setup: RobotSetup | None, strict: bool = False) -> None:
@@ -200,6 +200,7 @@ class IkController:
         (T, info), self._pending = self._pending, None
         direct, local = self._get_solvers()
         chain, cfg, v = self.setup.chain, self.config, self.settings
+        dq_start = None if self.motion is None else self.motion.dq  # go on at its speed
         self._drop_motion()  # the newest target wins
         if v.use_joint_states and self.measured is not None:  # start where the robot is
             self.q, self.last_pub = self.current_q(), None
@@ -215,7 +216,7 @@ class IkController:
                           f"setpoint failed the checks: {problem}" if problem else result.reason,
                           [result])
                 return False
-            self.motion = JointRun(self.q, result.q, self.caps())
+            self.motion = JointRun(self.q, result.q, self.caps(), self._acc(), dq_start)
             self.motion.solves.append(result)
             self._motion_info = info
             return self.tick()
@@ -227,7 +228,8 @@ class IkController:
         self.motion = ServoRun(chain, local.solve, T, self.q, v.servo_linear_speed * dt,
                                v.servo_angular_speed * dt, self.caps(),
                                cfg.waypoint_tolerance, cfg.position_only,
-                               max_overruns=max(0, math.ceil(cfg.timeout / dt) - 1))
+                               max_overruns=max(0, math.ceil(cfg.timeout / dt) - 1),
+                               acc=self._acc(), dq_start=dq_start)
         self._motion_info = info
         return True
 
@@ -294,6 +296,11 @@ class IkController:
     def caps(self):
         """``(n,)`` largest joint change per control period [rad or m], or None (off)."""
         return step_caps(self.setup.chain, self._period(), self.settings.velocity_limit_scale)
+
+    def _acc(self):
+        """``(n,)`` largest change of a joint's step per period [rad or m], or None (off)."""
+        caps, tau = self.caps(), self.settings.acceleration_time
+        return None if caps is None or tau <= 0.0 else caps * self._period() / tau
 
     def _vcaps(self):
         return velocity_caps(self.setup.chain, self.settings.velocity_limit_scale)

@@ -22,6 +22,7 @@ from ..core.pose_error import orientation_error
 from ..core.result import SearchResult
 from ..core.search.problem import TIME_SPENT
 from ..core.search.waypoints import segment_count, waypoint_orientation_tolerance
+from .ramp import cap_step, ramp_step
 
 # Slack of the setpoint checks: limits [rad or m], and relative for the velocity.
 LIMIT_SLACK = 1e-9
@@ -43,28 +44,6 @@ def step_caps(chain: Chain, period: float, scale: float) -> np.ndarray | None:
     if scale <= 0.0:
         return None
     return np.asarray(chain.velocity, dtype=float) * (scale * period)
-
-
-def cap_step(q_from: np.ndarray, q_to: np.ndarray, caps: np.ndarray | None):
-    """Move from ``q_from`` toward ``q_to``, all joints scaled by one factor.
-
-    Args:
-        q_from: ``(n,)`` last setpoint.
-        q_to: ``(n,)`` where to go.
-        caps: ``(n,)`` largest change per joint, or None for no cap.
-
-    Returns:
-        ``(q_next, reached)``: the next setpoint, and whether it is ``q_to``.
-    """
-    q_to = np.asarray(q_to, dtype=float)
-    if caps is None:
-        return q_to.copy(), True
-    dq = q_to - q_from
-    finite = np.isfinite(caps)
-    ratio = float(np.max(np.abs(dq[finite]) / caps[finite], initial=0.0))
-    if ratio <= 1.0:
-        return q_to.copy(), True
-    return q_from + dq / ratio, False
 
 
 def setpoint_problem(chain: Chain, q, q_prev=None, caps=None) -> str:
@@ -131,7 +110,7 @@ class ServoRun:
     def __init__(self, chain: Chain, solve: Callable[[np.ndarray, np.ndarray], SearchResult],
                  T_goal: np.ndarray, q_start, linear_step: float, angular_step: float,
                  caps: np.ndarray | None, waypoint_tolerance: float, position_only: bool,
-                 max_overruns: int = 0):
+                 max_overruns: int = 0, acc: np.ndarray | None = None, dq_start=None):
         """Plan the line from the tip's pose at ``q_start`` to ``T_goal``.
 
         Args:
@@ -147,6 +126,10 @@ class ServoRun:
             position_only: ignore orientation.
             max_overruns: how many periods in a row a waypoint's solve may run
                 out of its time budget (each one an overrun) before the run fails.
+            acc: ``(n,)`` largest change of the joint step per period, or None
+                (:func:`ramp.ramp_step`).
+            dq_start: ``(n,)`` the step of the command before the run (a run
+                that replaces another starts at its speed); None: from rest.
         """
         self.chain, self._solve, self.caps = chain, solve, caps
         self.q = np.array(q_start, dtype=float)
@@ -161,6 +144,8 @@ class ServoRun:
         self.position_only = position_only
         self.solves: list = []
         self.max_overruns, self._overruns, self._seed = max_overruns, 0, None
+        self.acc = acc
+        self.dq = np.zeros(chain.n) if dq_start is None else np.array(dq_start, dtype=float)
 
     def step(self) -> ServoStep:
         """Advance one control period; solve the next waypoint once the last is reached."""
@@ -186,7 +171,9 @@ class ServoRun:
                 return ServoStep(None, False, True, result,
                                  f"waypoint solution refused: {problem}")
             self.q_waypoint = np.array(result.q, dtype=float)
-        self.q, reached = cap_step(self.q, self.q_waypoint, self.caps)
+        q_next, reached = ramp_step(self.q, self.q_waypoint, self.dq, self.caps, self.acc,
+                                    final=self.index >= self.pieces)
+        self.dq, self.q = q_next - self.q, q_next
         if reached:
             self.q_waypoint = None
         return ServoStep(self.q.copy(), reached and self.index >= self.pieces, False, result)

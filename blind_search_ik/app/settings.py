@@ -40,6 +40,11 @@ NODE_SPEC = {
                              "no command may exceed, in every mode and output type. "
                              "WARNING: 0 turns every cap off, so a far solution goes out "
                              "as one unbounded jump: for pure IK use, never on hardware"),
+    "acceleration_time": (0.2, 0.0, 10.0, "s", "streamed motions (servo, and direct steps) "
+                          "ramp up and down: a joint takes this long to reach its velocity "
+                          "cap from rest, so no step of the commanded velocity exceeds "
+                          "cap / acceleration_time x period (URDF has no acceleration "
+                          "limits); 0 turns the ramp off"),
     "servo_linear_speed": (0.25, 1e-4, 10.0, "m/s", "servo: tip speed along the line"),
     "servo_angular_speed": (1.0, 1e-4, 50.0, "rad/s", "servo: tip rotation speed"),
     "use_joint_states": (False, None, None, "-", "seed solves, frame transforms and the start "
@@ -74,6 +79,7 @@ class NodeSettings:
         mode: ``"direct"`` or ``"servo"``.
         control_rate: servo setpoint rate [Hz].
         velocity_limit_scale: fraction of the URDF velocity limits [-]; 0: no cap.
+        acceleration_time: time to reach the velocity cap from rest [s]; 0: no ramp.
         servo_linear_speed: tip speed along the servo line [m/s].
         servo_angular_speed: tip rotation speed [rad/s].
         use_joint_states: seed from the measured joints.
@@ -87,6 +93,7 @@ class NodeSettings:
     mode: str = "direct"
     control_rate: float = 50.0
     velocity_limit_scale: float = 1.0
+    acceleration_time: float = 0.2
     servo_linear_speed: float = 0.25
     servo_angular_speed: float = 1.0
     use_joint_states: bool = False
