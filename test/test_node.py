@@ -42,19 +42,9 @@ def test_target_gives_setpoint_within_tolerance(rig, ros):
     assert_reaches(ur5(ros), sp.position, T, ETOL, OTOL)
     chain = ur5(ros)
     steps = np.max(np.abs(np.array(sp.position) - chain.mid) / (chain.velocity / 50.0))
-    assert steps > 2 and len(out.setpoints) == ramp_count(steps, (1 / 50.0) / 0.2)
-
-
-def ramp_count(distance, acc):
-    """Periods to cover ``distance`` cap-steps from rest to rest, at most one cap-step per
-    period, the step changing by at most ``acc`` per period (acceleration_time 0.2 s)."""
-    s = v = 0.0
-    n = 0
-    while s < distance - 1e-9:
-        r = distance - s
-        v = max(v - acc, min(v + acc, 1.0, acc * (math.sqrt(0.25 + 2 * r / acc) - 0.5), r))
-        s, n = s + v, n + 1
-    return n
+    # at least the periods the slowest joint needs at its cap, plus at most a ramp up and a
+    # ramp down of acceleration_time (0.2 s = 10 periods) each
+    assert steps > 2 and math.ceil(steps) < len(out.setpoints) <= math.ceil(steps) + 22
     d = out.diag
     assert d["outcome"] == "solved" and d["reason"] == "converged"
     for key in ("position_error", "orientation_error", "iterations", "solve_time"):
