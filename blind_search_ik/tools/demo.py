@@ -204,6 +204,7 @@ def main(argv=None) -> int:
             time.sleep(max(0.0, 1.0 / args.rate - (time.monotonic() - started)))
     finally:
         executor.shutdown()
+        spinner.join(timeout=10.0)  # no executor thread may outlive the nodes
         ik.destroy_node()
         client_node.destroy_node()
         rclpy.try_shutdown()
