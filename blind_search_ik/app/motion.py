@@ -144,7 +144,7 @@ class ServoRun:
         self.position_only = position_only
         self.solves: list = []
         self.max_overruns, self._overruns, self._seed = max_overruns, 0, None
-        self.acc = acc
+        self.acc, self._wp_prev = acc, self.q.copy()
         self.dq = np.zeros(chain.n) if dq_start is None else np.array(dq_start, dtype=float)
 
     def step(self) -> ServoStep:
@@ -171,11 +171,13 @@ class ServoRun:
                 return ServoStep(None, False, True, result,
                                  f"waypoint solution refused: {problem}")
             self.q_waypoint = np.array(result.q, dtype=float)
+        final = self.index >= self.pieces
+        beyond = None if final else (self.pieces - self.index) * (self.q_waypoint - self._wp_prev)
         q_next, reached = ramp_step(self.q, self.q_waypoint, self.dq, self.caps, self.acc,
-                                    final=self.index >= self.pieces)
+                                    final, beyond)
         self.dq, self.q = q_next - self.q, q_next
         if reached:
-            self.q_waypoint = None
+            self._wp_prev, self.q_waypoint = self.q_waypoint, None
         return ServoStep(self.q.copy(), reached and self.index >= self.pieces, False, result)
 
 

@@ -52,7 +52,7 @@ def stop_speed(remaining: np.ndarray, acc: np.ndarray) -> np.ndarray:
     return acc * (np.sqrt(0.25 + 2.0 * np.abs(remaining) / acc) - 0.5)
 
 
-def ramp_step(q, target, dq_prev, caps, acc, final: bool):
+def ramp_step(q, target, dq_prev, caps, acc, final: bool, beyond=None):
     """One step from ``q`` toward ``target`` under the velocity and acceleration caps.
 
     Args:
@@ -63,21 +63,34 @@ def ramp_step(q, target, dq_prev, caps, acc, final: bool):
         acc: ``(n,)`` largest change of the step per joint, or None (no
             acceleration cap).
         final: ``target`` is where the motion ends: arrive at rest.
+        beyond: ``(n,)`` an estimate of the path left after ``target`` per
+            joint [rad or m] (a waypoint): the speed stays low enough to stop
+            within it. None: no such limit.
 
     Returns:
         ``(q_next, reached)``; ``reached`` is True when ``q_next`` is
-        ``target`` (final), or within one acceleration step of it (a waypoint
-        passed on the way).
+        ``target`` (final), or for a waypoint on the way, when the step
+        passes through it at the current speed or ends within one
+        acceleration step of it.
     """
     q, target = np.asarray(q, dtype=float), np.asarray(target, dtype=float)
     if caps is None or acc is None:
         return cap_step(q, target, caps)
     q_cap, _ = cap_step(q, target, caps)
     d, dq_prev = q_cap - q, np.asarray(dq_prev, dtype=float)
+    passing = False
+    if not final:  # a waypoint on the way: pass through it at the current speed
+        finite = np.isfinite(caps)
+        s_d = float(np.max(np.abs(d[finite]) / caps[finite], initial=0.0))
+        s_prev = float(np.max(np.abs(dq_prev[finite]) / caps[finite], initial=0.0))
+        passing = 0.0 < s_d < s_prev
+        if passing:
+            d = d * (min(s_prev, 1.0) / s_d)
     moving = np.abs(d) > 0.0
     hi = 1.0
-    if final and np.any(moving):
-        hi = min(1.0, float(np.min(stop_speed(target - q, acc)[moving] / np.abs(d[moving]))))
+    if (final or beyond is not None) and np.any(moving):
+        left = np.abs(target - q) + (0.0 if final else np.abs(beyond))
+        hi = min(1.0, float(np.min(stop_speed(left, acc)[moving] / np.abs(d[moving]))))
     a, b = (dq_prev - acc)[moving] / d[moving], (dq_prev + acc)[moving] / d[moving]
     lo_f = float(np.max(np.minimum(a, b), initial=-np.inf))
     hi_f = min(hi, float(np.min(np.maximum(a, b), initial=np.inf)))
@@ -93,7 +106,7 @@ def ramp_step(q, target, dq_prev, caps, acc, final: bool):
         if reached:
             q_next = target.copy()
     else:
-        reached = bool(np.all(np.abs(target - q_next) <= acc))
+        reached = passing or bool(np.all(np.abs(target - q_next) <= acc))
     return q_next, reached
 
 
