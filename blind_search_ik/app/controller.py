@@ -18,8 +18,9 @@ import numpy as np
 from ..core.checks import reach_problem
 from ..core.config import SearchConfig
 from ..core.search import BlindSearchSolver, Tracker
-from .commands import JointRun, command_order, make_command, rest_to_rest_time, velocity_caps
-from .motion import ServoRun, outcome_values, step_caps
+from .commands import JointRun, rest_to_rest_time
+from .motion import ServoRun
+from .outputs import CommandOutputs
 from .robot_setup import RobotSetup, initial_joints
 from .settings import NodeSettings
 from .status import COUNTERS, OutcomeWindow
@@ -29,7 +30,7 @@ NO_MODEL = "no robot model yet"
 NO_JOINT_STATES = "no joint_states yet (use_joint_states is on)"
 
 
-class IkController:
+class IkController(CommandOutputs):
     """Newest-target-wins IK for one chain, in ``direct`` or ``servo`` mode.
 
     No command moves a joint faster than ``velocity_limit_scale`` x its URDF
@@ -120,18 +121,6 @@ class IkController:
         self._update_order()
         self._log("info", f"robot {setup.label} from {setup.source}: joints "
                           f"{', '.join(chain.joint_names)}")
-
-    def _update_order(self) -> None:
-        """Output order of the commands; a bad ``command_joints`` blocks every command."""
-        if self.setup is None:
-            return
-        try:
-            self._order = command_order(self.setup.chain.joint_names,
-                                        self.settings.command_joints)
-            self._order_problem = ""
-        except ValueError as exc:
-            self._order, self._order_problem = None, str(exc)
-            self._log("error", f"no command can be published: {exc}")
 
     def set_measured(self, positions: dict | None) -> None:
         """Measured joints by name (None to forget them); they seed solves and frames."""
@@ -238,16 +227,8 @@ class IkController:
         run = self.motion
         if run is None:
             return False
-        stale = self.joint_states_problem()
-        if stale or self._paused:
-            if stale and not self._paused:  # hold the last command, raise the flag once
-                values = dict(self._motion_info, outcome="paused", reason=stale)
-                self._emit_outcome(False, False, stale, values)
-            elif not stale:
-                self._log("info", "joint_states are fresh again: the motion resumes")
-            self._paused = bool(stale)
-            if stale:
-                return True
+        if self._hold_if_stale():
+            return True
         step = run.step()
         if step.overrun:
             self.stats["overruns"] += 1
@@ -282,67 +263,9 @@ class IkController:
             what.append("the pending target")
         return f"stopped {' and '.join(what)}" if what else "nothing to stop"
 
-    def joint_states_problem(self) -> str:
-        """Why the measured joints cannot be trusted now (stale), or ``""``."""
-        v = self.settings
-        if not v.use_joint_states or v.joint_states_timeout <= 0 or self._js_time is None:
-            return ""
-        age = self._clock() - self._js_time
-        if age <= v.joint_states_timeout:
-            return ""
-        return (f"joint_states stale: the last one is {age:.2f} s old (joint_states_timeout "
-                f"{v.joint_states_timeout:g} s); holding the last command")
-
-    def caps(self):
-        """``(n,)`` largest joint change per control period [rad or m], or None (off)."""
-        return step_caps(self.setup.chain, self._period(), self.settings.velocity_limit_scale)
-
-    def _acc(self):
-        """``(n,)`` largest change of a joint's step per period [rad or m], or None (off)."""
-        caps, tau = self.caps(), self.settings.acceleration_time
-        return None if caps is None or tau <= 0.0 else caps * self._period() / tau
-
-    def _vcaps(self):
-        return velocity_caps(self.setup.chain, self.settings.velocity_limit_scale)
-
-    def _period(self) -> float:
-        return 1.0 / self.settings.control_rate
-
     def _drop_motion(self) -> None:
         if self.motion is not None:
             self.stats["dropped"] += 1
             self.motion = None
 
     # ------------------------------------------------------------ outputs
-    def _publish(self, q, moving: bool = False, duration: float | None = None) -> str:
-        """Check a command and emit it; returns ``""``, or the problem (logged, not emitted).
-
-        Args:
-            q: ``(n,)`` positions in chain order.
-            moving: a step of a motion that goes on (trajectory: the point's
-                velocity is the step's; else zero).
-            duration: time_from_start of a trajectory point [s]; default one period.
-        """
-        first = self.last_pub is None
-        command, v, problem = None, None, self._order_problem
-        if self._order is not None:
-            command, v, problem = make_command(
-                self.setup.chain, self._order, q, self.q if first else self.last_pub,
-                None if first else self._last_vel, self._vcaps(), self._period(),
-                self.settings.command_out_type == "trajectory", moving, duration)
-        if problem:
-            self._log("error", f"setpoint not published: {problem}")
-            return problem
-        self._emit_setpoint(command)
-        self.q, self.last_pub, self._last_vel = np.array(q, float), np.array(q, float), v
-        return ""
-
-    def _end(self, info: dict, kind: str, reason: str, solves: list) -> None:
-        """Finish a target: count it, add it to the window, emit its outcome."""
-        self.stats[kind] += 1
-        self.window.add(kind, sum(r.solve_time for r in solves) if solves else None)
-        ok, rejected = kind == "solved", kind == "rejected"
-        values = outcome_values(ok, rejected, reason, dict(info, mode=self.settings.mode),
-                                solves, self.stats)
-        values["outcome"] = kind
-        self._emit_outcome(ok, rejected, reason, values)

@@ -1,0 +1,109 @@
+"""The controller's outputs, with no ROS import: caps, joint order, checked commands,
+outcomes, and the hold on stale joint states.
+
+:class:`CommandOutputs` is the part of
+:class:`~blind_search_ik.app.controller.IkController` that turns chain-order
+joints into checked :class:`commands.Command` objects for the
+``emit_setpoint`` sink, finishes targets through the ``emit_outcome`` sink,
+and knows the caps (velocity per period, acceleration) and the age of the
+measured joints.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .commands import command_order, make_command, velocity_caps
+from .motion import outcome_values, step_caps
+
+
+class CommandOutputs:
+    """Caps and checked commands of :class:`IkController` (which sets the attributes used here:
+    ``setup``, ``settings``, ``q``, ``last_pub``, ``_last_vel``, ``_order``,
+    ``_order_problem``, ``_clock``, ``_js_time``, ``_paused``, ``_motion_info``, ``stats``,
+    ``window``, ``_emit_setpoint``, ``_emit_outcome``, ``_log``)."""
+
+    def _end(self, info: dict, kind: str, reason: str, solves: list) -> None:
+        """Finish a target: count it, add it to the window, emit its outcome."""
+        self.stats[kind] += 1
+        self.window.add(kind, sum(r.solve_time for r in solves) if solves else None)
+        ok, rejected = kind == "solved", kind == "rejected"
+        values = outcome_values(ok, rejected, reason, dict(info, mode=self.settings.mode),
+                                solves, self.stats)
+        values["outcome"] = kind
+        self._emit_outcome(ok, rejected, reason, values)
+
+    def _hold_if_stale(self) -> bool:
+        """True while the measured joints are stale: the motion holds (flag raised once)."""
+        stale = self.joint_states_problem()
+        if stale and not self._paused:  # hold the last command, raise the flag once
+            values = dict(self._motion_info, outcome="paused", reason=stale)
+            self._emit_outcome(False, False, stale, values)
+        elif not stale and self._paused:
+            self._log("info", "joint_states are fresh again: the motion resumes")
+        self._paused = bool(stale)
+        return self._paused
+
+    def _update_order(self) -> None:
+        """Output order of the commands; a bad ``command_joints`` blocks every command."""
+        if self.setup is None:
+            return
+        try:
+            self._order = command_order(self.setup.chain.joint_names,
+                                        self.settings.command_joints)
+            self._order_problem = ""
+        except ValueError as exc:
+            self._order, self._order_problem = None, str(exc)
+            self._log("error", f"no command can be published: {exc}")
+
+    def joint_states_problem(self) -> str:
+        """Why the measured joints cannot be trusted now (stale), or ``""``."""
+        v = self.settings
+        if not v.use_joint_states or v.joint_states_timeout <= 0 or self._js_time is None:
+            return ""
+        age = self._clock() - self._js_time
+        if age <= v.joint_states_timeout:
+            return ""
+        return (f"joint_states stale: the last one is {age:.2f} s old (joint_states_timeout "
+                f"{v.joint_states_timeout:g} s); holding the last command")
+
+    def caps(self):
+        """``(n,)`` largest joint change per control period [rad or m], or None (off)."""
+        return step_caps(self.setup.chain, self._period(), self.settings.velocity_limit_scale)
+
+    def _acc(self):
+        """``(n,)`` largest change of a joint's step per period [rad or m], or None (off)."""
+        caps, tau = self.caps(), self.settings.acceleration_time
+        return None if caps is None or tau <= 0.0 else caps * self._period() / tau
+
+    def _vcaps(self):
+        return velocity_caps(self.setup.chain, self.settings.velocity_limit_scale)
+
+    def _period(self) -> float:
+        return 1.0 / self.settings.control_rate
+
+    def _publish(self, q, moving: bool = False, duration: float | None = None) -> str:
+        """Check a command and emit it; returns ``""``, or the problem (logged, not emitted).
+
+        Args:
+            q: ``(n,)`` positions in chain order.
+            moving: a step of a motion that goes on (trajectory: the point's
+                velocity is the step's; else zero).
+            duration: time_from_start of a trajectory point [s]; default one period.
+        """
+        first = self.last_pub is None
+        command, v, problem = None, None, self._order_problem
+        if self._order is not None:
+            command, v, problem = make_command(
+                self.setup.chain, self._order, q, self.q if first else self.last_pub,
+                None if first else self._last_vel, self._vcaps(), self._period(),
+                self.settings.command_out_type == "trajectory", moving, duration)
+        if problem:
+            self._log("error", f"setpoint not published: {problem}")
+            return problem
+        self._emit_setpoint(command)
+        self.q, self.last_pub, self._last_vel = np.array(q, float), np.array(q, float), v
+        return ""
+
+
+__all__ = ["CommandOutputs"]
