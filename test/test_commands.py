@@ -300,3 +300,30 @@ def test_streamed_steps_ramp_under_the_acceleration_cap(mode, kind):
     assert ctl0.submit(far, "", {}) and ctl0.work()
     ctl0.tick()
     assert np.any(np.abs(_steps_of(HOME, out0["commands"][:1])[1]) > acc * 2)
+
+
+def test_command_joints_that_do_not_fit_a_new_robot_block_every_command():
+    """command_joints checked against a robot that arrives later (robot_description topic):
+    when they do not fit, no command goes out and each solved target is flagged with the
+    reason; a fitting order is used."""
+    out = {"commands": [], "outcomes": []}
+    ctl = IkController(None, NodeSettings(command_joints=("a", "b")), SearchConfig(),
+                       out["commands"].append,
+                       lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
+                       lambda level, text: None)
+    ctl.install(load_robot_setup(robot="ur5"))
+    T = UR5.fk(UR5.mid + 0.01)
+    assert ctl.submit(T, "", {})
+    moving = ctl.work()
+    while moving:
+        moving = ctl.tick()
+    assert out["commands"] == [] and out["outcomes"][-1][0] is False
+    assert "command_joints: unknown joints ['a', 'b']" in out["outcomes"][-1][1]
+    order = tuple(reversed(UR5.joint_names))
+    ctl.configure(NodeSettings(command_joints=order), ctl.config)
+    assert ctl.submit(T, "", {})
+    moving = ctl.work()
+    while moving:
+        moving = ctl.tick()
+    assert out["outcomes"][-1][0] is True and out["commands"][-1].names == order
+    assert np.allclose(out["commands"][-1].positions[::-1], ctl.q)

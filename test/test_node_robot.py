@@ -109,6 +109,9 @@ def test_urdf_path_parameter(rig, ros):
     ({"mode": "teleport"}, ["mode"]),
     ({"metric": "bogus"}, ["metric"]),
     ({"robot": "ur5", "initial_positions": [0.0, 0.0]}, ["initial_positions"]),
+    ({"robot": "ur5", "command_out_type": "twist"}, ["command_out_type", "trajectory"]),
+    ({"robot": "ur5", "command_out_topic": "1bad topic"}, ["command_out_topic", "not a topic"]),
+    ({"robot": "ur5", "command_out_topic": ""}, ["command_out_topic"]),
 ])
 def test_bad_startup_configuration_raises_a_clear_error(ros, overrides, words):
     """A bad configuration at startup raises ValueError whose message names the problem."""

@@ -12,7 +12,9 @@ from dataclasses import fields
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
 from rclpy.exceptions import ParameterUninitializedException
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.parameter import Parameter
+from rclpy.validate_topic_name import validate_topic_name
 
 from ..app.commands import COMMAND_TYPES
 from ..app.settings import DOUBLE_ARRAY, MODEL_PARAMS, MODES, NODE_SPEC, STRING_ARRAY, NodeSettings
@@ -156,9 +158,11 @@ def check_node_values(values: dict) -> None:
     for name, choices in CHOICE_PARAMS.items():
         if values[name] not in choices:
             raise ValueError(f"{name} must be one of {choices}, got {values[name]!r}")
-    topic = values["command_out_topic"].strip()
-    if not topic or any(c.isspace() for c in topic):
-        raise ValueError(f"command_out_topic must be a topic name, got {values['command_out_topic']!r}")
+    try:
+        validate_topic_name(values["command_out_topic"].strip())
+    except InvalidTopicNameException as exc:
+        raise ValueError(f"command_out_topic {values['command_out_topic']!r} is not a topic "
+                         f"name: {str(exc).splitlines()[0]}") from None
     robot = values["robot"].strip()
     if robot and robot not in ROBOTS:
         raise ValueError(f"robot: unknown bundled robot {robot!r}; known robots: "
