@@ -327,3 +327,38 @@ def test_command_joints_that_do_not_fit_a_new_robot_block_every_command():
         moving = ctl.tick()
     assert out["outcomes"][-1][0] is True and out["commands"][-1].names == order
     assert np.allclose(out["commands"][-1].positions[::-1], ctl.q)
+
+
+def test_stop_cuts_a_direct_trajectory_short_where_it_is():
+    """~/stop while a direct trajectory is still being followed (node clock) sends one point at
+    rest ahead of the estimated position on the controller's cubic, reached by slowing down
+    within the caps; after the trajectory's time there is nothing to stop."""
+    now = [0.0]
+    out = {"commands": [], "outcomes": []}
+    ctl = IkController(load_robot_setup(robot="ur5"),
+                       NodeSettings(command_out_type="trajectory", initial_positions=list(HOME),
+                                    velocity_limit_scale=0.5), SearchConfig(),
+                       out["commands"].append,
+                       lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
+                       lambda level, text: None, clock=lambda: now[0])
+    assert ctl.submit(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35]), "", {}) and not ctl.work()
+    first = out["commands"][0]
+    T = first.time_from_start
+    assert T > 0.2 and out["outcomes"] == [(True, "converged")]
+    now[0] = T / 2
+    assert ctl.stop() == "stopped the trajectory in progress, holding where it is"
+    assert len(out["commands"]) == 2 and len(out["outcomes"]) == 1
+    hold = out["commands"][1]
+    q_mid = (HOME + first.positions) / 2  # the rest-to-rest cubic at half time
+    v_mid = 1.5 * (first.positions - HOME) / T
+    vcaps = velocity_caps(UR5, 0.5)
+    t_hold = max(0.02, 0.2 * float(np.max(np.abs(v_mid) / vcaps)))
+    assert hold.time_from_start == pytest.approx(t_hold)
+    assert np.allclose(hold.positions, q_mid + v_mid * t_hold / 2)
+    assert np.all(hold.velocities == 0.0)
+    assert command_problem(UR5, hold.positions, q_mid, vcaps, 0.02, True, hold.velocities,
+                           hold.time_from_start, v_mid) == ""
+    assert ctl.stop() == "nothing to stop"
+    assert ctl.submit(make_transform(TOOL_DOWN, [0.4, 0.1, 0.35]), "", {}) and not ctl.work()
+    now[0] += 100.0  # long after its time: the controller is there
+    assert ctl.stop() == "nothing to stop" and len(out["commands"]) == 3

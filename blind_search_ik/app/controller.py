@@ -76,6 +76,7 @@ class IkController(CommandOutputs):
         self.motion = self._motion_info = self._pending = self._solvers = None
         self._order_problem, self._last_vel = "", None
         self._clock, self._js_time, self._paused = clock, None, False
+        self._trajectory = None
         if setup is None:
             self._log("warning", f"{NO_MODEL}: waiting for robot_description")
         else:
@@ -252,7 +253,8 @@ class IkController(CommandOutputs):
         Returns:
             What was stopped, or ``"nothing to stop"``.
         """
-        what = []
+        what = ["the trajectory in progress, holding where it is"] if (
+            self._stop_trajectory()) else []
         if self.motion is not None:
             run, self.motion = self.motion, None
             self._end(self._motion_info, "stopped", "stopped", run.solves)

@@ -82,7 +82,8 @@ class CommandOutputs:
     def _period(self) -> float:
         return 1.0 / self.settings.control_rate
 
-    def _publish(self, q, moving: bool = False, duration: float | None = None) -> str:
+    def _publish(self, q, moving: bool = False, duration: float | None = None,
+                 start=None) -> str:
         """Check a command and emit it; returns ``""``, or the problem (logged, not emitted).
 
         Args:
@@ -90,20 +91,57 @@ class CommandOutputs:
             moving: a step of a motion that goes on (trajectory: the point's
                 velocity is the step's; else zero).
             duration: time_from_start of a trajectory point [s]; default one period.
+            start: ``(positions, velocities)`` the controller is at when the
+                command starts, if not the last command (a stop mid-trajectory).
         """
         first = self.last_pub is None
+        prev, v_prev = (self.q, None) if first else (self.last_pub, self._last_vel)
+        prev, v_prev = (prev, v_prev) if start is None else start
         command, v, problem = None, None, self._order_problem
+        trajectory = self.settings.command_out_type == "trajectory"
         if self._order is not None:
             command, v, problem = make_command(
-                self.setup.chain, self._order, q, self.q if first else self.last_pub,
-                None if first else self._last_vel, self._vcaps(), self._period(),
-                self.settings.command_out_type == "trajectory", moving, duration)
+                self.setup.chain, self._order, q, prev, v_prev, self._vcaps(), self._period(),
+                trajectory, moving, duration)
         if problem:
             self._log("error", f"setpoint not published: {problem}")
             return problem
         self._emit_setpoint(command)
+        self._trajectory = None  # a direct trajectory that a stop can still cut short:
+        if trajectory and duration is not None and self._clock is not None:
+            self._trajectory = (self._clock(), np.array(prev, float), np.array(q, float),
+                                command.time_from_start)
         self.q, self.last_pub, self._last_vel = np.array(q, float), np.array(q, float), v
         return ""
+
+    def _stop_trajectory(self) -> bool:
+        """Cut short a direct trajectory still in progress: hold where it is now.
+
+        joint_trajectory_controller follows a cubic from rest to rest; the
+        node estimates its position and velocity now (node clock) and sends
+        one point at rest, reached by slowing down evenly (velocity falling
+        linearly to zero within the caps, over ``acceleration_time`` x the
+        fraction of the velocity cap, at least one period).
+
+        Returns:
+            True if a trajectory was in progress and the hold was published.
+        """
+        if self._trajectory is None:
+            return False
+        t0, q0, q1, T = self._trajectory
+        s = (self._clock() - t0) / T
+        if not 0.0 <= s < 1.0:
+            self._trajectory = None
+            return False
+        q_now = q0 + (q1 - q0) * (3 * s ** 2 - 2 * s ** 3)
+        v_now = (q1 - q0) * (6 * s - 6 * s ** 2) / T
+        vcaps, tau = self._vcaps(), self.settings.acceleration_time
+        ratio = 0.0 if vcaps is None else float(np.max(np.abs(v_now) / vcaps))
+        hold_time = max(self._period(), tau * ratio)
+        q_hold = self.setup.chain.clamp(q_now + v_now * hold_time / 2)
+        held = not self._publish(q_hold, duration=hold_time, start=(q_now, v_now))
+        self._trajectory = None  # the hold is not a move from rest: nothing to cut short
+        return held
 
 
 __all__ = ["CommandOutputs"]
