@@ -96,7 +96,7 @@ class IkController(CommandOutputs):
     def install(self, setup: RobotSetup | None, strict: bool = False) -> None:
         """Switch robots (None: no robot); keep the joints when the joint names match."""
         old = self.setup
-        self.setup, self._solvers = setup, None
+        self.setup, self._solvers, self._trajectory = setup, None, None
         if self.motion is not None:
             self.motion = None
             self._end(self._motion_info, "failed", "robot model replaced during the motion", [])
