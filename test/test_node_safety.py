@@ -32,6 +32,15 @@ def next_status(r):
     return r.statuses[n]
 
 
+def assert_nothing_sent_after_the_stop(r):
+    """From the first status that counts the stop (sent after it) to the next one, a second
+    later, no command arrives (50 would at 50 Hz)."""
+    assert r.spin_until(lambda: any(st["targets_stopped"] == "1" for st in r.statuses))
+    n = len(r.setpoints)
+    later = next_status(r)
+    assert later["targets_stopped"] == "1" and len(r.setpoints) == n
+
+
 def test_no_robot_until_one_is_named(rig, ros):
     """With no robot configured, a target is refused with the flag raised and the reason
     "no robot model yet" (counted as rejected, status ERROR); once robot_description arrives,
@@ -68,10 +77,8 @@ def test_stop_during_servo_motion_holds_the_last_command(rig, ros):
     n = len(r.setpoints)
     assert r.spin_until(lambda: len(r.flags) > n_flags)
     assert r.flags[n_flags:] == [True] and r.diags[stamp]["reason"] == "stopped"
-    status = next_status(r)
-    status = status if status["targets_stopped"] == "1" else next_status(r)
-    assert status["targets_stopped"] == "1"
-    assert len(r.setpoints) == n  # nothing was sent after the stop
+    assert_nothing_sent_after_the_stop(r)
+    assert len(r.setpoints) == n
     held = np.array(r.setpoints[-1].position)
     T = make_transform(TOOL_DOWN, chain.fk(held)[:3, 3] + [0.0, 0.0, -0.02])
     assert r.solve(T).flag is False  # ready; the harness checks the step from the held command
@@ -90,7 +97,7 @@ def test_stop_during_a_direct_move_drops_the_target(rig, ros):
     n = len(r.setpoints)
     assert r.spin_until(lambda: len(r.flags) == 1)
     assert r.flags == [True] and r.diags[stamp]["reason"] == "stopped"
-    next_status(r)
+    assert_nothing_sent_after_the_stop(r)
     assert len(r.setpoints) == n and r.node.ik.motion is None
     assert r.set_params(velocity_limit_scale=1.0)[0].successful
     T = tool_down([0.4, 0.1, 0.35])
