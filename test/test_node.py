@@ -148,28 +148,57 @@ def test_unknown_frame_is_rejected(rig, ros):
 
 
 def test_newest_target_wins(rig, ros):
-    """Targets sent faster than they are solved are not queued: the last one is solved and older
-    ones dropped."""
+    """Targets sent faster than they are solved are not queued: the last one is solved, older
+    ones are dropped, and every target the node took is either answered by one flag or counted
+    as dropped."""
     r = rig()
     targets = [tool_down([0.35 + 0.04 * i, 0.1, 0.3]) for i in range(6)]
-    n_flags = len(r.flags)
-    for T in targets:  # no spinning in between: the node sees them all at once
-        r.send(T)
-    assert r.spin_until(lambda: len(r.flags) > n_flags and r.setpoints and np.allclose(
-        ur5(ros).fk(np.array(r.setpoints[-1].position))[:3, 3], targets[-1][:3, 3], atol=ETOL))
-    ros.spin_briefly()
-    assert len(r.flags) - n_flags < len(targets)
-    assert all(f is False for f in r.flags[n_flags:])
-    assert_reaches(ur5(ros), r.setpoints[-1].position, targets[-1], ETOL, OTOL)
+    stamps = []
+    for i, T in enumerate(targets):
+        # Wait only until the node took the target (none is lost in the depth-1 queue), not
+        # for its answer: the next one may arrive while it is still waiting, and replace it.
+        stamps.append(r.send(T))
+        assert r.spin_until(lambda: r.node.ik.stats["received"] == i + 1), i
+    assert r.spin_until(lambda: stamps[-1] in r.diags)
+    last = r.diags[stamps[-1]]
+    received, dropped = int(last["targets_received"]), int(last["targets_dropped"])
+    assert received == len(targets) and last["outcome"] == "solved"
+    assert int(last["targets_solved"]) == len(targets) - dropped
+    assert int(last["targets_failed"]) == 0 and int(last["targets_rejected"]) == 0
+    # A later target is the barrier: its flag comes after every earlier flag (one topic).
+    barrier = tool_down([0.45, 0.1, 0.35])
+    out = r.solve(barrier)
+    assert out.flag is False and int(out.diag["targets_dropped"]) == dropped
+    assert len(r.flags) + dropped == len(targets) + 1
+    assert r.flags == [False] * (len(targets) - dropped + 1)
+    answered = [s for s in stamps if s in r.diags]
+    assert len(answered) == len(targets) - dropped and answered[-1] == stamps[-1]
+    assert_reaches(ur5(ros), r.setpoints[-2].position, targets[-1], ETOL, OTOL)
+    assert_reaches(ur5(ros), r.setpoints[-1].position, barrier, ETOL, OTOL)
 
 
 def test_diagnostics_carry_the_numbers_of_each_solve(rig, ros):
-    """Each target's DiagnosticStatus holds errors, iterations, solve time, reason and counters."""
-    r = rig()
-    ok = r.solve(tool_down([0.45, 0.1, 0.35])).diag
+    """Each target's DiagnosticStatus holds errors, iterations, solve time, reason and counters;
+    the numbers are those of the same solve run here."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from blind_search_ik import BlindSearchSolver, SearchConfig, Tracker
+
+    r = rig(timeout=1e3)  # bounded by iterations: the same count as the solve below
+    T = tool_down([0.45, 0.1, 0.35])
+    chain = ur5(ros)
+    expected = Tracker(BlindSearchSolver(chain, SearchConfig(timeout=1e3))).solve(T, chain.mid)
+    assert expected.success and expected.iterations > 0
+    ok = r.solve(T).diag
     bad = r.solve(tool_down([2.0, 0.0, 0.0])).diag
-    assert ok["level"] == b"\x00" and bad["level"] == b"\x01"
-    assert int(ok["iterations"]) >= 0 and float(ok["solve_time"]) > 0
+    assert ok["level"] == DiagnosticStatus.OK and bad["level"] == DiagnosticStatus.WARN
+    assert ok["outcome"] == "solved" and ok["message"] == ok["reason"] == "converged"
+    assert int(ok["iterations"]) == expected.iterations
+    assert float(ok["position_error"]) == pytest.approx(expected.position_error, rel=1e-5,
+                                                        abs=1e-12)
+    assert 0 < float(ok["solve_time"]) < 1e3 and int(ok["solves"]) == 1
     assert bad["outcome"] == "failed" and bad["message"] == bad["reason"]
+    assert bad["reason"].startswith("out of reach")
     assert int(bad["targets_received"]) == 2 and int(bad["targets_solved"]) == 1
-    assert int(bad["targets_failed"]) == 1
+    assert int(bad["targets_failed"]) == 1 and int(bad["targets_rejected"]) == 0
+    assert int(bad["targets_dropped"]) == 0

@@ -12,6 +12,7 @@ from core_helpers import (MIMIC_ARM, ORI_TOL, POS_TOL, assert_within_limits, rob
                           smooth_path, snake, translate)
 
 FULL_POSE = ["ur5", "panda", "gantry", "snake12"]
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def solved(chain, result, T, position_only=False):
@@ -288,11 +289,46 @@ def test_the_papers_plain_search_still_solves_without_accelerations():
 def test_descent_regrows_its_step_after_a_stall():
     """A well-conditioned random chain seeded 0.01 rad from a solution converges within the
     default cmax (found by the property tests: the step used to only ever shrink)."""
-    xml = open(os.path.join(os.path.dirname(__file__), "urdf", "random_chain_6.urdf")).read()
-    data = np.load(os.path.join(os.path.dirname(__file__), "urdf", "random_chain_6_case.npz"))
-    chain = load_chain(xml, "link0", "link9")
+    chain = load_chain(os.path.join(HERE, "urdf", "random_chain_6.urdf"), "link0", "link9")
+    with np.load(os.path.join(HERE, "urdf", "random_chain_6_case.npz")) as data:
+        data = dict(data)
     r = BlindSearchSolver(chain, SearchConfig(timeout=120.0)).solve(data["T"], data["seed"])
     assert solved(chain, r, data["T"]) and r.restarts == 0
+
+
+def hard_case():
+    """The known hard case: its chain, target and seed (0.01 rad from a solution)."""
+    chain = load_chain(os.path.join(HERE, "urdf", "degenerate_chain_7.urdf"), "link0", "link9")
+    rng = np.random.default_rng(0)
+    q_true = sample_q(chain, rng, margin=0.2)
+    return chain, chain.fk(q_true), q_true + rng.normal(0, 0.01, chain.n)
+
+
+@pytest.mark.parametrize("kernel", ["numba", "numpy"])
+def test_descent_stalled_just_above_tolerance_resumes_before_restarting(kernel):
+    """The known hard case (a degenerate 7-joint chain: parallel axes, no offsets, a sliding
+    mimic after a revolute joint): the numba path used to stall at 2.3e-5 m against the 2e-5 m
+    tolerance and fail after 4000 iterations and 6 restarts. Resumed from its best point with
+    a fresh step, the first attempt converges on both kernels, also with restarts off."""
+    chain, T, seed = hard_case()
+    assert chain.joint_names == ("j1", "j2", "j3", "j5", "j6", "j7", "j8")
+    cfg = SearchConfig(timeout=1e3, max_iterations=4000, kernel=kernel)
+    r = BlindSearchSolver(chain, cfg).solve(T, seed)
+    assert solved(chain, r, T), r
+    assert r.reason == "converged" and r.restarts == 0 and r.iterations < 1000, r
+    r0 = BlindSearchSolver(chain, cfg.replace(restarts=0)).solve(T, seed)
+    assert solved(chain, r0, T) and r0.iterations == r.iterations, r0
+
+
+def test_a_stall_far_above_tolerance_is_not_resumed():
+    """Resuming is only for a stall just above the tolerances: a descent stopped far from the
+    target by cmax ends the attempt (the reason says cmax, not a budget)."""
+    chain, T, seed = hard_case()
+    r = BlindSearchSolver(chain, SearchConfig(timeout=1e3, cmax=2, restarts=0)).solve(
+        T, seed)
+    assert not r.success and r.position_error > 10 * POS_TOL
+    assert r.iterations == 2
+    assert r.reason == "not converged: cmax reached from the seed and 0 restarts after 2 iterations"
 
 
 def test_unbounded_or_zero_mimic_sliding_joints_keep_the_length_scale_finite():

@@ -24,6 +24,13 @@ from .waypoints import segment_count, waypoint_orientation_tolerance
 _PATTERN_LAGS = (1, 2, 4, 8)
 _PATTERN_GAINS = np.array([1.0, 2.0, 4.0, 8.0])
 
+# A descent that ends within _RESUME_BAND times the tolerances (a stall just
+# above them, in a flat or degenerate valley) resumes from its best point with
+# a fresh step and history, up to _RESUMES times while it improves, before the
+# search restarts from random seeds (which throw that nearly solved point away).
+_RESUME_BAND = 10.0
+_RESUMES = 4
+
 
 class BlindSearchSolver:
     """Cubero's blind search IK over a chain: FK only, every combination per step."""
@@ -137,12 +144,32 @@ class BlindSearchSolver:
                 if rng is None:  # made on the first restart only (tracking rarely needs one)
                     rng = np.random.default_rng(cfg.random_seed)
                 q, err = self._approach(prob, rng.uniform(*self._restart_box), budget)
+            q, err = self._resume(prob.pose_only() if prob.regs else prob, q, err, budget)
             if err < best_err:
                 best, best_err = q, err
             used = attempt
             if self._meets(prob, best, cfg.etol, cfg.orientation_tolerance) or budget.spent():
                 break
         return best, used
+
+    def _resume(self, prob: Problem, q, err, budget: Budget):
+        """Resume a descent that stalled just above the tolerances (within ``_RESUME_BAND``
+        times them) from its best point with a fresh step, while each resume improves.
+
+        Returns:
+            ``(q, err)``: the best joints and their error (``prob``'s metric).
+        """
+        cfg = self.config
+        etol, otol = cfg.etol, cfg.orientation_tolerance
+        for _ in range(_RESUMES):
+            if budget.spent() or self._meets(prob, q, etol, otol) or not self._meets(
+                    prob, q, etol * _RESUME_BAND, otol * _RESUME_BAND):
+                break
+            q_new, err_new = self._descend(prob, q, etol, otol, budget, err)
+            if not err_new < err:
+                break
+            q, err = q_new, err_new
+        return q, err
 
     def _approach(self, prob: Problem, q, budget: Budget, err=None):
         """Step toward the target in increments of at most max_step / max_rotation_step.
