@@ -20,6 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
@@ -102,6 +103,8 @@ class Rig:
                                                            for k, v in parameters.items()])
         self.client = Node("client", namespace=namespace, context=harness.context)
         self.setpoints, self.flags, self.diags, self.problems = [], [], {}, []
+        self.logs = []  # (level, text) of the node's log lines, from /rosout
+        self.logger_name = self.node.get_logger().name
         self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 10)
         self.joint_pub = self.client.create_publisher(JointState, "joint_states", 10)
         self.description_pub = self.client.create_publisher(String, "robot_description", LATCHED)
@@ -109,7 +112,8 @@ class Rig:
             self.client.create_subscription(JointState, "joint_setpoints", self._on_setpoint, 100),
             self.client.create_subscription(Bool, "ik_error", lambda m: self.flags.append(m.data),
                                             100),
-            self.client.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)]
+            self.client.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100),
+            self.client.create_subscription(Log, "/rosout", self._on_log, 1000)]
         self.params = AsyncParameterClient(self.client, f"{namespace}/blind_search_ik")
         harness.executor.add_node(self.node)
         harness.executor.add_node(self.client)
@@ -145,6 +149,18 @@ class Rig:
                 values = diagnostic_values(status)
                 values["level"], values["message"] = status.level, status.message
                 self.diags[values["target_stamp"]] = values
+
+    def _on_log(self, msg: Log) -> None:
+        if msg.name == self.logger_name:
+            self.logs.append((msg.level, msg.msg))
+
+    def wait_for_log(self, *words, start: int = 0, timeout: float = TIMEOUT) -> str:
+        """Spin until a log line after ``logs[start]`` holds all ``words``; returns it."""
+        def found():
+            return next((text for _, text in self.logs[start:]
+                         if all(w in text for w in words)), None)
+        assert self.spin_until(lambda: found() is not None, timeout), (words, self.logs[start:])
+        return found()
 
     def assert_setpoints_ok(self) -> None:
         assert not self.problems, self.problems

@@ -1,6 +1,9 @@
 """joint_states seeding (by name) and bad joint_states messages."""
 
+import functools
+
 import numpy as np
+import pytest
 from sensor_msgs.msg import JointState
 
 from blind_search_ik import BlindSearchSolver, SearchConfig
@@ -36,38 +39,48 @@ def test_joint_states_seed_the_search(rig, ros):
     assert_reaches(chain, out.setpoints[-1].position, T, 2e-5, 1e-4)
 
 
-def test_bad_joint_states_are_ignored(rig, ros):
-    """Messages with missing names, mismatched lengths, duplicates or NaN are ignored; the last
-    good one seeds."""
-    r = rig(use_joint_states=True)
-    chain = ros.chains[UR5]
+@functools.lru_cache(maxsize=1)
+def second_branch():
+    """(ur5 chain, T = FK(Q_A), another IK solution of T far from Q_A)."""
+    from blind_search_ik.core.robots import load_robot
+
+    chain = load_robot("ur5")[0]
     T = chain.fk(Q_A)
-    q_b = other_branch(chain, T)  # seeding from q_b would give q_b, not Q_A
+    return chain, T, other_branch(chain, T)
+
+
+BAD = {"missing": (UR5[:5], slice(0, 5), "missing joints ['wrist_3_joint']"),
+       "lengths": (UR5, slice(0, 5), "6 names but 5 positions"),
+       "duplicate": (UR5[:5] + (UR5[0],), slice(0, 6), "duplicate joint names"),
+       "nan": (UR5, "nan", "NaN or inf positions for joints ['wrist_3_joint']")}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_joint_states_are_ignored(rig, ros, case):
+    """A message with a missing name, mismatched lengths, a duplicate or NaN is rejected with its
+    reason in the log; the last good one still seeds."""
+    r = rig(use_joint_states=True)
+    chain, T, q_b = second_branch()  # seeding from q_b would give q_b, not Q_A
     r.publish_joints(UR5, Q_A)
     assert r.spin_until(lambda: r.node.ik.measured is not None)
-    seen = []
-    watcher = r.client.create_subscription(JointState, "joint_states", seen.append, 10)
-    assert r.spin_until(lambda: watcher.get_publisher_count() > 0)
-    bad = [(UR5[:5], q_b[:5]),                          # a chain joint missing
-           (UR5, q_b[:5]),                              # 6 names, 5 positions
-           (UR5[:5] + (UR5[0],), q_b),                  # duplicate name
-           (UR5, np.r_[q_b[:5], np.nan])]               # NaN
-    for names, positions in bad:
-        msg = JointState(name=list(names), position=[float(v) for v in positions])
-        r.joint_pub.publish(msg)
-    assert r.spin_until(lambda: len(seen) >= len(bad))
-    ros.spin_briefly()
+    names, part, reason = BAD[case]
+    positions = np.r_[q_b[:5], np.nan] if part == "nan" else q_b[part]
+    start = len(r.logs)
+    r.joint_pub.publish(JointState(name=list(names), position=[float(v) for v in positions]))
+    r.wait_for_log("joint_states message ignored: " + reason, start=start)  # handled
     assert np.allclose([r.node.ik.measured[n] for n in UR5], Q_A)
     out = r.solve(T)
     assert out.flag is False
     assert np.allclose(out.setpoints[-1].position, Q_A, atol=1e-3)
     assert not np.allclose(out.setpoints[-1].position, q_b, atol=1e-3)
+    assert_reaches(chain, out.setpoints[-1].position, T, 2e-5, 1e-4)
 
 
 def test_joint_states_off_by_default(rig, ros):
     """Without use_joint_states the node does not subscribe to joint_states."""
     r = rig()
-    ros.spin_briefly(2)
+    topics = lambda: {s.topic_name for s in r.node.subscriptions}  # noqa: E731
+    assert f"{r.ns}/target_pose" in topics() and f"{r.ns}/joint_states" not in topics()
     assert r.joint_pub.get_subscription_count() == 0
     assert r.set_params(use_joint_states=True)[0].successful
     assert r.spin_until(lambda: r.joint_pub.get_subscription_count() > 0)

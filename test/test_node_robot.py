@@ -54,13 +54,17 @@ def test_robot_description_topic_builds_and_replaces_the_chain(rig, ros):
 
 
 def test_bad_robot_description_message_is_ignored(rig, ros):
-    """A malformed robot_description message is logged and ignored; the current robot keeps
-    working."""
+    """A malformed robot_description message is logged with its reason and ignored; the current
+    robot keeps working."""
     ns = ros.namespace()
     r = rig(namespace=ns)
-    r.description_pub.publish(String(data="<robot name='broken'><link name='a'>"))
-    r.description_pub.publish(String(data="<robot name='empty'><link name='only'/></robot>"))
-    ros.spin_briefly(10)
+    kept = "robot_description message ignored, keeping robot ur5 (base_link -> tool0): "
+    for xml, words in (("<robot name='broken'><link name='a'>", [kept, "malformed URDF XML"]),
+                       ("<robot name='empty'><link name='only'/></robot>",
+                        [kept, "base_link and tip_link are both 'only'"])):
+        start = len(r.logs)
+        r.description_pub.publish(String(data=xml))
+        r.wait_for_log(*words, start=start)  # the barrier: the node has handled this message
     assert chain_names(r)[0] == "shoulder_pan_joint"
     ur5 = ros.chains[chain_names(r)]
     solve_known(r, ur5, [0.3, -1.2, 1.4, -1.8, -1.57, 0.2])
