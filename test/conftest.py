@@ -30,10 +30,19 @@ def ros(request):
 
 @pytest.fixture
 def rig(ros):
-    """Factory: ``rig(**parameters)`` starts a node plus a client in a fresh namespace."""
+    """Factory: ``rig(**parameters)`` starts a node plus a client in a fresh namespace.
+
+    Unless the test sets a timeout (or ``untimed=False`` to keep every default), the node's
+    ``timeout`` is ``core_helpers.UNTIMED``: its solves are bounded by iterations, so a loaded
+    machine cannot change their outcome.
+    """
+    from core_helpers import UNTIMED
+
     made = []
 
-    def start(namespace=None, **parameters):
+    def start(namespace=None, untimed=True, **parameters):
+        if untimed and not {"timeout", "kinematics_solver_timeout"} & set(parameters):
+            parameters["timeout"] = UNTIMED
         made.append(ros.start(namespace, **parameters))
         return made[-1]
 

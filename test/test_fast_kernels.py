@@ -18,7 +18,7 @@ from blind_search_ik.core.search.backend import (NumbaBackend, NumpyBackend, com
                                                  make_backend)
 from blind_search_ik.core.search.grid import BlockGrid
 from blind_search_ik.core.robots import ROBOTS
-from core_helpers import MIMIC_ARM, ORI_TOL, POS_TOL, robot, sample_q, smooth_path
+from core_helpers import MIMIC_ARM, ORI_TOL, POS_TOL, UNTIMED, robot, sample_q, smooth_path
 
 needs_numba = pytest.mark.skipif(importlib.util.find_spec("numba") is None,
                                  reason="numba is not installed (pip install numba); "
@@ -106,7 +106,8 @@ def test_solves_equal_numpy_without_model_steps(name):
     at the same joints (1e-9) with either kernel."""
     chain = CHAINS[name]()
     rng = np.random.default_rng(4)
-    solvers = [BlindSearchSolver(chain, SearchConfig(kernel=k, model_steps=False, timeout=60.0))
+    solvers = [BlindSearchSolver(chain, SearchConfig(kernel=k, model_steps=False,
+                                                     timeout=UNTIMED))
                for k in ("numpy", "numba")]
     for _ in range(8):
         q = sample_q(chain, rng, margin=0.1)
@@ -128,7 +129,7 @@ def test_default_solves_succeed_alike(name):
     """
     chain = CHAINS[name]()
     rng = np.random.default_rng(5)
-    cfgs = [SearchConfig(kernel=k, timeout=60.0) for k in ("numpy", "numba")]
+    cfgs = [SearchConfig(kernel=k, timeout=UNTIMED) for k in ("numpy", "numba")]
     for _ in range(4):
         T = chain.fk(sample_q(chain, rng))
         a, b = (BlindSearchSolver(chain, c).solve(T, chain.mid) for c in cfgs)
@@ -149,7 +150,7 @@ def test_kernels_keep_one_compiled_version_for_any_input_layout():
     chain = robot("ur5")
     fk = fast()
     fk.warm_up()
-    solver = BlindSearchSolver(chain, SearchConfig(kernel="numba"))
+    solver = BlindSearchSolver(chain, SearchConfig(kernel="numba", timeout=UNTIMED))
     T = np.asfortranarray(chain.fk(chain.mid + 0.1))
     T.setflags(write=False)
     seed = chain.mid.copy()
@@ -191,7 +192,7 @@ def test_without_numba_kernel_numba_runs_the_numpy_path_silently(monkeypatch):
             warnings.simplefilter("error")
             for kernel in ("numba", "auto"):
                 assert compiled_kernels(kernel) is None
-                solver = BlindSearchSolver(chain, SearchConfig(kernel=kernel))
+                solver = BlindSearchSolver(chain, SearchConfig(kernel=kernel, timeout=UNTIMED))
                 assert solver.backend.name == "numpy"
                 result = solver.solve(chain.fk(chain.mid + 0.2), chain.mid)
                 assert result.success

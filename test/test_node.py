@@ -55,7 +55,9 @@ def test_unreachable_target_flags_and_node_goes_on(rig, ros):
     assert "out of reach" in out.diag["reason"]
     T = tool_down([0.4, -0.1, 0.3])
     out = r.solve(T)
-    assert out.flag is False
+    # The barrier: setpoints share one topic, so a setpoint of the flagged target would have
+    # come before this one.
+    assert out.flag is False and len(out.setpoints) == 1
     assert_reaches(ur5(ros), out.setpoints[-1].position, T, ETOL, OTOL)
 
 
@@ -85,7 +87,7 @@ def test_invalid_target_flags_and_node_goes_on(rig, ros, msg, why):
     assert out.diag["outcome"] == "rejected" and why in out.diag["reason"]
     T = tool_down([0.45, 0.1, 0.35])
     out = r.solve(T)
-    assert out.flag is False
+    assert out.flag is False and len(out.setpoints) == 1  # the barrier, as above
     assert_reaches(ur5(ros), out.setpoints[-1].position, T, ETOL, OTOL)
 
 
@@ -144,7 +146,10 @@ def test_unknown_frame_is_rejected(rig, ros):
     assert out.flag is True and out.setpoints == []
     reason = out.diag["reason"]
     assert "unknown frame 'world'" in reason and "tool0" in reason and "base_link" in reason
-    assert r.solve(tool_down([0.45, 0.1, 0.35])).flag is False
+    T = tool_down([0.45, 0.1, 0.35])
+    out = r.solve(T)
+    assert out.flag is False and len(out.setpoints) == 1  # the barrier, as above
+    assert_reaches(ur5(ros), out.setpoints[-1].position, T, ETOL, OTOL)
 
 
 def test_newest_target_wins(rig, ros):
@@ -182,12 +187,13 @@ def test_diagnostics_carry_the_numbers_of_each_solve(rig, ros):
     the numbers are those of the same solve run here."""
     from diagnostic_msgs.msg import DiagnosticStatus
 
-    from blind_search_ik import BlindSearchSolver, SearchConfig, Tracker
+    from blind_search_ik import BlindSearchSolver, Tracker
+    from core_helpers import untimed
 
-    r = rig(timeout=1e3)  # bounded by iterations: the same count as the solve below
+    r = rig()  # untimed: bounded by iterations, the same count as the solve below
     T = tool_down([0.45, 0.1, 0.35])
     chain = ur5(ros)
-    expected = Tracker(BlindSearchSolver(chain, SearchConfig(timeout=1e3))).solve(T, chain.mid)
+    expected = Tracker(BlindSearchSolver(chain, untimed())).solve(T, chain.mid)
     assert expected.success and expected.iterations > 0
     ok = r.solve(T).diag
     bad = r.solve(tool_down([2.0, 0.0, 0.0])).diag

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from blind_search_ik import BlindSearchSolver, SearchConfig
+from blind_search_ik import BlindSearchSolver
+from core_helpers import untimed
 from setpoint_checks import assert_reaches
 
 UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
@@ -16,7 +17,7 @@ Q_A = np.array([0.3, -1.2, 1.4, -1.8, -1.57, 0.2])
 
 def other_branch(chain, T):
     """Another IK solution of ``T``, far from Q_A (found from a distant seed)."""
-    solver = BlindSearchSolver(chain, SearchConfig())
+    solver = BlindSearchSolver(chain, untimed())
     for seed in ([2.5, -2.0, -1.4, 1.0, 1.5, 2.0], [-2.5, -0.5, 2.0, 0.5, 2.0, -1.0]):
         result = solver.solve(T, np.array(seed))
         if result.success and np.max(np.abs(result.q - Q_A)) > 0.5:

@@ -22,6 +22,7 @@ from blind_search_ik.app.motion import (ServoRun, cap_step, line_pieces, setpoin
 from blind_search_ik.core.robots import TOOL_DOWN, robot_path, robot_urdf
 from blind_search_ik.core.search.solver import BlindSearchSolver
 from blind_search_ik.core.search.tracker import Tracker
+from core_helpers import UNTIMED
 from setpoint_checks import assert_reaches, setpoint_problems
 
 UR5, _ = load_robot("ur5")
@@ -67,7 +68,7 @@ def test_line_pieces_bounds_both_steps():
 def test_servo_run_is_velocity_limited_and_ends_on_target(offset, scale):
     """ServoRun setpoints never exceed velocity * scale * dt per joint and the last meets the
     tolerance."""
-    cfg = SearchConfig(restarts=0)
+    cfg = SearchConfig(restarts=0, timeout=UNTIMED)
     solve = Tracker(BlindSearchSolver(UR5, cfg)).solve
     T = make_transform(TOOL_DOWN, UR5.fk(HOME)[:3, 3] + np.array(offset))
     caps = step_caps(UR5, 0.02, scale)
@@ -162,7 +163,8 @@ def test_initial_joints():
 
 def _controller(**values):
     out = {"setpoints": [], "outcomes": [], "logs": []}
-    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(**values), SearchConfig(),
+    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(**values),
+                       SearchConfig(timeout=UNTIMED),
                        lambda names, q: out["setpoints"].append(np.array(q)),
                        lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
                        lambda level, text: out["logs"].append((level, text)))
@@ -230,7 +232,7 @@ def test_servo_run_with_an_unbounded_sliding_joint_has_a_finite_orientation_tole
            '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
     chain = load_chain(xml, "a", "d")
     assert chain.reach() == np.inf
-    solver = Tracker(BlindSearchSolver(chain, SearchConfig(timeout=1e3, restarts=0)))
+    solver = Tracker(BlindSearchSolver(chain, SearchConfig(timeout=UNTIMED, restarts=0)))
     q0, q_goal = np.array([0.0, 0.0]), np.array([0.3, 0.2])
     run = ServoRun(chain, solver.solve, chain.fk(q_goal), q0, 0.01, 0.05, None, 0.01, False)
     assert run.wp_ori_tol == 0.01 / chain.length_scale() > 0.0

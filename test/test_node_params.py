@@ -28,7 +28,7 @@ def _yaml_params():
 
 def test_every_search_config_field_has_a_descriptor_from_spec(rig):
     """Each SearchConfig field is a parameter whose descriptor has the SPEC unit and range."""
-    node = rig().node
+    node = rig(untimed=False).node
     for name, (lo, hi, unit, _) in SPEC.items():
         d = node.describe_parameter(name)
         assert f"[{unit}]" in d.description, name
@@ -43,7 +43,7 @@ def test_every_search_config_field_has_a_descriptor_from_spec(rig):
 
 def test_yaml_lists_every_parameter_at_its_default(rig, ros):
     """config/blind_search_ik.yaml holds every declared parameter with the node's default value."""
-    node = rig().node
+    node = rig(untimed=False).node
     plain = ros.plain_node("plain", ros.namespace())  # rclpy's own parameters, to leave out
     builtin = set(plain.list_parameters([], 0).names)
     declared = set(node.list_parameters([], 0).names) - builtin
@@ -78,7 +78,7 @@ def test_params_file_is_loaded_with_ros_args(ros, tmp_path):
 def test_position_only_update_changes_behaviour(rig, ros):
     """Setting position_only_ik at runtime (also setting position_only) turns a failed target into
     a solved one."""
-    r = rig(robot="paper_leg", timeout=0.3, restarts=3)
+    r = rig(robot="paper_leg", restarts=3)
     chain = ros.chains[LEG]
     q = np.array([0.3, -0.4, -1.0])
     T_fk = chain.fk(q)
