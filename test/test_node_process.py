@@ -21,10 +21,8 @@ SCRIPT = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 
 
-@pytest.fixture
-def node_process(ros):
-    """blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml on the module's
-    domain."""
+def start_node(ros, *ros_args):
+    """blind_search_ik_node --ros-args ROS_ARGS on the module's domain (this tree's code)."""
     if not os.path.exists(SCRIPT):
         message = (f"console script {SCRIPT} is missing; install the package first: "
                    f"{sys.executable} -m pip install {REPO}")
@@ -34,9 +32,15 @@ def node_process(ros):
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id),
                PYTHONPATH=os.pathsep.join([REPO] + [p for p in [os.environ.get("PYTHONPATH")]
                                                    if p]))  # run this tree's code
-    proc = subprocess.Popen([SCRIPT, "--ros-args", "--params-file",
-                             os.path.join(REPO, "config", "blind_search_ik.yaml")],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen([SCRIPT, "--ros-args", *ros_args], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+@pytest.fixture
+def node_process(ros):
+    """blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml on the module's
+    domain."""
+    proc = start_node(ros, "--params-file", os.path.join(REPO, "config", "blind_search_ik.yaml"))
     yield proc
     if proc.poll() is None:
         proc.kill()
@@ -73,3 +77,64 @@ def test_console_script_solves_a_target_from_another_process(ros, node_process):
     assert node_process.returncode == 0, err
     assert "Traceback" not in err
     client.destroy_node()
+
+
+# On a loaded 2-core machine the interpreter's own exit takes most of a second; the node
+# itself stops spinning within one callback. Measured: see README (SIGTERM and SIGINT).
+EXIT_BOUND = 10.0  # [s]
+
+
+@pytest.mark.parametrize("mode, sig", [("direct", signal.SIGTERM), ("servo", signal.SIGTERM),
+                                       ("servo", signal.SIGINT)],
+                         ids=["direct-SIGTERM", "servo-SIGTERM", "servo-SIGINT"])
+def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
+    """SIGTERM or SIGINT while targets stream in (direct: a flood, so a solve is always running;
+    servo: a run is always publishing) ends the process within EXIT_BOUND, with exit code 0 and
+    no traceback (nothing is published on the dead context); every setpoint sent was safe."""
+    ns = f"/sig_{mode}_{sig.name.lower()}_{os.getpid()}"
+    proc = start_node(ros, "-r", f"__ns:={ns}", "-p", "robot:=ur5", "-p", f"mode:={mode}",
+                      "-p", "initial_positions:=[0.0, -1.57, 1.57, -1.57, -1.57, 0.0]")
+    try:
+        client = ros.plain_node("signal_client", ns)
+        setpoints = []
+        pub = client.create_publisher(PoseStamped, "target_pose", 10)
+        sub = client.create_subscription(JointState, "joint_setpoints", setpoints.append, 100)
+        assert ros.spin_until(lambda: proc.poll() is not None or (
+            pub.get_subscription_count() > 0 and sub.get_publisher_count() > 0), timeout=30.0)
+        assert proc.poll() is None, proc.communicate()[1]
+        i, deadline = 0, time.monotonic() + 30.0
+
+        def stream():  # new targets every cycle, 0.2 m apart in direct mode
+            nonlocal i
+            for _ in range(20 if mode == "direct" else 1):
+                i += 1
+                a = 2.0 * i if mode == "direct" else 0.3 * i
+                T = make_transform(TOOL_DOWN, [0.45 + 0.1 * np.cos(a), 0.1 + 0.1 * np.sin(a),
+                                               0.35])
+                pub.publish(pose_stamped(T, "", client.get_clock().now().to_msg()))
+            ros.spin_briefly(1)
+        while len(setpoints) < 20 and time.monotonic() < deadline:
+            stream()
+        assert len(setpoints) >= 20, "the node did not stream setpoints within 30 s"
+        proc.send_signal(sig)
+        sent = time.monotonic()
+        while proc.poll() is None and time.monotonic() < sent + EXIT_BOUND:
+            stream()
+        took = time.monotonic() - sent
+        assert proc.poll() is not None, f"still running {EXIT_BOUND} s after {sig.name}"
+        out, err = proc.communicate(timeout=10)
+        assert proc.returncode == 0, err
+        assert "Traceback" not in err and "context is invalid" not in err, err
+        chain = ros.chains[tuple(setpoints[-1].name)]
+        for prev, msg in zip(setpoints, setpoints[1:]):
+            if mode == "servo":  # velocity_limit_scale 1, control_rate 50 Hz
+                caps = np.asarray(chain.velocity) / 50.0
+                assert setpoint_problems(chain, msg.position, prev.position, caps) == []
+            else:
+                assert setpoint_problems(chain, msg.position) == []
+        print(f"{sig.name}: exited {took:.2f} s after the signal")
+        client.destroy_node()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=10)

@@ -9,7 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseStamped
 from sensor_msgs.msg import JointState
 
-from ..app.targets import pose_matrix, pose_problem
+from ..app.targets import pose_matrix, pose_problem, short_list
 from ..core import kinematics as kin
 
 
@@ -70,14 +70,14 @@ def joint_positions(msg: JointState, required) -> tuple:
         return None, (f"{len(msg.name)} names but {len(msg.position)} positions; the lengths "
                       "must match")
     if len(set(msg.name)) != len(msg.name):
-        return None, f"duplicate joint names in {list(msg.name)}"
+        return None, f"duplicate joint names in {short_list(msg.name)}"
     positions = dict(zip(msg.name, (float(v) for v in msg.position)))
     missing = [n for n in required if n not in positions]
     if missing:
-        return None, f"missing joints {missing} (got {list(msg.name)})"
+        return None, f"missing joints {short_list(missing)} (got {short_list(msg.name)})"
     bad = [n for n in required if not math.isfinite(positions[n])]
     if bad:
-        return None, f"NaN or inf positions for joints {bad}"
+        return None, f"NaN or inf positions for joints {short_list(bad)}"
     return positions, ""
 
 

@@ -10,6 +10,7 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -18,6 +19,7 @@ from std_msgs.msg import Bool, String
 
 from ..app.controller import IkController
 from ..app.robot_setup import initial_joints, load_robot_setup
+from ..app.targets import cut
 from . import conversions as conv
 from . import params
 
@@ -176,7 +178,8 @@ class BlindSearchIkNode(Node):
 
     def _on_target(self, msg: PoseStamped) -> None:
         T, problem = conv.target_matrix(msg)
-        info = {"frame_id": msg.header.frame_id, "target_stamp": conv.stamp_text(msg.header.stamp)}
+        info = {"frame_id": cut(msg.header.frame_id),  # a long one is cut in logs and diagnostics
+                "target_stamp": conv.stamp_text(msg.header.stamp)}
         if self.ik.submit(T, msg.header.frame_id, info, problem):
             self._wake.trigger()
 
@@ -189,15 +192,32 @@ class BlindSearchIkNode(Node):
             self._timer.cancel()
 
     # ------------------------------------------------------------ outputs
+    def _live(self) -> bool:
+        """False once the context is shut down (SIGINT or SIGTERM during a callback)."""
+        return self.context.ok()
+
+    def _send(self, publisher, msg) -> None:
+        """Publish, unless the context went down meanwhile: then the message is dropped
+        quietly (the process is ending), instead of a traceback from a dead publisher."""
+        if not self._live():
+            return
+        try:
+            publisher.publish(msg)
+        except _rclpy.RCLError:
+            if self._live():
+                raise
+
     def _emit_setpoint(self, names, q) -> None:
-        self._setpoints.publish(conv.joint_state(names, q, self.get_clock().now().to_msg()))
+        self._send(self._setpoints, conv.joint_state(names, q, self.get_clock().now().to_msg()))
 
     def _emit_outcome(self, ok: bool, rejected: bool, reason: str, values: dict) -> None:
         """Publish a finished target's error flag and diagnostics; log a failure."""
-        self._flags.publish(Bool(data=not ok))
+        if not self._live():
+            return
+        self._send(self._flags, Bool(data=not ok))
         level = DiagnosticStatus.OK if ok else (
             DiagnosticStatus.ERROR if rejected else DiagnosticStatus.WARN)
-        self._diag.publish(conv.diagnostics(
+        self._send(self._diag, conv.diagnostics(
             self.get_clock().now().to_msg(), f"{self.get_fully_qualified_name()}: ik",
             self.ik.setup.label, level, reason, values))
         if not ok:
@@ -205,7 +225,8 @@ class BlindSearchIkNode(Node):
                                       f"{values['outcome']}: {reason}", throttle_duration_sec=1.0)
 
     def _log(self, level: str, text: str) -> None:
-        getattr(self.get_logger(), level)(text)
+        if self._live():
+            getattr(self.get_logger(), level)(text)
 
 
 def main(args=None) -> int:
@@ -224,7 +245,11 @@ def main(args=None) -> int:
     except (ValueError, ParameterException) as exc:
         print(f"blind_search_ik_node: configuration error: {exc}", file=sys.stderr)
         return 1
+    except _rclpy.RCLError:
+        if rclpy.ok():  # a real failure; else SIGINT/SIGTERM came while the node was starting
+            raise
     finally:
+        # rclpy.spin has returned: nothing spins any more. Then the node, then the context.
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

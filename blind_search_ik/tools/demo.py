@@ -117,11 +117,12 @@ def main(argv=None) -> int:
     """Entry point of ``blind-search-ik demo``; returns the exit status."""
     args = _parser().parse_args(argv)
     import rclpy
-    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
     from ..ros.conversions import pose_stamped, stamp_text
     from ..ros.node import BlindSearchIkNode
+    from ..ros.spinning import SpinThread, close
 
     chain, _ = load_robot(DEFAULT_ROBOT)
     spec = ROBOTS[DEFAULT_ROBOT]
@@ -132,11 +133,10 @@ def main(argv=None) -> int:
         Parameter("initial_positions", value=HOME)])
     client_node = rclpy.create_node(f"blind_search_ik_demo_client_{os.getpid()}")
     client = _Client(client_node, namespace, args.quiet)
-    executor = MultiThreadedExecutor(num_threads=2)
+    executor = SingleThreadedExecutor()  # one target at a time: the client only waits
     executor.add_node(ik)
     executor.add_node(client_node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    spinner = SpinThread(executor).start()
     etol, otol = ik.ik.config.etol, ik.ik.config.orientation_tolerance
     problems, worst_p, worst_o, solved, times = [], 0.0, 0.0, 0, []
     targets = trajectory(args.points, args.radius)
@@ -203,10 +203,8 @@ def main(argv=None) -> int:
                   f"{float(diag.get('solve_time', 'nan')) * 1e3:.1f} ms", flush=True)
             time.sleep(max(0.0, 1.0 / args.rate - (time.monotonic() - started)))
     finally:
-        executor.shutdown()
-        ik.destroy_node()
-        client_node.destroy_node()
-        rclpy.try_shutdown()
+        # Stop and join the spin thread before the nodes and the context go (see ros.spinning).
+        close([ik, client_node], spinner=spinner)
     reachable = sum(r for _, r in targets)
     print(f"\nsummary: {len(targets)} targets sent, {solved} solved of {reachable} reachable, "
           f"{len(targets) - reachable} out of reach")

@@ -116,6 +116,8 @@ def main(argv=None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    from ..ros.spinning import close
+
     rclpy.init(domain_id=args.domain_id)
     node = rclpy.create_node(f"blind_search_ik_echo_{os.getpid()}")
     deadline = None if args.timeout is None else time.monotonic() + args.timeout
@@ -147,8 +149,7 @@ def main(argv=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        close([node])
     if wanted is not None and len(received) < wanted:
         print(f"echo: got {len(received)} of {wanted} messages on {topic}", file=sys.stderr)
         return 1

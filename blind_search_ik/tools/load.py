@@ -62,6 +62,7 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
     from std_msgs.msg import Bool
 
     from ..ros import conversions as conv
+    from ..ros.spinning import close
     from ..core.robots import load_robot
 
     chain, _ = load_robot("ur5")
@@ -107,8 +108,7 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
         while time.perf_counter() < end:
             ex.spin_once(timeout_sec=0.01)
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+        close([node], ctx, executor=ex)
         proc.terminate()
         proc.wait(timeout=10)
     return _figures(chain, pts, sent_at, answers, flags, rss, duration, rate)
