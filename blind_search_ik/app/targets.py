@@ -10,37 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import kinematics as kin
+from ..core.text import short, short_list
 from ..core.urdf import RobotModel
 
 # A target quaternion whose norm differs from 1 by more than this is rejected;
 # smaller deviations (rounding in other tools) are normalised away.
 QUAT_NORM_TOLERANCE = 1e-3
-# Names from outside (frame ids, joint and link names) are cut to this many
-# characters, and lists of them to this many items, in reasons and log lines:
-# a 1 MB frame_id or 100,000 joint names must not be written whole.
-NAME_LIMIT, LIST_LIMIT = 80, 12
-
-
-def cut(text) -> str:
-    """A name cut to ``NAME_LIMIT`` characters, with its full length noted, if longer."""
-    text = str(text)
-    return text if len(text) <= NAME_LIMIT else f"{text[:NAME_LIMIT]}... ({len(text)} characters)"
-
-
-def short(text) -> str:
-    """``repr`` of a name, cut to ``NAME_LIMIT`` characters (with its full length) if longer."""
-    text = str(text)
-    if len(text) <= NAME_LIMIT:
-        return repr(text)
-    return f"{text[:NAME_LIMIT]!r}... ({len(text)} characters)"
-
-
-def short_list(names) -> str:
-    """``[a, b, ...]`` of cut names, at most ``LIST_LIMIT`` of them (with the count if more)."""
-    names = list(names)
-    shown = ", ".join(short(n) for n in names[:LIST_LIMIT])
-    more = f", ... ({len(names)} in all)" if len(names) > LIST_LIMIT else ""
-    return f"[{shown}{more}]"
 
 
 class UnknownFrame(ValueError):
@@ -99,4 +74,4 @@ def frame_transform(model: RobotModel, base_link: str, frame_id: str,
 
 
 __all__ = ["QUAT_NORM_TOLERANCE", "UnknownFrame", "pose_problem", "pose_matrix",
-           "frame_transform", "cut", "short", "short_list"]
+           "frame_transform"]

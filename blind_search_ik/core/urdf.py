@@ -9,8 +9,16 @@ import numpy as np
 
 from . import kinematics as kin
 from .chain import ROTARY, SLIDING, Chain
+from .text import short, short_list
 
 _MOVING = {"revolute": ROTARY, "continuous": ROTARY, "prismatic": SLIDING}
+
+# Limits of what a URDF may hold, checked before the model is built: a robot
+# description comes from outside (a topic), and an oversized one must be
+# refused at once, not parsed for seconds or searched forever.
+MAX_URDF_CHARS = 10_000_000  # about 10 MB of XML text
+MAX_LINKS = 1000             # links (and joints) in the whole URDF
+MAX_CHAIN_JOINTS = 64        # movable joints in the chain that is cut out of it
 
 
 def load_chain(urdf, base_link: str, tip_link: str) -> Chain:
@@ -69,10 +77,7 @@ class RobotModel:
                 text = f.read()
             if not text.strip():
                 raise URDFError(f"URDF file {urdf!r} is empty")
-        try:  # yourdfpy falls back to lxml's recover mode, which hides broken XML
-            etree.fromstring(text.encode("utf-8"))
-        except etree.XMLSyntaxError as exc:
-            raise URDFError(f"malformed URDF XML: {exc}") from exc
+        _check_xml(text, etree)
         try:
             robot = yourdfpy.URDF.load(io.BytesIO(text.encode("utf-8")),
                                        build_scene_graph=False, load_meshes=False)
@@ -96,7 +101,8 @@ class RobotModel:
 
     def _check_link(self, link: str) -> None:
         if link not in self.links:
-            raise URDFError(f"unknown link {link!r}; the URDF has links: {', '.join(self.links)}")
+            raise URDFError(f"unknown link {short(link)}; the URDF has links: "
+                            f"{short_list(self.links)[1:-1]}")
 
     def joint_transform(self, joint, value: float) -> np.ndarray:
         """``(4, 4)`` parent->child transform of one URDF joint at ``value``."""
@@ -190,12 +196,50 @@ class RobotModel:
             elem.append(j.name)
         if not names:
             raise URDFError(f"chain {base_link} -> {tip_link} has no movable joints "
-                            f"(joints: {', '.join(j.name for j in joints)})")
+                            f"(joints: {short_list(j.name for j in joints)[1:-1]})")
+        if len(names) > MAX_CHAIN_JOINTS:
+            raise URDFError(f"chain {short(base_link)} -> {short(tip_link)} has {len(names)} "
+                            f"movable joints; at most {MAX_CHAIN_JOINTS} are accepted")
         lower, upper, vel = _limits(independent)
         _narrow_by_mimics(joints, index, lower, upper)
         return Chain(tuple(names), tuple(_MOVING[j.type] for j in independent), lower, upper,
                      vel, np.array(F), np.array(axes), np.array(prism), np.array(src),
                      np.array(mult), np.array(offs), T, tuple(elem), base_link, tip_link)
+
+
+def _check_xml(text: str, etree) -> None:
+    """Refuse XML that is too big, not well formed, declares entities, or repeats names.
+
+    Parsed strictly (yourdfpy alone falls back to lxml's recover mode, which hides
+    broken XML), with the safe lxml settings spelled out rather than left to the
+    defaults of a version: no entity resolution (so neither an entity bomb nor an
+    external entity is expanded or read), no DTD loading, no network, no huge trees.
+    """
+    if len(text) > MAX_URDF_CHARS:
+        raise URDFError(f"URDF is {len(text)} characters long; at most {MAX_URDF_CHARS} are "
+                        "accepted")
+    # Before parsing: libxml2 expands entities in attribute values even without entity
+    # resolution, and an entity bomb takes it seconds to refuse.
+    if "<!ENTITY" in text:
+        raise URDFError("URDF declares XML entities (<!ENTITY ...>); entity declarations are "
+                        "not accepted, nothing was expanded or read")
+    parser = etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True,
+                             huge_tree=False)
+    try:
+        root = etree.fromstring(text.encode("utf-8"), parser)
+    except etree.XMLSyntaxError as exc:
+        raise URDFError(f"malformed URDF XML: {exc}") from exc
+    for kind in ("link", "joint"):
+        names = [e.get("name") for e in root.iterchildren(kind)]
+        if len(names) > MAX_LINKS:
+            raise URDFError(f"URDF has {len(names)} {kind}s; at most {MAX_LINKS} are accepted")
+        seen, repeated = set(), []
+        for name in names:
+            if name in seen and name not in repeated:
+                repeated.append(name)
+            seen.add(name)
+        if repeated:
+            raise URDFError(f"URDF has duplicate {kind} names {short_list(repeated)}")
 
 
 def _origin(joint) -> np.ndarray:
@@ -223,6 +267,9 @@ def _limits(joints: list):
             raise URDFError(f"{j.type} joint {j.name!r} needs <limit lower= upper=>")
         else:
             lo, hi = float(lim.lower), float(lim.upper)
+            if not (np.isfinite(lo) and np.isfinite(hi)):
+                raise URDFError(f"{j.type} joint {j.name!r}: limits must be finite, got lower "
+                                f"{lo} and upper {hi} (a joint without limits is continuous)")
         if not lo <= hi:
             raise URDFError(f"joint {j.name!r}: lower limit {lo} is above upper limit {hi}")
         v = float(lim.velocity) if lim is not None and lim.velocity else np.inf

@@ -9,7 +9,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, PoseStamped
 from sensor_msgs.msg import JointState
 
-from ..app.targets import pose_matrix, pose_problem, short_list
+from ..app.targets import pose_matrix, pose_problem
+from ..core.text import short_list
 from ..core import kinematics as kin
 
 

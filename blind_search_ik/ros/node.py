@@ -19,7 +19,7 @@ from std_msgs.msg import Bool, String
 
 from ..app.controller import IkController
 from ..app.robot_setup import initial_joints, load_robot_setup
-from ..app.targets import cut
+from ..core.text import cut
 from . import conversions as conv
 from . import params
 
