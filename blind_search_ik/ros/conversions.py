@@ -55,17 +55,19 @@ def joint_state(names, q, stamp) -> JointState:
     return msg
 
 
-def joint_positions(msg: JointState, required) -> tuple:
+def joint_positions(msg: JointState, required, known=None) -> tuple:
     """Read a measured JointState, matching by name.
 
     Args:
         msg: the message.
         required: joint names that must be present (the chain's).
+        known: if given, only these names are kept (the URDF's joints): a message with
+            100,000 names keeps no more than the robot has.
 
     Returns:
         ``(positions dict or None, problem)``: None and the reason when the
         message is unusable (lengths differ, duplicate or missing names, NaN).
-        Names the chain does not use are kept (they move other links).
+        Names the chain does not use are kept (they move other links), of ``known`` only.
     """
     if len(msg.name) != len(msg.position):
         return None, (f"{len(msg.name)} names but {len(msg.position)} positions; the lengths "
@@ -73,6 +75,8 @@ def joint_positions(msg: JointState, required) -> tuple:
     if len(set(msg.name)) != len(msg.name):
         return None, f"duplicate joint names in {short_list(msg.name)}"
     positions = dict(zip(msg.name, (float(v) for v in msg.position)))
+    if known is not None:
+        positions = {n: v for n, v in positions.items() if n in known}
     missing = [n for n in required if n not in positions]
     if missing:
         return None, f"missing joints {short_list(missing)} (got {short_list(msg.name)})"

@@ -169,7 +169,8 @@ class BlindSearchIkNode(Node):
         self.ik.install(setup)
 
     def _on_joint_states(self, msg: JointState) -> None:
-        positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names)
+        positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names,
+                                                  self.ik.setup.model.joints)
         if problem:
             self.get_logger().warning(f"joint_states message ignored: {problem}",
                                       throttle_duration_sec=2.0)
