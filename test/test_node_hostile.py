@@ -18,6 +18,8 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterType
 from sensor_msgs.msg import JointState
@@ -353,7 +355,7 @@ def test_joint_states_with_100000_names(rig, ros):
 def numeric_parameters(node):
     """(name, type, lower, upper) of every declared double or integer parameter."""
     out = []
-    for name in sorted(node._parameters):  # every declared parameter, with its descriptor
+    for name in sorted(node.list_parameters([], 0).names):  # every declared parameter
         d = node.describe_parameter(name)
         if d.type == ParameterType.PARAMETER_DOUBLE and d.floating_point_range:
             rng = d.floating_point_range[0]
@@ -388,3 +390,71 @@ def test_every_numeric_parameter_refuses_nan_inf_and_out_of_range(rig, ros):
     assert run.running(), "the run ended during the parameter attempts: make it longer"
     run.survived()
     print(f"{tried} refused parameter values over {len(numeric)} parameters")
+
+
+# ---------------------------------------------------------------------- fuzz
+any_float = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                      st.floats(-1.0, 1.0), st.sampled_from([0.0, -0.0, 5e-324, 1e308, -1e308]))
+names = st.one_of(st.text(max_size=40), st.sampled_from(UR5 + ("", "base_link", "tool0",
+                                                                "/base_link", "wrist_3_link")))
+
+
+@st.composite
+def poses(draw):
+    """A PoseStamped with any field values: wild, or a reachable pose in a known frame."""
+    msg = PoseStamped()
+    pick = draw(st.integers(0, 9))  # mostly known frames and sane numbers, so solves happen
+    msg.header.frame_id = draw(
+        st.sampled_from(["", "base_link", "/base_link", "base", "tool0", "wrist_3_link"])
+        if pick < 6 else names if pick < 8 else st.text(min_size=100, max_size=3000))
+    p, o = msg.pose.position, msg.pose.orientation
+    if draw(st.integers(0, 3)) > 0:
+        p.x, p.y, p.z = (draw(st.floats(-0.5, 0.5)) for _ in range(3))
+        q = np.array([draw(st.floats(-1, 1)) for _ in range(4)])
+        q = q / np.linalg.norm(q) if np.linalg.norm(q) > 1e-3 else np.array([1.0, 0, 0, 0])
+        o.x, o.y, o.z, o.w = (float(v) for v in q)
+    else:
+        p.x, p.y, p.z = (draw(any_float) for _ in range(3))
+        o.x, o.y, o.z, o.w = (draw(any_float) for _ in range(4))
+    return msg
+
+
+@st.composite
+def joint_states(draw):
+    """A JointState with any names and any (possibly mismatched) arrays."""
+    n = draw(st.integers(0, 10))
+    msg = JointState()
+    msg.name = draw(st.lists(names, min_size=0, max_size=n))
+    for field in ("position", "velocity", "effort"):
+        setattr(msg, field, draw(st.lists(any_float, max_size=n)))
+    if draw(st.booleans()):  # the chain's joints, well formed but at any values
+        msg.name, msg.position = list(UR5), [draw(any_float) for _ in UR5]
+        msg.velocity, msg.effort = [], []
+    return msg
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(pose=poses(), js=st.one_of(st.none(), joint_states()))
+def test_fuzzed_targets_and_joint_states(rig, ros, pose, js):
+    """Hypothesis over every field of PoseStamped and JointState, sent to one node: it never
+    dies, every setpoint it publishes passes the checks (the harness checks each one), and
+    every target it finishes is answered with exactly one flag, False only when solved."""
+    global FUZZ_RIG
+    if FUZZ_RIG is None or FUZZ_RIG[0] is not rig:  # one node for all examples of this test
+        FUZZ_RIG = (rig, rig(use_joint_states=True, max_iterations=3000))
+    r = FUZZ_RIG[1]
+    if js is not None:
+        r.joint_pub.publish(js)
+    n_flags = len(r.flags)
+    stamp = r.send(msg=pose)
+    assert r.spin_until(lambda: stamp in r.diags and len(r.flags) > n_flags), "no answer"
+    d = r.diags[stamp]
+    assert d["outcome"] in ("solved", "failed", "rejected"), d
+    assert r.spin_until(lambda: len(r.flags) == n_flags + 1)
+    assert r.flags[-1] is (d["outcome"] != "solved"), d
+    assert r.node.context.ok()
+    r.assert_setpoints_ok()
+
+
+FUZZ_RIG = None
