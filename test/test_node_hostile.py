@@ -458,3 +458,37 @@ def test_fuzzed_targets_and_joint_states(rig, ros, pose, js):
 
 
 FUZZ_RIG = None
+
+
+# ---------------------------------------------------------------------- robot changes
+ROBOT_CHANGES = int(os.environ.get("BSIK_ROBOT_CHANGES", "200"))  # 1000: see README
+
+
+def test_alternating_robot_descriptions_do_not_grow_rss(rig, ros):
+    """ROBOT_CHANGES robot_description messages alternating two robots (ur5, panda) each
+    replace the robot (the barrier: the chain is the new one before the next is sent); after
+    a warm-up of 20 changes the RSS grows by at most 20 MB, and the last robot solves."""
+    from blind_search_ik.core.robots import robot_urdf
+
+    r = rig()
+    xmls = [robot_urdf("panda"), robot_urdf("ur5")]
+    firsts = ["panda_joint1", "shoulder_pan_joint"]
+    rss_warm = None
+    for i in range(ROBOT_CHANGES):
+        # The same text twice is ignored (no change): a trailing comment makes each one new.
+        r.description_pub.publish(String(data=xmls[i % 2] + f"<!-- {i} -->"))
+        assert r.spin_until(lambda: r.node.ik.setup.chain.joint_names[0] == firsts[i % 2]
+                            and r.node.ik.setup.model.urdf_xml.endswith(f"<!-- {i} -->")), i
+        if i == 19:
+            gc.collect()
+            rss_warm = rss_kib()
+    gc.collect()
+    grew = rss_kib() - rss_warm
+    assert grew <= 20 * 1024, f"RSS grew by {grew / 1024:.1f} MB over {ROBOT_CHANGES} changes"
+    print(f"{ROBOT_CHANGES} robot changes: RSS {rss_warm / 1024:.0f} MB after 20, "
+          f"{grew / 1024:+.1f} MB at the end")
+    chain = r.node.ik.setup.chain  # the topic's ur5: its chain ends where the URDF branches
+    T = chain.fk(chain.mid + 0.1)
+    out = r.solve(T)
+    assert out.flag is False and len(out.setpoints) == 1
+    assert_reaches(chain, out.setpoints[-1].position, T, ETOL, OTOL)
