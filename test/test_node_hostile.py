@@ -461,7 +461,7 @@ FUZZ_RIG = None
 
 
 # ---------------------------------------------------------------------- robot changes
-ROBOT_CHANGES = int(os.environ.get("BSIK_ROBOT_CHANGES", "200"))  # 1000: see README
+ROBOT_CHANGES = 1000  # issue 12: 1,000 changes, alternating two robots
 
 
 def test_alternating_robot_descriptions_do_not_grow_rss(rig, ros):
