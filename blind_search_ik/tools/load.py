@@ -73,10 +73,12 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
     node = rclpy.create_node("blind_search_ik_load", context=ctx)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
-    sent_at, answers, flags, rss = [], [], [0, 0], []
+    sent_at, sent_ns, answers, flags, rss = [], [], [], [0, 0], []
+    clock = node.get_clock()
 
-    def on_setpoint(msg):
-        answers.append((time.perf_counter(), np.array(msg.position), len(sent_at)))
+    def on_setpoint(msg):  # as little work as possible: the client must keep up
+        answers.append((time.perf_counter(), msg.header.stamp.sec * 10 ** 9
+                        + msg.header.stamp.nanosec, tuple(msg.position), len(sent_at)))
 
     def on_flag(msg):
         flags[int(msg.data)] += 1
@@ -96,9 +98,10 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
         period, k, next_rss = 1.0 / rate, 0, start
         while (now := time.perf_counter()) < start + duration:
             while start + k * period <= now:
-                pub.publish(conv.pose_stamped(poses[k % len(poses)], "",
-                                              node.get_clock().now().to_msg()))
+                stamp = clock.now()
+                pub.publish(conv.pose_stamped(poses[k % len(poses)], "", stamp.to_msg()))
                 sent_at.append(time.perf_counter())
+                sent_ns.append(stamp.nanoseconds)
                 k += 1
             if now >= next_rss:
                 rss.append((now - start, _rss_kib(proc.pid)))
@@ -111,26 +114,34 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
         close([node], ctx, executor=ex)
         proc.terminate()
         proc.wait(timeout=10)
-    return _figures(chain, pts, sent_at, answers, flags, rss, duration, rate)
+    return _figures(chain, pts, sent_at, sent_ns, answers, flags, rss, duration, rate)
 
 
-def _figures(chain, pts, sent_at, answers, flags, rss, duration, rate) -> dict:
-    lat, behind = [], []
-    for t_recv, q, n_sent in answers:
-        p = chain.fk(q)[:3, 3]
-        candidates = np.arange(max(0, n_sent - 3000), n_sent)
+def _figures(chain, pts, sent_at, sent_ns, answers, flags, rss, duration, rate) -> dict:
+    """Latency from the node's own setpoint stamp (when it published; no delay of this
+    client's in it) and, for comparison, from this client's receipt of the setpoint."""
+    lat, lat_recv, behind, behind_recv = [], [], [], []
+    sent_ns = np.asarray(sent_ns)
+    for t_recv, sp_ns, q, n_recv in answers:
+        n_pub = int(np.searchsorted(sent_ns, sp_ns, side="right"))  # sent before it was published
+        p = chain.fk(np.array(q))[:3, 3]
+        candidates = np.arange(max(0, n_pub - 3000), n_pub)
         if not len(candidates):
             continue
         idx = candidates[np.argmin(np.linalg.norm(pts[candidates % len(pts)] - p, axis=1))]
-        lat.append(t_recv - sent_at[idx])
-        behind.append(n_sent - 1 - idx)
+        lat.append((sp_ns - sent_ns[idx]) * 1e-9)
+        lat_recv.append(t_recv - sent_at[idx])
+        behind.append(n_pub - 1 - idx)
+        behind_recv.append(n_recv - 1 - idx)
     warm = [r for t, r in rss if t >= min(10.0, duration / 3)]
     pct = (lambda a, q: float(np.percentile(a, q)) if len(a) else float("nan"))
     return {
         "rate_hz": rate, "duration_s": duration, "targets_sent": len(sent_at),
         "setpoints": len(answers), "flags_false": flags[0], "flags_true": flags[1],
         "latency_ms": {q: 1e3 * pct(lat, q) for q in (50, 90, 99, 100)},
+        "latency_at_client_ms": {q: 1e3 * pct(lat_recv, q) for q in (50, 90, 99, 100)},
         "targets_behind_newest": {q: pct(behind, q) for q in (50, 99, 100)},
+        "targets_behind_newest_at_client": {q: pct(behind_recv, q) for q in (50, 99, 100)},
         "rss_kib_after_warmup": (min(warm), max(warm)) if warm else None,
         "rss_growth_pct": 100.0 * (max(warm) - min(warm)) / min(warm) if warm else None,
         "machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cores, "
