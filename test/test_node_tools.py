@@ -76,3 +76,33 @@ def test_demo_runs_and_reports(ros):
     assert "summary: 18 targets sent, 17 solved of 17 reachable, 1 out of reach" in out
     assert "solve time per target: p50" in out and "demo: OK" in out
     assert "-> error flag: out of reach" in out
+
+
+def test_spin_thread_stops_and_joins_before_the_context_goes(ros):
+    """SpinThread spins on a non-daemon thread; close() ends and joins it, then destroys the
+    node and shuts the context down, so no thread is inside the executor at exit."""
+    import threading
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from blind_search_ik.ros.spinning import SpinThread, close
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros.domain_id)
+    executor = SingleThreadedExecutor(context=ctx)
+    node = Node("spin_thread_test", context=ctx)
+    executor.add_node(node)
+    ticks = []
+    node.create_timer(0.01, lambda: ticks.append(threading.current_thread().name))
+    spinner = SpinThread(executor).start()
+    deadline = time.monotonic() + 10.0
+    while len(ticks) < 3 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert len(ticks) >= 3 and set(ticks) == {"ros-spin"}
+    thread = next(t for t in threading.enumerate() if t.name == "ros-spin")
+    assert thread.daemon is False and thread.is_alive()
+    close([node], ctx, spinner=spinner)
+    assert not thread.is_alive() and not ctx.ok() and spinner.error is None

@@ -69,10 +69,16 @@ def close(nodes, context=None, spinner: SpinThread | None = None, executor=None)
         spinner: a running :class:`SpinThread`, stopped first.
         executor: an executor spun in this thread, shut down first (without a spinner).
     """
+    import sys
+
     import rclpy
 
     if spinner is not None:
-        spinner.stop()
+        if not spinner.stop():
+            print("warning: the spin thread did not stop within 10 s", file=sys.stderr)
+        if spinner.error is not None:
+            print(f"warning: a callback failed and ended the spin loop: {spinner.error!r}",
+                  file=sys.stderr)
     elif executor is not None:
         executor.shutdown()
     for node in nodes:
