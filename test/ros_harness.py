@@ -103,7 +103,7 @@ class Rig:
                                                            for k, v in parameters.items()])
         self.client = Node("client", namespace=namespace, context=harness.context)
         self.setpoints, self.flags, self.diags, self.problems = [], [], {}, []
-        self.logs = []  # (level, text) of the node's log lines, from /rosout
+        self.logs = []  # (level, text, stamp [s]) of the node's log lines, from /rosout
         self.logger_name = self.node.get_logger().name
         self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 10)
         self.joint_pub = self.client.create_publisher(JointState, "joint_states", 10)
@@ -152,15 +152,20 @@ class Rig:
 
     def _on_log(self, msg: Log) -> None:
         if msg.name == self.logger_name:
-            self.logs.append((msg.level, msg.msg))
+            self.logs.append((msg.level, msg.msg, msg.stamp.sec + 1e-9 * msg.stamp.nanosec))
 
-    def wait_for_log(self, *words, start: int = 0, timeout: float = TIMEOUT) -> str:
-        """Spin until a log line after ``logs[start]`` holds all ``words``; returns it."""
+    def wait_for_log_entry(self, *words, start: int = 0, timeout: float = TIMEOUT) -> tuple:
+        """Spin until a log line after ``logs[start]`` holds all ``words``; returns its
+        ``(level, text, stamp)``; the stamp is the node's clock when it logged."""
         def found():
-            return next((text for _, text in self.logs[start:]
-                         if all(w in text for w in words)), None)
+            return next((entry for entry in self.logs[start:]
+                         if all(w in entry[1] for w in words)), None)
         assert self.spin_until(lambda: found() is not None, timeout), (words, self.logs[start:])
         return found()
+
+    def wait_for_log(self, *words, start: int = 0, timeout: float = TIMEOUT) -> str:
+        """Spin until a log line after ``logs[start]`` holds all ``words``; returns its text."""
+        return self.wait_for_log_entry(*words, start=start, timeout=timeout)[1]
 
     def assert_setpoints_ok(self) -> None:
         assert not self.problems, self.problems

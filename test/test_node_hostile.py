@@ -60,13 +60,15 @@ class RunInProgress:
         return self.stamp not in self.r.diags
 
     def refused(self, send, *words) -> str:
-        """``send()`` the input; the node's log line holding ``words`` (a positive barrier)
-        comes within REJECT_BOUND, while the run is still going."""
-        start, t0 = len(self.r.logs), time.monotonic()
+        """``send()`` the input (made beforehand); the node's log line holding ``words`` (a
+        positive barrier) is stamped within REJECT_BOUND of the send, while the run is still
+        going. The stamp is the node's clock (the system clock) when it logged, so this
+        client's own delay in reading /rosout does not count."""
+        start, t0 = len(self.r.logs), time.time()
         send()
-        line = self.r.wait_for_log(*words, start=start)
-        took = time.monotonic() - t0
-        assert took <= REJECT_BOUND, f"refused after {took:.2f} s"
+        _, line, stamp = self.r.wait_for_log_entry(*words, start=start)
+        took = stamp - t0
+        assert took <= REJECT_BOUND, f"refused {took:.2f} s after it was sent"
         assert self.running(), "the run ended before the input was refused: make it longer"
         return line
 
@@ -172,8 +174,9 @@ def test_repeated_huge_description_does_not_grow_rss(rig, ros):
     run = RunInProgress(rig, ros)
     pub = run.r.description_pub
 
+    msg = String(data="<robot name='r'><!--" + "x" * FIFTY_MB + "--></robot>")
+
     def huge():
-        msg = String(data="<robot name='r'><!--" + "x" * FIFTY_MB + "--></robot>")
         pub.publish(msg)
 
     def small():
@@ -186,6 +189,8 @@ def test_repeated_huge_description_does_not_grow_rss(rig, ros):
     for _ in range(3):
         run.refused(huge, KEPT, f"at most {MAX_URDF_CHARS} are accepted")
         small()
+    gc.collect()
+    del msg
     gc.collect()
     grew = rss_kib() - after_first
     assert grew <= 5 * 1024, f"three more 50 MB messages grew RSS by {grew / 1024:.0f} MB"
@@ -226,7 +231,7 @@ def test_external_entity_reads_nothing_outside_the_xml(rig, ros, tmp_path):
         stop.set()
         watcher.join(timeout=5)
     assert opened == [], "the parser opened the file named by the external entity"
-    assert "SECRET" not in "".join(text for _, text in run.r.logs)
+    assert "SECRET" not in "".join(text for _, text, _ in run.r.logs)
 
 
 # ---------------------------------------------------------------------- target_pose
@@ -375,18 +380,21 @@ def test_every_numeric_parameter_refuses_nan_inf_and_out_of_range(rig, ros):
     assert len(numeric) >= 20, numeric
     before = {name: r.node.get_parameter(name).value for name, *_ in numeric}
     tried = 0
-    for name, kind, lo, hi in numeric:
-        if kind is float:
+    for k in range(5):  # one service call per kind of bad value, every parameter in it
+        bad = {}
+        for name, kind, lo, hi in numeric:
             span = max(hi - lo, 1.0)
-            bad = [math.nan, math.inf, -math.inf, lo - span, hi + span]
-        else:
-            bad = [lo - 1, hi + 1]
-        for value in bad:
-            results = r.set_params(**{name: value})
-            assert len(results) == 1 and not results[0].successful, (name, value)
-            assert results[0].reason, (name, value)
+            values = ([math.nan, math.inf, -math.inf, lo - span, hi + span] if kind is float
+                      else [lo - 1, hi + 1])
+            if k < len(values):
+                bad[name] = values[k]
+        results = r.set_params(**bad)
+        assert len(results) == len(bad)
+        for (name, value), res in zip(bad.items(), results):
+            assert not res.successful and res.reason, (name, value, res)
             tried += 1
-        assert r.node.get_parameter(name).value == before[name]
+    for name in before:
+        assert r.node.get_parameter(name).value == before[name], name
     assert run.running(), "the run ended during the parameter attempts: make it longer"
     run.survived()
     print(f"{tried} refused parameter values over {len(numeric)} parameters")

@@ -29,7 +29,7 @@ def start_node(ros, *ros_args):
         if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
             pytest.fail("scripts/setup.sh made this venv, so the script must be there: " + message)
         pytest.skip(message)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id),
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id), PYTHONFAULTHANDLER="1",
                PYTHONPATH=os.pathsep.join([REPO] + [p for p in [os.environ.get("PYTHONPATH")]
                                                    if p]))  # run this tree's code
     return subprocess.Popen([SCRIPT, "--ros-args", *ros_args], env=env, stdout=subprocess.PIPE,
@@ -121,7 +121,12 @@ def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
         while proc.poll() is None and time.monotonic() < sent + EXIT_BOUND:
             stream()
         took = time.monotonic() - sent
-        assert proc.poll() is not None, f"still running {EXIT_BOUND} s after {sig.name}"
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGQUIT)  # faulthandler is on: the stacks go to stderr
+            time.sleep(1.0)
+            proc.kill()
+            raise AssertionError(f"still running {EXIT_BOUND} s after {sig.name}:\n"
+                                 + proc.communicate(timeout=10)[1][-6000:])
         out, err = proc.communicate(timeout=10)
         assert proc.returncode == 0, err
         assert "Traceback" not in err and "context is invalid" not in err, err
