@@ -61,14 +61,18 @@ class RunInProgress:
 
     def refused(self, send, *words) -> str:
         """``send()`` the input (made beforehand); the node's log line holding ``words`` (a
-        positive barrier) is stamped within REJECT_BOUND of the send, while the run is still
-        going. The stamp is the node's clock (the system clock) when it logged, so this
-        client's own delay in reading /rosout does not count."""
-        start, t0 = len(self.r.logs), time.time()
+        positive barrier) is stamped within REJECT_BOUND of the message being handed over,
+        while the run is still going. The clock starts when ``publish`` has returned (in
+        process the middleware has then delivered it; the publisher's own conversion and
+        serialization, 50 MB of it in one case, are not the node's time) and stops at the
+        log line's own stamp (the node's clock, the system clock, when it logged), so this
+        client's delay in reading /rosout does not count either."""
+        start = len(self.r.logs)
         send()
+        t0 = time.time()
         _, line, stamp = self.r.wait_for_log_entry(*words, start=start)
         took = stamp - t0
-        assert took <= REJECT_BOUND, f"refused {took:.2f} s after it was sent"
+        assert took <= REJECT_BOUND, f"refused {took:.2f} s after it was handed over"
         assert self.running(), "the run ended before the input was refused: make it longer"
         return line
 

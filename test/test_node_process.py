@@ -57,9 +57,9 @@ def test_console_script_solves_a_target_from_another_process(ros, node_process):
             client.create_subscription(Bool, "/ik_error", flags.append, 10)]
     connected = ros.spin_until(lambda: node_process.poll() is not None or (
         pub.get_subscription_count() > 0 and all(s.get_publisher_count() for s in subs)),
-        timeout=20.0)
+        timeout=60.0)  # the process' start (imports, numba) takes 20 s and more under load
     assert node_process.poll() is None, node_process.communicate()[1]
-    assert connected, "no discovery of the node process within 20 s"
+    assert connected, "no discovery of the node process within 60 s"
     T = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35])
     deadline = time.monotonic() + 15.0
     while not setpoints and time.monotonic() < deadline:
@@ -100,7 +100,7 @@ def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
         pub = client.create_publisher(PoseStamped, "target_pose", 10)
         sub = client.create_subscription(JointState, "joint_setpoints", setpoints.append, 100)
         assert ros.spin_until(lambda: proc.poll() is not None or (
-            pub.get_subscription_count() > 0 and sub.get_publisher_count() > 0), timeout=30.0)
+            pub.get_subscription_count() > 0 and sub.get_publisher_count() > 0), timeout=60.0)
         assert proc.poll() is None, proc.communicate()[1]
         i, deadline = 0, time.monotonic() + 30.0
 
