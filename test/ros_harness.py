@@ -24,6 +24,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray, String
@@ -137,11 +138,28 @@ class Rig:
         self.statuses, self._last = [], {}
         emit = self.node.ik._emit_outcome
 
+        self.flag_index = {}  # target stamp -> index in self.flags of the flag its outcome sends
+
         def record(ok, rejected, reason, values):  # the outcome sink, seen in process
-            self.diags[values.get("target_stamp")] = dict(values, message=reason)
+            stamp = values.get("target_stamp")
+            self.flag_index[stamp] = self._flags_sent
+            self._flags_sent += 1  # emit publishes exactly one ik_error per call
+            self.diags[stamp] = dict(values, message=reason)
             emit(ok, rejected, reason, values)
 
+        self._flags_sent = 0
+        send_command = self.node.ik._emit_setpoint
+
+        def count(command):  # the command sink, seen in process
+            self.commands_sent += 1
+            send_command(command)
+
+        self.commands_sent = 0
+        self.node.ik._emit_setpoint = count
+
         self.node.ik._emit_outcome = record
+        self.logs = []  # (level, text, stamp [s]) of the node's log lines, from /rosout
+        self.logger_name = self.node.get_logger().name
         self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 10)
         self.joint_pub = self.client.create_publisher(JointState, "joint_states", 10)
         self.description_pub = self.client.create_publisher(String, "robot_description", LATCHED)
@@ -154,7 +172,8 @@ class Rig:
                                             lambda m: self._on_command(kind, m), 1000),
             self.client.create_subscription(Bool, "ik_error", lambda m: self.flags.append(m.data),
                                             100),
-            self.client.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)]
+            self.client.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100),
+            self.client.create_subscription(Log, "/rosout", self._on_log, 1000)]
         self.params = AsyncParameterClient(self.client, f"{namespace}/blind_search_ik")
         self.stop_client = self.client.create_client(Trigger, "blind_search_ik/stop")
         harness.executor.add_node(self.node)
@@ -214,6 +233,23 @@ class Rig:
                 values["hardware_id"] = status.hardware_id
                 self.statuses.append(values)
 
+    def _on_log(self, msg: Log) -> None:
+        if msg.name == self.logger_name:
+            self.logs.append((msg.level, msg.msg, msg.stamp.sec + 1e-9 * msg.stamp.nanosec))
+
+    def wait_for_log_entry(self, *words, start: int = 0, timeout: float = TIMEOUT) -> tuple:
+        """Spin until a log line after ``logs[start]`` holds all ``words``; returns its
+        ``(level, text, stamp)``; the stamp is the node's clock when it logged."""
+        def found():
+            return next((entry for entry in self.logs[start:]
+                         if all(w in entry[1] for w in words)), None)
+        assert self.spin_until(lambda: found() is not None, timeout), (words, self.logs[start:])
+        return found()
+
+    def wait_for_log(self, *words, start: int = 0, timeout: float = TIMEOUT) -> str:
+        """Spin until a log line after ``logs[start]`` holds all ``words``; returns its text."""
+        return self.wait_for_log_entry(*words, start=start, timeout=timeout)[1]
+
     def assert_setpoints_ok(self) -> None:
         assert not self.problems, self.problems
 
@@ -234,11 +270,20 @@ class Rig:
 
     def solve(self, T=None, frame_id: str = "", msg: PoseStamped = None) -> Outcome:
         """Send one target and wait for its flag, diagnostics and (if solved) a setpoint."""
-        n_flags, n_sp = len(self.flags), len(self.setpoints)
+        # commands of earlier targets still in flight belong before this one's
+        assert self.spin_until(lambda: len(self.setpoints) >= self.commands_sent), \
+            "commands sent in process did not arrive"
+        n_sp = len(self.setpoints)
         stamp = self.send(T, frame_id, msg)
-        assert self.spin_until(lambda: len(self.flags) > n_flags and stamp in self.diags), \
-            "no ik_error and diagnostics within the timeout"
-        flag = self.flags[n_flags]
+        # The outcome is seen in process at once; its own flag (not an earlier target's still
+        # in flight) comes over the topic: wait for that one.
+        assert self.spin_until(lambda: stamp in self.diags
+                               and len(self.flags) > self.flag_index[stamp]), \
+            "no ik_error and outcome within the timeout"
+        flag = self.flags[self.flag_index[stamp]]
+        # and every command sent so far has come in (they may trail the flag)
+        assert self.spin_until(lambda: len(self.setpoints) >= self.commands_sent), \
+            "commands sent in process did not arrive"
         if not flag:
             assert self.spin_until(lambda: len(self.setpoints) > n_sp), "solved but no setpoint"
         else:

@@ -55,24 +55,23 @@ def test_robot_description_topic_builds_and_replaces_the_chain(rig, ros):
 
 
 def test_bad_robot_description_message_is_ignored(rig, ros):
-    """A malformed robot_description message is logged and ignored; the current robot keeps
-    working, and a good message after the bad ones is still taken."""
+    """A malformed robot_description message is logged with its reason and ignored; the current
+    robot keeps working, and a good message after the bad ones is still taken."""
     ns = ros.namespace()
     r = rig(namespace=ns, robot="")
     r.description_pub.publish(String(data=robot_urdf("paper_leg")))
     assert r.spin_until(lambda: r.node.ik.setup is not None)
-    seen = []
-    watcher = r.client.create_subscription(String, "robot_description", seen.append, LATCHED)
-    for bad in ("<robot name='broken'><link name='a'>",
-                "<robot name='empty'><link name='only'/></robot>"):
-        r.description_pub.publish(String(data=bad))
-        assert r.spin_until(lambda: seen and seen[-1].data == bad)
-    ros.spin_briefly()
+    kept = "robot_description message ignored, keeping robot paper_leg (leg_base -> foot): "
+    for xml, words in (("<robot name='broken'><link name='a'>", [kept, "malformed URDF XML"]),
+                       ("<robot name='empty'><link name='only'/></robot>",
+                        [kept, "base_link and tip_link are both 'only'"])):
+        start = len(r.logs)
+        r.description_pub.publish(String(data=xml))
+        r.wait_for_log(*words, start=start)  # the barrier: the node has handled this message
     assert chain_names(r) == LEG
     solve_known(r, ros.chains[LEG], [0.2, -0.3, -0.9])
     r.description_pub.publish(String(data=robot_urdf("ur5")))
     assert r.spin_until(lambda: chain_names(r)[0] == "shoulder_pan_joint")
-    r.client.destroy_subscription(watcher)
 
 
 def test_robot_parameter_picks_a_bundled_robot(rig, ros):

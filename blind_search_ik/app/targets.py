@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import kinematics as kin
+from ..core.text import short, short_list
 from ..core.urdf import RobotModel
 
 # A target quaternion whose norm differs from 1 by more than this is rejected;
@@ -67,8 +68,8 @@ def frame_transform(model: RobotModel, base_link: str, frame_id: str,
     if frame in ("", base_link):
         return np.eye(4)
     if frame not in model.links:
-        raise UnknownFrame(f"unknown frame {frame_id!r}; known frames: '' (the base), "
-                           f"{', '.join(model.links)}")
+        raise UnknownFrame(f"unknown frame {short(frame_id)}; known frames: '' (the base), "
+                           f"{short_list(model.links)[1:-1]}")
     return model.T_link_link(base_link, frame, positions)
 
 

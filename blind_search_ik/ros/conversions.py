@@ -10,6 +10,7 @@ from geometry_msgs.msg import Pose, PoseStamped
 from sensor_msgs.msg import JointState
 
 from ..app.targets import pose_matrix, pose_problem
+from ..core.text import short_list
 from ..core import kinematics as kin
 
 
@@ -45,30 +46,34 @@ def pose_stamped(T: np.ndarray, frame_id: str = "", stamp=None) -> PoseStamped:
     return msg
 
 
-def joint_positions(msg: JointState, required) -> tuple:
+def joint_positions(msg: JointState, required, known=None) -> tuple:
     """Read a measured JointState, matching by name.
 
     Args:
         msg: the message.
         required: joint names that must be present (the chain's).
+        known: if given, only these names are kept (the URDF's joints): a message with
+            100,000 names keeps no more than the robot has.
 
     Returns:
         ``(positions dict or None, problem)``: None and the reason when the
         message is unusable (lengths differ, duplicate or missing names, NaN).
-        Names the chain does not use are kept (they move other links).
+        Names the chain does not use are kept (they move other links), of ``known`` only.
     """
     if len(msg.name) != len(msg.position):
         return None, (f"{len(msg.name)} names but {len(msg.position)} positions; the lengths "
                       "must match")
     if len(set(msg.name)) != len(msg.name):
-        return None, f"duplicate joint names in {list(msg.name)}"
+        return None, f"duplicate joint names in {short_list(msg.name)}"
     positions = dict(zip(msg.name, (float(v) for v in msg.position)))
+    if known is not None:
+        positions = {n: v for n, v in positions.items() if n in known}
     missing = [n for n in required if n not in positions]
     if missing:
-        return None, f"missing joints {missing} (got {list(msg.name)})"
+        return None, f"missing joints {short_list(missing)} (got {short_list(msg.name)})"
     bad = [n for n in required if not math.isfinite(positions[n])]
     if bad:
-        return None, f"NaN or inf positions for joints {bad}"
+        return None, f"NaN or inf positions for joints {short_list(bad)}"
     return positions, ""
 
 

@@ -35,6 +35,8 @@ class DiagnosticsTask:
 
     def publish(self) -> None:
         """Take the window and publish one status."""
+        if not self.node.context.ok():
+            return
         ik = self.controller
         kinds, times = ik.window.take()
         level, message, values = status_report(ik.stats, kinds, times, PERIOD, self.problem())
@@ -43,7 +45,7 @@ class DiagnosticsTask:
         status.values = [KeyValue(key=k, value=v) for k, v in values]
         out = DiagnosticArray(status=[status])
         out.header.stamp = self.node.get_clock().now().to_msg()
-        self.publisher.publish(out)
+        self.node._send(self.publisher, out)  # dropped quietly once the context is gone
 
 
 __all__ = ["PERIOD", "DiagnosticsTask"]

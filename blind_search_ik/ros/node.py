@@ -9,6 +9,7 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -19,6 +20,7 @@ from std_srvs.srv import Trigger
 from ..app.commands import command_order
 from ..app.controller import NO_MODEL, IkController
 from ..app.robot_setup import initial_joints, load_robot_setup
+from ..core.text import cut
 from . import conversions as conv
 from . import params
 from .commands import MESSAGE_TYPES, command_message
@@ -185,7 +187,8 @@ class BlindSearchIkNode(Node):
     def _on_joint_states(self, msg: JointState) -> None:
         if self.ik.setup is None:
             return
-        positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names)
+        positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names,
+                                                  self.ik.setup.model.joints)
         if problem:
             self.get_logger().warning(f"joint_states message ignored: {problem}",
                                       throttle_duration_sec=2.0)
@@ -194,7 +197,8 @@ class BlindSearchIkNode(Node):
 
     def _on_target(self, msg: PoseStamped) -> None:
         T, problem = conv.target_matrix(msg)
-        info = {"frame_id": msg.header.frame_id, "target_stamp": conv.stamp_text(msg.header.stamp)}
+        info = {"frame_id": cut(msg.header.frame_id),  # a long one is cut in logs and diagnostics
+                "target_stamp": conv.stamp_text(msg.header.stamp)}
         if self.ik.submit(T, msg.header.frame_id, info, problem):
             self._wake.trigger()
 
@@ -223,18 +227,37 @@ class BlindSearchIkNode(Node):
         return self.ik.joint_states_problem()
 
     # ------------------------------------------------------------ outputs
+    def _live(self) -> bool:
+        """False once the context is shut down (SIGINT or SIGTERM during a callback)."""
+        return self.context.ok()
+
+    def _send(self, publisher, msg) -> None:
+        """Publish, unless the context went down meanwhile: then the message is dropped
+        quietly (the process is ending), instead of a traceback from a dead publisher."""
+        if not self._live():
+            return
+        try:
+            publisher.publish(msg)
+        except _rclpy.RCLError:
+            if self._live():
+                raise
+
     def _emit_setpoint(self, command) -> None:
-        self._commands.publish(command_message(self._command_kind[0], command,
-                                               self.get_clock().now().to_msg()))
+        self._send(self._commands, command_message(self._command_kind[0], command,
+                                                   self.get_clock().now().to_msg()))
 
     def _emit_outcome(self, ok: bool, rejected: bool, reason: str, values: dict) -> None:
         """Publish a finished target's error flag; log a failure with its reason."""
-        self._flags.publish(Bool(data=not ok))
+        if not self._live():
+            return
+        self._send(self._flags, Bool(data=not ok))
         if not ok:
             self.get_logger().warning(f"target in frame {values['frame_id']!r} "
                                       f"{values['outcome']}: {reason}", throttle_duration_sec=1.0)
 
     def _log(self, level: str, text: str) -> None:
+        if not self._live():
+            return
         # One call site per severity: rclpy refuses a call site whose severity changes.
         logger = self.get_logger()
         if level == "error":
@@ -261,7 +284,11 @@ def main(args=None) -> int:
     except (ValueError, ParameterException) as exc:
         print(f"blind_search_ik_node: configuration error: {exc}", file=sys.stderr)
         return 1
+    except _rclpy.RCLError:
+        if rclpy.ok():  # a real failure; else SIGINT/SIGTERM came while the node was starting
+            raise
     finally:
+        # rclpy.spin has returned: nothing spins any more. Then the node, then the context.
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
