@@ -5,6 +5,7 @@ import pytest
 
 from blind_search_ik import combination_table, load_chain
 from blind_search_ik.core.search.grid import BlockGrid
+from blind_search_ik.core.search.model_step import MODEL_DAMPING
 from blind_search_ik.core.pose_error import total_error
 from core_helpers import MIMIC_ARM, robot, sample_q, snake
 
@@ -104,7 +105,8 @@ def test_grid_adds_a_per_joint_regulariser_exactly():
 
 
 def test_model_step_is_the_minimum_of_the_interpolating_quadratic():
-    """From the grid values of a quadratic, the model step is its exact minimiser."""
+    """From the grid values of a quadratic, the model step is the exact minimiser of that
+    quadratic with the Levenberg damping MODEL_DAMPING * max(diag H) on the diagonal."""
     chain = robot("panda")
     grid = BlockGrid(chain, range(chain.n))
     rng = np.random.default_rng(4)
@@ -120,14 +122,19 @@ def test_model_step_is_the_minimum_of_the_interpolating_quadratic():
         for c, v in enumerate(grid.suf_vars):
             u[list(grid.block).index(v)] = grid.suf_digits[j, c] - 1
         E[f] = 0.5 * u @ H @ u + g @ u + 3.0
+    def damped(Hs):
+        return Hs + MODEL_DAMPING * Hs.diagonal().max() * np.eye(len(Hs))
+
     step = grid.model.step(E, np.ones(7, bool))
-    assert np.allclose(step, np.linalg.solve(H, -g), atol=1e-9)
+    assert np.allclose(step, np.linalg.solve(damped(H), -g), atol=1e-9)
+    assert not np.allclose(step, np.linalg.solve(H, -g), atol=1e-6)  # the damping is on
     held = np.ones(7, bool)
     held[2] = False
     step = grid.model.step(E, held)
     assert step[2] == 0.0
     keep = np.flatnonzero(held)
-    assert np.allclose(step[keep], np.linalg.solve(H[np.ix_(keep, keep)], -g[keep]), atol=1e-9)
+    assert np.allclose(step[keep], np.linalg.solve(damped(H[np.ix_(keep, keep)]), -g[keep]),
+                       atol=1e-9)
 
 
 def test_model_step_is_refused_without_a_minimum():

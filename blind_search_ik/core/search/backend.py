@@ -15,7 +15,7 @@ import numpy as np
 
 from ..chain import Chain
 from .grid import BlockGrid
-from .model_step import MAX_MODEL_STEPS
+from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 
 KERNELS = ("numpy", "numba", "auto")
 
@@ -134,7 +134,7 @@ class NumbaBackend:
             table = np.array([reg(v, tv[s]) for s, v in enumerate(grid.block)], dtype=float)
         q_best, e_best, q_model, ok = fk.grid_search(
             st, fk.c64(q), fk.c64(step), fk.c64(T_target), float(w_pos), float(w_ang),
-            bool(paper), table, bool(model), MAX_MODEL_STEPS)
+            bool(paper), table, bool(model), MAX_MODEL_STEPS, MODEL_DAMPING)
         return q_best, e_best, (q_model if model and ok else None)
 
     def _structure(self, grid: BlockGrid):

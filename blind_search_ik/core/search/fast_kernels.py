@@ -162,7 +162,7 @@ def _tree(G, ew, end, plan, tv, vals, size, forward):
 
 
 @numba.njit(cache=True)
-def _model_step(E, index, tv, max_steps):
+def _model_step(E, index, tv, max_steps, damping):
     """Move ``u (k,)`` [steps] to the minimum of the quadratic through the grid values
     ``E[index]``, as ``QuadraticModel.step``; ``ok`` False when it has none."""
     k, e = tv.shape[0], E[index]
@@ -184,6 +184,13 @@ def _model_step(E, index, tv, max_steps):
             H[i, :], H[:, i], H[i, i], g[i] = 0.0, 0.0, 1.0, 0.0
     if free == 0:
         return u, False
+    top = 0.0
+    for i in range(k):
+        if tv[i, 0] < tv[i, 1] and tv[i, 1] < tv[i, 2]:
+            top = max(top, H[i, i])
+    for i in range(k):
+        if tv[i, 0] < tv[i, 1] and tv[i, 1] < tv[i, 2]:
+            H[i, i] += damping * top
     for c in range(k):  # Gaussian elimination with partial pivoting
         piv = c + np.argmax(np.abs(H[c:, c]))
         if H[piv, c] == 0.0:
@@ -256,7 +263,7 @@ def _pair_errors(P, S, T_target, w_pos, w_ang, paper, reg_p, reg_s):
 
 
 @numba.njit(cache=True)
-def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_steps):
+def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_steps, damping):
     """``BlockGrid.search_numpy`` in one call.
 
     Args:
@@ -303,7 +310,7 @@ def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_step
         q_best[blk[var_slots[c]]] = tv[var_slots[c], _digit(i, c, n_pre)]
     if not model:
         return q_best, E[best], q_model, False
-    u, ok = _model_step(E, st.index, tv, max_steps)
+    u, ok = _model_step(E, st.index, tv, max_steps, damping)
     for j in range(k):
         q_model[blk[j]] = min(max(q[blk[j]] + u[j] * step[blk[j]], lo[j]), hi[j])
     return q_best, E[best], q_model, ok
@@ -344,4 +351,4 @@ def warm_up() -> None:
     plan = np.array([[PLAN_BRANCH, 0, 0, 0]], dtype=np.int64)
     s = BlockStructure(G, ew, src, eye, src, q - 1.0, q + 1.0, plan[:0], plan, src, 0, 0, 0,
                        np.array([1, 2, 0], dtype=np.int64))
-    grid_search(s, q, q + 0.1, eye, 1.0, 1.0, False, np.zeros((1, 3)), True, 8.0)
+    grid_search(s, q, q + 0.1, eye, 1.0, 1.0, False, np.zeros((1, 3)), True, 8.0, 2e-3)

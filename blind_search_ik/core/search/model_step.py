@@ -14,6 +14,11 @@ from __future__ import annotations
 import numpy as np
 
 MAX_MODEL_STEPS = 8.0  # largest model move, in steps per joint
+# Levenberg damping of the model's Hessian, relative to its largest diagonal entry:
+# along a flat direction (a self-motion of a redundant arm, collinear axes) the
+# undamped minimiser is arbitrary, and the clip to MAX_MODEL_STEPS turns it into
+# an 8-step move along the self-motion that FK then often rejects.
+MODEL_DAMPING = 2e-3
 
 
 class QuadraticModel:
@@ -73,6 +78,7 @@ class QuadraticModel:
             H, g = H[np.ix_(free, free)], g[free]
         if not len(g) or not (H.diagonal() > 0).all():
             return None
+        H = H + (MODEL_DAMPING * H.diagonal().max()) * np.eye(len(g))
         try:
             u = np.linalg.solve(H, -g)
         except np.linalg.LinAlgError:

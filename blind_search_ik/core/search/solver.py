@@ -23,6 +23,19 @@ from .waypoints import segment_count, waypoint_orientation_tolerance
 # median iterations 42 -> 12 for 3 mm moves).
 _PATTERN_LAGS = (1, 2, 4, 8)
 _PATTERN_GAINS = np.array([1.0, 2.0, 4.0, 8.0])
+# Largest extrapolation per joint, in current steps (8 lags x gain 8: what one
+# window of grid steps can reach without compounding on earlier extrapolations).
+PATTERN_CAP = 64.0
+
+
+def _continuous_joints(chain: Chain) -> np.ndarray:
+    """``(n,)`` True for joints that a whole turn leaves the pose unchanged: rotary,
+    unbounded both ways, driving only rotary elements with integer multipliers."""
+    turns = ~chain.is_sliding & np.isneginf(chain.lower) & np.isposinf(chain.upper)
+    for e, v in enumerate(chain.src):
+        if chain.prismatic[e] or chain.mult[e] != round(chain.mult[e]):
+            turns[v] = False
+    return turns
 
 
 class BlindSearchSolver:
@@ -47,6 +60,7 @@ class BlindSearchSolver:
         self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
         self._restart_box = chain.finite_box()
+        self._turns = _continuous_joints(chain)
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
@@ -95,7 +109,7 @@ class BlindSearchSolver:
         invalid = target_problem(T)
         if invalid:
             return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
-        prob, err0 = self._problem(T, q0), None
+        prob, err0, seed = self._problem(T, q0), None, q0
         if extra_seeds is not None:
             extra = np.asarray(extra_seeds, dtype=float)
             if extra.ndim != 2 or extra.shape[1] != self.chain.n:
@@ -112,8 +126,10 @@ class BlindSearchSolver:
         if far:
             q, _ = self._descend(prob, q0, self.config.etol, self.config.orientation_tolerance,
                                  budget, err0)
-            return self._result(q, T, False, far, budget.used, t0, 0, clamped, prob)
+            return self._result(self._nearest_turn(q, seed), T, False, far, budget.used, t0, 0,
+                                clamped, prob)
         q, restarts = self._search_with_restarts(prob, q0, budget, err0)
+        q = self._nearest_turn(q, seed)
         ok = self._meets(prob, q, self.config.etol, self.config.orientation_tolerance)
         reason = CONVERGED if ok else self._failure_reason(q, budget)
         return self._result(q, T, ok, reason, budget.used, t0, restarts, clamped, prob)
@@ -189,7 +205,8 @@ class BlindSearchSolver:
             if step.max() < 1e-14 or not budget.spend():
                 break
             q_try, q_model = self._sweep(prob, q, step, self._sweeps[c % len(self._sweeps)])
-            cand = self._pattern_moves(q_try, history) if cfg.pattern_moves else q_try[None]
+            cand = self._pattern_moves(q_try, history, step) if cfg.pattern_moves \
+                else q_try[None]
             if q_model is not None:
                 cand = np.vstack([cand, q_model[None]])
             errs, T_tips = prob.evaluate(cand)
@@ -225,15 +242,22 @@ class BlindSearchSolver:
                 q = pair[int(np.argmin(prob.evaluate(pair)[0]))]
         return q, None
 
-    def _pattern_moves(self, q_try, history) -> np.ndarray:
+    def _pattern_moves(self, q_try, history, step) -> np.ndarray:
         """``q_try`` and its extrapolations along the last accepted moves (Hooke-Jeeves).
+
+        Each joint's extrapolation is capped at ``PATTERN_CAP`` current steps:
+        uncapped, an accepted extrapolation enters the history and the next one
+        is up to 8 times longer, so along a flat direction (a continuous joint,
+        a self-motion) the moves grow geometrically.
 
         Returns:
             ``(k, n)`` candidates, clamped; row 0 is ``q_try`` itself.
         """
         anchors = [history[-h] for h in _PATTERN_LAGS if len(history) >= h]
         moves = q_try[None] - np.array(anchors)
-        cand = q_try[None, None] + _PATTERN_GAINS[None, :, None] * moves[:, None, :]
+        cap = PATTERN_CAP * step
+        ext = np.minimum(np.maximum(_PATTERN_GAINS[None, :, None] * moves[:, None, :], -cap), cap)
+        cand = q_try[None, None] + ext
         return self.chain.clamp(np.vstack([q_try[None], cand.reshape(-1, len(q_try))]))
 
     def _step(self, p_err: float, o_err: float) -> np.ndarray:
@@ -249,6 +273,19 @@ class BlindSearchSolver:
         return np.where(self.chain.is_sliding, slide, rot)
 
     # ------------------------------------------------------------------ helpers
+    def _nearest_turn(self, q, seed) -> np.ndarray:
+        """``q`` with each continuous joint turned by whole turns to within pi of ``seed``.
+
+        The same pose (FK is unchanged up to rounding): a robot commanded to
+        ``q`` then never spins extra turns. Other joints are left as they are.
+        """
+        if not self._turns.any():
+            return q
+        q = np.array(q, dtype=float)
+        i = self._turns
+        q[i] = seed[i] + np.remainder(q[i] - seed[i] + np.pi, 2.0 * np.pi) - np.pi
+        return q
+
     def _meets(self, prob: Problem, q, pos_tol, ori_tol) -> bool:
         p_err, o_err = prob.measure(q)
         return bool(p_err <= pos_tol and (self.config.position_only or o_err <= ori_tol))
