@@ -3,7 +3,9 @@ grids, model steps, the tracker, and the kernel backend (numpy or numba)."""
 
 from .backend import make_backend
 from .grid import BlockGrid, combination_table
+from .batch import BatchResult
 from .solver import BlindSearchSolver
 from .tracker import Tracker
 
-__all__ = ["BlindSearchSolver", "Tracker", "BlockGrid", "combination_table", "make_backend"]
+__all__ = ["BlindSearchSolver", "BatchResult", "Tracker", "BlockGrid", "combination_table",
+           "make_backend"]

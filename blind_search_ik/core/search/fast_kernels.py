@@ -54,7 +54,7 @@ class BlockStructure(NamedTuple):
     index: np.ndarray
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _element(G, ew, e, v, out, o):
     """``out[o] = F_e J_e(v)`` for element ``e`` at value ``v`` [rad] or [m]."""
     s, c, t = math.sin(v) * ew[e, 0], (1.0 - math.cos(v)) * ew[e, 0], v * ew[e, 1]
@@ -63,7 +63,7 @@ def _element(G, ew, e, v, out, o):
     out[o, 3, 0], out[o, 3, 1], out[o, 3, 2], out[o, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _mul(A, a, B, b, out, o):
     """``out[o] = A[a] @ B[b]`` in stacks of ``(4, 4)`` rigid transforms (last row
     ``0 0 0 1``); ``out[o]`` must not be one of the factors."""
@@ -75,7 +75,7 @@ def _mul(A, a, B, b, out, o):
     out[o, 3, 0], out[o, 3, 1], out[o, 3, 2], out[o, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def fk_batch(G, ew, src, T_tail, qs):
     """``(B, n)`` joint values -> ``(B, 4, 4)`` ``T_base_tip`` (mimic elements included)."""
     out, W, tail = np.empty((qs.shape[0], 4, 4)), np.empty((3, 4, 4)), T_tail.reshape((1, 4, 4))
@@ -90,7 +90,7 @@ def fk_batch(G, ew, src, T_tail, qs):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def pose_errors(T, T_target):
     """``(4, 4)`` tip pose -> (position error [m], orientation error [rad]), as ``measure``."""
     d2 = 0.0
@@ -104,7 +104,7 @@ def pose_errors(T, T_target):
     return math.sqrt(d2), math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def evaluate(G, ew, src, T_tail, qs, T_target, w_pos, w_ang, paper):
     """FK and pose error of a batch, as ``Problem.evaluate`` without posture terms.
 
@@ -127,7 +127,7 @@ def evaluate(G, ew, src, T_tail, qs, T_target, w_pos, w_ang, paper):
     return T, total
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _tree(G, ew, end, plan, tv, vals, size, forward):
     """All ``size`` variants ``(size, 4, 4)`` of a prefix (``end @ ...``) or suffix
     (``... @ end``) tree; ``end`` is ``(1, 4, 4)``.
@@ -161,7 +161,7 @@ def _tree(G, ew, end, plan, tv, vals, size, forward):
     return cur
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _model_step(E, index, tv, max_steps, damping):
     """Move ``u (k,)`` [steps] to the minimum of the quadratic through the grid values
     ``E[index]``, as ``QuadraticModel.step``; ``ok`` False when it has none."""
@@ -213,14 +213,14 @@ def _model_step(E, index, tv, max_steps, damping):
     return np.minimum(np.maximum(u, -max_steps), max_steps), True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _digit(i, c, n_pre):
     """Digit (0, 1, 2 for -, 0, +) of variable column ``c`` in variant ``i`` of the
     prefix tree (``c < n_pre``; newest fastest) or the suffix tree (newest slowest)."""
     return (i // 3 ** (n_pre - 1 - c)) % 3 if c < n_pre else (i // 3 ** (c - n_pre)) % 3
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _pair_errors(P, S, T_target, w_pos, w_ang, paper, reg_p, reg_s):
     """``(Np * Ns,)`` errors of every (prefix, suffix) pair, prefix-major, as
     ``grid._pair_errors`` (plus the posture terms of each side)."""
@@ -262,7 +262,7 @@ def _pair_errors(P, S, T_target, w_pos, w_ang, paper, reg_p, reg_s):
     return E
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_steps, damping):
     """``BlockGrid.search_numpy`` in one call.
 

@@ -14,6 +14,7 @@ from ..checks import reach_problem, target_problem
 from ..config import SearchConfig
 from ..result import AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, SearchResult
 from .backend import make_backend
+from .batch import BatchResult, solve_batch
 from .grid import BlockGrid
 from .problem import Budget, Problem
 from .waypoints import segment_count, waypoint_orientation_tolerance
@@ -133,6 +134,25 @@ class BlindSearchSolver:
         ok = self._meets(prob, q, self.config.etol, self.config.orientation_tolerance)
         reason = CONVERGED if ok else self._failure_reason(q, budget)
         return self._result(q, T, ok, reason, budget.used, t0, restarts, clamped, prob)
+
+    def solve_batch(self, targets, seeds=None, threads=None) -> BatchResult:
+        """Solve many targets, in parallel over ``threads`` threads (default: every core).
+
+        Args:
+            targets: ``(k, 4, 4)`` target poses in the base frame.
+            seeds: ``(k, n)`` one seed per target, ``(n,)`` one for all, or None
+                (mid-limits).
+            threads: worker threads; None: every core this process may use.
+
+        Returns:
+            A :class:`~.batch.BatchResult` of arrays; row ``i`` equals
+            ``solve(targets[i], seeds[i])`` (with the iteration budget; a time
+            budget that runs out depends on the load).
+
+        Raises:
+            ValueError: for wrong shapes, a NaN or inf seed, or ``threads < 1``.
+        """
+        return solve_batch(self, targets, seeds, threads)
 
     def _problem(self, T, q_seed) -> Problem:
         """The error function of one solve, from this solver's settings."""
