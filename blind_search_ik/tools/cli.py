@@ -1,7 +1,7 @@
 """``blind-search-ik``: solve from the shell, and the ROS tools (demo, echo, load).
 
-Exit status of ``solve``: 0 solved, 1 error flag raised (reason on stderr),
-2 bad input.
+Exit status of ``solve`` and ``batch``: 0 solved (every pose), 1 error flag
+raised (for some pose; reason on stderr), 2 bad input.
 """
 
 from __future__ import annotations
@@ -41,25 +41,104 @@ def _solve_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
+def _batch_parser(sub) -> None:
+    p = sub.add_parser("batch", help="solve IK for every pose of a file (in parallel) and "
+                       "write the joints to an .npz")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--urdf", help="URDF file")
+    src.add_argument("--robot", help="bundled robot name")
+    p.add_argument("--base", help="base link (default: the bundled robot's)")
+    p.add_argument("--tip", help="tip link (default: the bundled robot's)")
+    p.add_argument("--poses", required=True,
+                   help=".npy of shape (k, 4, 4) or (k, 7), or a CSV with k rows of 7 numbers "
+                        "x y z qx qy qz qw (base frame, m; quaternions are normalised)")
+    p.add_argument("--seeds", help=".npy or CSV: (k, n) one seed per pose or (n,) one for all "
+                                   "(default: mid-limits)")
+    p.add_argument("--threads", type=int, help="worker threads (default: every core)")
+    p.add_argument("--position-only", action="store_true", help="ignore the orientation")
+    p.add_argument("--out", required=True, help="output .npz: q, success, position_error, "
+                                                "orientation_error, iterations, reason, "
+                                                "joint_names")
+
+
+def _load_chain(args):
+    from ..core.robots import ROBOTS, robot_path
+    from ..core.urdf import load_chain
+
+    if args.robot is not None:
+        if args.robot not in ROBOTS:
+            raise ValueError(f"unknown robot {args.robot!r}; bundled: {', '.join(ROBOTS)}")
+        spec = ROBOTS[args.robot]
+        urdf, base, tip = robot_path(args.robot), spec.base_link, spec.tip_link
+    else:
+        urdf, base, tip = args.urdf, None, None
+    base, tip = args.base or base, args.tip or tip
+    if base is None or tip is None:
+        raise ValueError("--base and --tip are required with --urdf")
+    return load_chain(urdf, base, tip)
+
+
+def _read_array(path: str) -> np.ndarray:
+    if path.endswith(".npy"):
+        return np.load(path, allow_pickle=False)
+    return np.loadtxt(path, delimiter=",", ndmin=2, dtype=float)
+
+
+def poses_to_transforms(poses: np.ndarray) -> np.ndarray:
+    """``(k, 4, 4)`` as they are, or ``(k, 7)`` rows ``x y z qx qy qz qw`` -> ``(k, 4, 4)``.
+
+    Raises:
+        ValueError: for another shape, or a zero quaternion.
+    """
+    from ..core import kinematics as kin
+
+    P = np.asarray(poses, dtype=float)
+    if P.ndim == 3 and P.shape[1:] == (4, 4):
+        return P
+    if P.ndim != 2 or P.shape[1] != 7:
+        raise ValueError(f"poses: expected (k, 4, 4) or (k, 7) rows x y z qx qy qz qw, "
+                         f"got {P.shape}")
+    out = np.tile(np.eye(4), (len(P), 1, 1))
+    for i, row in enumerate(P):
+        if np.all(np.isfinite(row)):
+            out[i] = kin.make_transform(kin.quat_xyzw_to_matrix(row[3:]), row[:3])
+        else:  # its row fails with "invalid target"
+            out[i, :3, 3] = np.nan
+    return out
+
+
+def _run_batch(args) -> int:
+    from ..core.config import SearchConfig
+    from ..core.search import BlindSearchSolver
+
+    try:
+        chain = _load_chain(args)
+        T = poses_to_transforms(_read_array(args.poses))
+        seeds = None if args.seeds is None else _read_array(args.seeds)
+        if seeds is not None and seeds.ndim == 2 and seeds.shape[0] == 1:
+            seeds = seeds[0]
+        solver = BlindSearchSolver(chain, SearchConfig(position_only=args.position_only))
+        out = solver.solve_batch(T, seeds, threads=args.threads)
+    except (ValueError, OSError) as exc:
+        print(f"blind-search-ik: error: {exc}", file=sys.stderr)
+        return 2
+    np.savez(args.out, q=out.q, success=out.success, position_error=out.position_error,
+             orientation_error=out.orientation_error, iterations=out.iterations,
+             reason=out.reason, joint_names=np.array(chain.joint_names, dtype=str))
+    solved = int(out.success.sum())
+    print(f"# {solved} of {len(out)} poses solved; wrote {args.out}")
+    for i in np.flatnonzero(~out.success)[:10]:
+        print(f"blind-search-ik: error flag: pose {i}: {out.reason[i]}", file=sys.stderr)
+    return 0 if solved == len(out) else 1
+
+
 def _run_solve(args) -> int:
     from ..core import kinematics as kin
     from ..core.config import SearchConfig
-    from ..core.robots import ROBOTS, robot_path
     from ..core.search import BlindSearchSolver
-    from ..core.urdf import load_chain
 
     try:
-        if args.robot is not None:
-            if args.robot not in ROBOTS:
-                raise ValueError(f"unknown robot {args.robot!r}; bundled: {', '.join(ROBOTS)}")
-            spec = ROBOTS[args.robot]
-            urdf, base, tip = robot_path(args.robot), spec.base_link, spec.tip_link
-        else:
-            urdf, base, tip = args.urdf, None, None
-        base, tip = args.base or base, args.tip or tip
-        if base is None or tip is None:
-            raise ValueError("--base and --tip are required with --urdf")
-        chain = load_chain(urdf, base, tip)
+        chain = _load_chain(args)
         if args.quat is not None:
             R = kin.quat_xyzw_to_matrix(args.quat)
         elif args.rpy is not None:
@@ -109,10 +188,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="blind-search-ik", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     _solve_parser(sub)
+    _batch_parser(sub)
     for name, (_, help_text) in ROS_TOOLS.items():
         sub.add_parser(name, help=help_text, add_help=False)
     args = parser.parse_args(argv)
-    return _run_solve(args)
+    return _run_batch(args) if args.command == "batch" else _run_solve(args)
 
 
 if __name__ == "__main__":
