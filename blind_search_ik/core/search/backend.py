@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..chain import Chain
+from ..checks import target_problem
 from .grid import BlockGrid
 from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 
@@ -85,6 +86,22 @@ class NumpyBackend:
         vee = math.hypot(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
         return p_err, math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
 
+    def seed_check(self, q_in, T_target):
+        """The seed clamped, and how it meets the target: ``(q (n,), finite, clamped,
+        rigid, position error, orientation error)``.
+
+        ``finite`` False: ``q_in`` has a NaN or inf (nothing else computed);
+        ``rigid`` False: ``checks.target_problem`` objects to ``T_target`` (the
+        errors are then NaN).
+        """
+        if not np.isfinite(q_in).all():
+            return q_in, False, False, False, math.nan, math.nan
+        q = self.chain.clamp(q_in)
+        clamped = bool((q != q_in).any())
+        if target_problem(T_target):
+            return q, True, clamped, False, math.nan, math.nan
+        return (q, True, clamped, True) + self.pose_errors(q, T_target)
+
     def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
                      model: bool):
         """The best combination of one block: see :meth:`BlockGrid.search_numpy`.
@@ -104,6 +121,7 @@ class NumbaBackend:
     def __init__(self, chain: Chain, fast):
         self.chain, self._fk = chain, fast
         self._arrays = fast.chain_arrays(chain)
+        self._lo, self._hi = (np.array(a, dtype=np.float64) for a in (chain.lower, chain.upper))
         self._structures: dict = {}
         self._no_reg: dict = {}
 
@@ -122,6 +140,11 @@ class NumbaBackend:
         fk = self._fk
         T = fk.fk_batch(*self._arrays, fk.c64(q[None]))[0] if T_tip is None else fk.c64(T_tip)
         return fk.pose_errors(T, fk.c64(T_target))
+
+    def seed_check(self, q_in, T_target):
+        """As :meth:`NumpyBackend.seed_check`, in one compiled call."""
+        fk = self._fk
+        return fk.seed_check(*self._arrays, self._lo, self._hi, fk.c64(q_in), fk.c64(T_target))
 
     def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
                      model: bool):

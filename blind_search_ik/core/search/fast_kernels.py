@@ -105,6 +105,53 @@ def pose_errors(T, T_target):
 
 
 @numba.njit(cache=True, nogil=True)
+def seed_check(G, ew, src, T_tail, lo, hi, q_in, T_target):
+    """The seed ``q_in (n,)`` clamped to ``lo, hi``, and how it meets ``T_target``.
+
+    Returns:
+        ``(q (n,), finite, clamped, rigid, position error [m], orientation error
+        [rad])``: ``finite`` False if ``q_in`` has a NaN or inf (nothing else is
+        then computed); ``clamped`` if clamping changed it; ``rigid`` if
+        ``T_target`` passes ``checks.target_problem`` (finite, last row ``0 0 0
+        1``, a rotation block); the errors are NaN when it does not.
+    """
+    q = np.empty_like(q_in)
+    clamped = False
+    for i in range(q_in.shape[0]):
+        if not math.isfinite(q_in[i]):
+            return q, False, False, False, math.nan, math.nan
+        q[i] = min(max(q_in[i], lo[i]), hi[i])
+        clamped = clamped or q[i] != q_in[i]
+    p_err, o_err = _seed_errors(G, ew, src, T_tail, q, T_target)
+    return q, True, clamped, math.isfinite(p_err), p_err, o_err
+
+
+@numba.njit(cache=True, nogil=True)
+def _seed_errors(G, ew, src, T_tail, q, T_target):
+    """Pose errors of ``q``, or NaN, NaN when ``T_target`` is not a rigid transform."""
+    for i in range(4):
+        for j in range(4):
+            if not math.isfinite(T_target[i, j]):
+                return math.nan, math.nan
+    for j in range(4):
+        if abs(T_target[3, j] - (1.0 if j == 3 else 0.0)) > 1e-9:
+            return math.nan, math.nan
+    R = T_target
+    for i in range(3):
+        for j in range(3):
+            d = R[0, i] * R[0, j] + R[1, i] * R[1, j] + R[2, i] * R[2, j]
+            if abs(d - (1.0 if i == j else 0.0)) > 1e-6:
+                return math.nan, math.nan
+    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+           - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+    if det < 0:
+        return math.nan, math.nan
+    T = fk_batch(G, ew, src, T_tail, q.reshape((1, q.shape[0])))[0]
+    return pose_errors(T, T_target)
+
+
+@numba.njit(cache=True, nogil=True)
 def evaluate(G, ew, src, T_tail, qs, T_target, w_pos, w_ang, paper):
     """FK and pose error of a batch, as ``Problem.evaluate`` without posture terms.
 
@@ -348,6 +395,7 @@ def warm_up() -> None:
     fk_batch(G, ew, src, eye, q[None])
     evaluate(G, ew, src, eye, q[None], eye, 1.0, 1.0, False)
     pose_errors(eye, eye)
+    seed_check(G, ew, src, eye, q - 1.0, q + 1.0, q, eye)
     plan = np.array([[PLAN_BRANCH, 0, 0, 0]], dtype=np.int64)
     s = BlockStructure(G, ew, src, eye, src, q - 1.0, q + 1.0, plan[:0], plan, src, 0, 0, 0,
                        np.array([1, 2, 0], dtype=np.int64))

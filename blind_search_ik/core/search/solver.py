@@ -62,6 +62,9 @@ class BlindSearchSolver:
         self._sweeps = self._make_sweeps(self.config.block_size)
         self._restart_box = chain.finite_box()
         self._turns = _continuous_joints(chain)
+        self._mid = chain.mid
+        cfg = self.config
+        self._tols = (cfg.etol, math.inf if cfg.position_only else cfg.orientation_tolerance)
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
@@ -92,7 +95,9 @@ class BlindSearchSolver:
             q_seed: ``(n,)`` start configuration; mid-limits if None. A seed
                 outside the limits is clamped (``result.seed_clamped``).
             extra_seeds: optional ``(k, n)`` further starts (for example a
-                tracking extrapolation); the one with the lowest error is used.
+                tracking extrapolation); the one with the lowest error is used,
+                unless ``q_seed`` already meets the target: then ``q_seed`` is
+                the answer.
 
         Returns:
             A SearchResult; on failure ``success`` is False and ``reason`` says why.
@@ -104,9 +109,18 @@ class BlindSearchSolver:
         T = np.asarray(T_base_target, dtype=float)
         if T.shape != (4, 4):
             raise ValueError(f"T_base_target: expected (4, 4), got {T.shape}")
-        q0 = self.chain.mid if q_seed is None else self._check_q(q_seed, "q_seed")
-        clamped = bool(np.any(self.chain.clamp(q0) != q0))
-        q0 = self.chain.clamp(q0)
+        q_in = self._mid if q_seed is None else np.asarray(q_seed, dtype=float)
+        if q_in.shape != (self.chain.n,):
+            self._check_q(q_in, "q_seed")  # raises, saying what was expected
+        q0, finite, clamped, rigid, p_err, o_err = self.backend.seed_check(q_in, T)
+        if not finite:
+            self._check_q(q_in, "q_seed")  # raises on the NaN or inf
+        if rigid and p_err <= self._tols[0] and o_err <= self._tols[1]:
+            # The seed meets the target already: it is the answer (no set-up, no
+            # search, extra seeds not needed), as the search would return it.
+            q0.setflags(write=False)
+            return SearchResult(q0, True, p_err, o_err, 0, CONVERGED, time.perf_counter() - t0,
+                                0, clamped)
         invalid = target_problem(T)
         if invalid:
             return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
