@@ -19,6 +19,12 @@ from blind_search_ik.core.robots import ROBOTS, robot_path
 ERD_ROBOTS = (
     ("erd_ur5", "ur_description/urdf/ur5_robot.urdf", "base_link", "tool0"),
     ("erd_panda", "panda_description/urdf/panda.urdf", "panda_link0", "panda_hand_tcp"),
+    ("erd_z1", "z1_description/urdf/z1.urdf", "link00", "link06"),
+    ("erd_xarm7", "xarm_description/urdf/xarm7.urdf", "link_base", "link7"),
+    ("erd_kinova", "kinova_description/robots/kinova.urdf", "j2s6s200_link_base",
+     "j2s6s200_end_effector"),  # 3 continuous joints
+    ("erd_pr2_arm", "pr2_description/urdf/pr2.urdf", "torso_lift_link", "r_wrist_roll_link"),
+    ("erd_baxter_arm", "baxter_description/urdf/baxter.urdf", "torso", "right_hand_link"),
 )
 BUNDLED = ("paper_leg", "ur5", "panda", "gantry", "snake12")
 SNAKE_LINK, SNAKE_LIMIT = 0.08, 1.5

@@ -95,9 +95,9 @@ class BlindSearchSolver:
             q_seed: ``(n,)`` start configuration; mid-limits if None. A seed
                 outside the limits is clamped (``result.seed_clamped``).
             extra_seeds: optional ``(k, n)`` further starts (for example a
-                tracking extrapolation); the one with the lowest error is used,
-                unless ``q_seed`` already meets the target: then ``q_seed`` is
-                the answer.
+                tracking extrapolation); the one with the lowest error is used.
+                A start that already meets the target is the answer as it is:
+                ``q_seed`` first, then the extra seeds in order.
 
         Returns:
             A SearchResult; on failure ``success`` is False and ``reason`` says why.
@@ -115,21 +115,24 @@ class BlindSearchSolver:
         q0, finite, clamped, rigid, p_err, o_err = self.backend.seed_check(q_in, T)
         if not finite:
             self._check_q(q_in, "q_seed")  # raises on the NaN or inf
-        if rigid and p_err <= self._tols[0] and o_err <= self._tols[1]:
-            # The seed meets the target already: it is the answer (no set-up, no
-            # search, extra seeds not needed), as the search would return it.
-            q0.setflags(write=False)
-            return SearchResult(q0, True, p_err, o_err, 0, CONVERGED, time.perf_counter() - t0,
-                                0, clamped)
-        invalid = target_problem(T)
-        if invalid:
-            return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
-        prob, err0, seed = self._problem(T, q0), None, q0
+        extra = None
         if extra_seeds is not None:
             extra = np.asarray(extra_seeds, dtype=float)
             if extra.ndim != 2 or extra.shape[1] != self.chain.n:
                 raise ValueError(f"extra_seeds: expected shape (k, {self.chain.n}), "
                                  f"got {extra.shape}")
+        if rigid:
+            hit = self._seed_that_meets(q0, p_err, o_err, extra, T)
+            if hit is not None:  # no set-up, no search: the search would return it as it is
+                q_hit, p_hit, o_hit = hit
+                q_hit.setflags(write=False)
+                return SearchResult(q_hit, True, p_hit, o_hit, 0, CONVERGED,
+                                    time.perf_counter() - t0, 0, clamped)
+        invalid = "" if rigid else target_problem(T)
+        if invalid:
+            return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
+        prob, err0, seed = self._problem(T, q0), None, q0
+        if extra is not None:
             starts = self.chain.clamp(np.vstack([q0[None], extra]))
             starts = starts[np.all(np.isfinite(starts), axis=1)]
             errs, T_tips = prob.evaluate(starts)
@@ -307,6 +310,20 @@ class BlindSearchSolver:
         return np.where(self.chain.is_sliding, slide, rot)
 
     # ------------------------------------------------------------------ helpers
+    def _seed_that_meets(self, q0, p_err, o_err, extra, T):
+        """``(q, position error, orientation error)`` of the first start that already meets
+        the target: the (clamped) seed ``q0`` with its errors, else the first such row of
+        ``extra`` (clamped; only if its continuous joints are within pi of ``q0``); None."""
+        pos_tol, ori_tol = self._tols
+        if p_err <= pos_tol and o_err <= ori_tol:
+            return q0, p_err, o_err
+        for row in () if extra is None else extra:
+            q, finite, _, _, p, o = self.backend.seed_check(row, T)
+            if finite and p <= pos_tol and o <= ori_tol and \
+                    np.all(np.abs(q - q0)[self._turns] <= np.pi):
+                return q, p, o
+        return None
+
     def _nearest_turn(self, q, seed) -> np.ndarray:
         """``q`` with each continuous joint turned by whole turns to within pi of ``seed``.
 
