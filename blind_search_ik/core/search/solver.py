@@ -58,7 +58,8 @@ class BlindSearchSolver:
         self.backend = make_backend(chain, self.config.kernel)  # numpy or numba, once
         self.q_preferred = (chain.mid if q_preferred is None
                             else self._check_q(q_preferred, "q_preferred"))
-        self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
+        self._sliding = chain.is_sliding  # a property that builds the array: once here
+        self.joint_scale = np.where(self._sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
         self._restart_box = chain.finite_box()
         self._turns = _continuous_joints(chain)
@@ -307,7 +308,7 @@ class BlindSearchSolver:
         else:
             e = p_err + L * o_err
             rot, slide = min(cfg.k * e, cfg.rotary_step), min(e, cfg.sliding_step)
-        return np.where(self.chain.is_sliding, slide, rot)
+        return np.where(self._sliding, slide, rot)
 
     # ------------------------------------------------------------------ helpers
     def _seed_that_meets(self, q0, p_err, o_err, extra, T):
