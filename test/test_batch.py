@@ -96,5 +96,5 @@ def test_the_compiled_kernels_release_the_gil():
 
     kernels = [getattr(fast_kernels, name) for name in dir(fast_kernels)]
     kernels = [k for k in kernels if hasattr(k, "targetoptions")]
-    assert len(kernels) == 12
+    assert len(kernels) == 13
     assert all(k.targetoptions.get("nogil") is True for k in kernels)

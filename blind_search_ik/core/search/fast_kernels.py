@@ -363,6 +363,82 @@ def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_step
     return q_best, E[best], q_model, ok
 
 
+@numba.njit(cache=True, nogil=True)
+def descend(st, lo, hi, sliding, q, err, p_err, o_err, T_target, w_pos, w_ang, paper,
+            pos_tol, ori_tol, position_only, rule, max_it, model, pattern, max_steps, damping,
+            pattern_cap, gains, lags, step_reduction):
+    """Steps 4-7 of Algorithm 1 in one call, as ``BlindSearchSolver._descend`` for one
+    block and no posture terms (``solver._descend`` is the reference).
+
+    Args:
+        st: the block's :class:`BlockStructure` (the whole chain).
+        lo, hi, sliding: ``(n,)`` limits and the sliding-joint mask.
+        q, err, p_err, o_err: the start, its total error and its pose errors.
+        rule: ``(auto (1.0 or 0.0), step_gain, k, rotary_step, sliding_step, length)``.
+        max_it: iterations allowed (``min(cmax, budget left)``).
+        gains, lags: the pattern gains and lags.
+
+    Returns:
+        ``(q, err, p_err, o_err, iterations)``.
+    """
+    n = q.shape[0]
+    G, ew, src, T_tail = st.G, st.ew, st.src, st.T_tail
+    history = np.empty((max_it + 1, n))
+    history[0] = q
+    h_len, scale, used = 1, 1.0, 0
+    step = np.empty(n)
+    n_lags, n_gains = lags.shape[0], gains.shape[0]
+    cand = np.empty((2 + n_lags * n_gains, n))
+    reg = np.zeros((st.blk.shape[0], 3))
+    for c in range(max_it):
+        if p_err <= pos_tol and (position_only or o_err <= ori_tol):
+            break
+        o = 0.0 if position_only else o_err
+        if rule[0] > 0.0:
+            e = p_err / rule[5]  # as solver._step (not hypot: its last bit differs)
+            delta = rule[1] * math.sqrt(e * e + o * o)
+            rot, slide = min(delta, rule[3]), min(delta * rule[5], rule[4])
+        else:
+            e = p_err + rule[5] * o
+            rot, slide = min(rule[2] * e, rule[3]), min(e, rule[4])
+        smax = 0.0
+        for j in range(n):
+            step[j] = (slide if sliding[j] else rot) * scale
+            smax = max(smax, step[j])
+        if smax < 1e-14:
+            break
+        used += 1
+        q_try, _, q_model, has_model = grid_search(st, q, step, T_target, w_pos, w_ang, paper,
+                                                   reg, model, max_steps, damping)
+        m = 1
+        cand[0] = q_try
+        if pattern:
+            for a in range(n_lags):
+                if h_len < lags[a]:
+                    continue
+                anchor = history[h_len - lags[a]]
+                for g in range(n_gains):
+                    for j in range(n):
+                        cap = pattern_cap * step[j]
+                        ext = min(max(gains[g] * (q_try[j] - anchor[j]), -cap), cap)
+                        cand[m, j] = min(max(q_try[j] + ext, lo[j]), hi[j])
+                    m += 1
+        if model and has_model:
+            cand[m] = q_model
+            m += 1
+        T_tips, errs = evaluate(G, ew, src, T_tail, cand[:m], T_target, w_pos, w_ang, paper)
+        k = np.argmin(errs)
+        if errs[k] < err:
+            q, err = cand[k].copy(), errs[k]
+            p_err, o_err = pose_errors(T_tips[k], T_target)
+            history[h_len] = q
+            h_len += 1
+            scale = min(1.0, scale / step_reduction)
+        else:
+            scale *= step_reduction
+    return q, err, p_err, o_err, used
+
+
 # ---------------------------------------------------------------------- Python side
 def chain_arrays(chain) -> tuple:
     """The element arrays ``(G, ew, src, T_tail)`` of a ``Chain``."""
@@ -400,3 +476,7 @@ def warm_up() -> None:
     s = BlockStructure(G, ew, src, eye, src, q - 1.0, q + 1.0, plan[:0], plan, src, 0, 0, 0,
                        np.array([1, 2, 0], dtype=np.int64))
     grid_search(s, q, q + 0.1, eye, 1.0, 1.0, False, np.zeros((1, 3)), True, 8.0, 2e-3)
+    rule = np.array([1.0, 0.5, 3.49, 0.3, 0.1, 1.0])
+    descend(s, q - 1.0, q + 1.0, np.zeros(1, np.bool_), q.copy(), 1.0, 1.0, 1.0, eye, 1.0, 1.0,
+            False, 1e-5, 1e-4, False, rule, 2, True, True, 8.0, 2e-3, 64.0,
+            np.array([1.0, 2.0]), np.array([1, 2], dtype=np.int64), 0.35)

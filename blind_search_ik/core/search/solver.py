@@ -16,6 +16,7 @@ from ..result import AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, Search
 from .backend import make_backend
 from .batch import BatchResult, solve_batch
 from .grid import BlockGrid
+from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 from .problem import Budget, Problem
 from .waypoints import segment_count, waypoint_orientation_tolerance
 
@@ -66,6 +67,9 @@ class BlindSearchSolver:
         self._mid = chain.mid
         cfg = self.config
         self._tols = (cfg.etol, math.inf if cfg.position_only else cfg.orientation_tolerance)
+        # The whole descent in one compiled call: numba kernels, one block, no posture
+        # terms (the Python loop in _descend is the reference; tests compare them).
+        self.compiled_descent = self._compiled_descent_args()
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
@@ -231,6 +235,8 @@ class BlindSearchSolver:
         Returns:
             ``(q, err)``: the best joints and their total error.
         """
+        if self.compiled_descent is not None and prob.reg is None:
+            return self._descend_compiled(prob, q, pos_tol, ori_tol, budget, err)
         cfg = self.config
         if err is None:
             err = prob.evaluate(q[None])[0][0]
@@ -256,6 +262,38 @@ class BlindSearchSolver:
                 scale = min(1.0, scale / cfg.step_reduction)  # regrow after a success
             else:
                 scale *= cfg.step_reduction
+        return q, err
+
+    def _compiled_descent_args(self):
+        """The fixed arguments of ``fast_kernels.descend``, or None where it does not apply."""
+        fast = getattr(self.backend, "_fk", None)
+        if fast is None or len(self._sweeps) != 1 or len(self._sweeps[0]) != 1:
+            return None
+        cfg, ch = self.config, self.chain
+        rule = np.array([1.0 if cfg.step_mode == "auto" else 0.0, cfg.step_gain, cfg.k,
+                         cfg.rotary_step, cfg.sliding_step, self.length])
+        return (fast, self.backend._structure(self._sweeps[0][0]),
+                np.array(ch.lower, dtype=float), np.array(ch.upper, dtype=float),
+                np.array(self._sliding, dtype=np.bool_), rule,
+                np.array(_PATTERN_LAGS, dtype=np.int64), _PATTERN_GAINS.copy())
+
+    def _descend_compiled(self, prob: Problem, q, pos_tol, ori_tol, budget: Budget, err):
+        """``_descend`` in one call of ``fast_kernels.descend``; the time budget is checked
+        before it (so it can overrun by one descent, at most ``cmax`` iterations)."""
+        cfg = self.config
+        fast, st, lo, hi, sliding, rule, lags, gains = self.compiled_descent
+        if err is None:
+            err = prob.evaluate(q[None])[0][0]
+        p_err, o_err = prob.measure(q)
+        max_it = 0 if budget.spent() else min(cfg.cmax, budget.left)
+        q, err, _, _, used = fast.descend(
+            st, lo, hi, sliding, fast.c64(q), float(err), float(p_err), float(o_err),
+            fast.c64(prob.T), prob.w_pos, prob.w_ang, prob.paper, float(pos_tol),
+            float(ori_tol), cfg.position_only, rule, int(max_it), cfg.model_steps,
+            cfg.pattern_moves, MAX_MODEL_STEPS, MODEL_DAMPING, PATTERN_CAP, gains, lags,
+            cfg.step_reduction)
+        budget.left -= used
+        budget.used += used
         return q, err
 
     def _sweep(self, prob: Problem, q, step, grids):
@@ -303,7 +341,8 @@ class BlindSearchSolver:
         cfg, L = self.config, self.length
         o_err = 0.0 if cfg.position_only else o_err
         if cfg.step_mode == "auto":
-            delta = cfg.step_gain * math.hypot(p_err / L, o_err)
+            e = p_err / L  # not math.hypot: its last bit differs from the compiled one
+            delta = cfg.step_gain * math.sqrt(e * e + o_err * o_err)
             rot, slide = min(delta, cfg.rotary_step), min(delta * L, cfg.sliding_step)
         else:
             e = p_err + L * o_err
