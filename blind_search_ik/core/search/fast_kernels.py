@@ -54,7 +54,7 @@ class BlockStructure(NamedTuple):
     index: np.ndarray
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _element(G, ew, e, v, out, o):
     """``out[o] = F_e J_e(v)`` for element ``e`` at value ``v`` [rad] or [m]."""
     s, c, t = math.sin(v) * ew[e, 0], (1.0 - math.cos(v)) * ew[e, 0], v * ew[e, 1]
@@ -63,7 +63,7 @@ def _element(G, ew, e, v, out, o):
     out[o, 3, 0], out[o, 3, 1], out[o, 3, 2], out[o, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _mul(A, a, B, b, out, o):
     """``out[o] = A[a] @ B[b]`` in stacks of ``(4, 4)`` rigid transforms (last row
     ``0 0 0 1``); ``out[o]`` must not be one of the factors."""
@@ -75,7 +75,7 @@ def _mul(A, a, B, b, out, o):
     out[o, 3, 0], out[o, 3, 1], out[o, 3, 2], out[o, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def fk_batch(G, ew, src, T_tail, qs):
     """``(B, n)`` joint values -> ``(B, 4, 4)`` ``T_base_tip`` (mimic elements included)."""
     out, W, tail = np.empty((qs.shape[0], 4, 4)), np.empty((3, 4, 4)), T_tail.reshape((1, 4, 4))
@@ -90,7 +90,7 @@ def fk_batch(G, ew, src, T_tail, qs):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def pose_errors(T, T_target):
     """``(4, 4)`` tip pose -> (position error [m], orientation error [rad]), as ``measure``."""
     d2 = 0.0
@@ -104,7 +104,54 @@ def pose_errors(T, T_target):
     return math.sqrt(d2), math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
+def seed_check(G, ew, src, T_tail, lo, hi, q_in, T_target):
+    """The seed ``q_in (n,)`` clamped to ``lo, hi``, and how it meets ``T_target``.
+
+    Returns:
+        ``(q (n,), finite, clamped, rigid, position error [m], orientation error
+        [rad])``: ``finite`` False if ``q_in`` has a NaN or inf (nothing else is
+        then computed); ``clamped`` if clamping changed it; ``rigid`` if
+        ``T_target`` passes ``checks.target_problem`` (finite, last row ``0 0 0
+        1``, a rotation block); the errors are NaN when it does not.
+    """
+    q = np.empty_like(q_in)
+    clamped = False
+    for i in range(q_in.shape[0]):
+        if not math.isfinite(q_in[i]):
+            return q, False, False, False, math.nan, math.nan
+        q[i] = min(max(q_in[i], lo[i]), hi[i])
+        clamped = clamped or q[i] != q_in[i]
+    p_err, o_err = _seed_errors(G, ew, src, T_tail, q, T_target)
+    return q, True, clamped, math.isfinite(p_err), p_err, o_err
+
+
+@numba.njit(cache=True, nogil=True)
+def _seed_errors(G, ew, src, T_tail, q, T_target):
+    """Pose errors of ``q``, or NaN, NaN when ``T_target`` is not a rigid transform."""
+    for i in range(4):
+        for j in range(4):
+            if not math.isfinite(T_target[i, j]):
+                return math.nan, math.nan
+    for j in range(4):
+        if abs(T_target[3, j] - (1.0 if j == 3 else 0.0)) > 1e-9:
+            return math.nan, math.nan
+    R = T_target
+    for i in range(3):
+        for j in range(3):
+            d = R[0, i] * R[0, j] + R[1, i] * R[1, j] + R[2, i] * R[2, j]
+            if abs(d - (1.0 if i == j else 0.0)) > 1e-6:
+                return math.nan, math.nan
+    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+           - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+    if det < 0:
+        return math.nan, math.nan
+    T = fk_batch(G, ew, src, T_tail, q.reshape((1, q.shape[0])))[0]
+    return pose_errors(T, T_target)
+
+
+@numba.njit(cache=True, nogil=True)
 def evaluate(G, ew, src, T_tail, qs, T_target, w_pos, w_ang, paper):
     """FK and pose error of a batch, as ``Problem.evaluate`` without posture terms.
 
@@ -127,7 +174,7 @@ def evaluate(G, ew, src, T_tail, qs, T_target, w_pos, w_ang, paper):
     return T, total
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _tree(G, ew, end, plan, tv, vals, size, forward):
     """All ``size`` variants ``(size, 4, 4)`` of a prefix (``end @ ...``) or suffix
     (``... @ end``) tree; ``end`` is ``(1, 4, 4)``.
@@ -161,8 +208,8 @@ def _tree(G, ew, end, plan, tv, vals, size, forward):
     return cur
 
 
-@numba.njit(cache=True)
-def _model_step(E, index, tv, max_steps):
+@numba.njit(cache=True, nogil=True)
+def _model_step(E, index, tv, max_steps, damping):
     """Move ``u (k,)`` [steps] to the minimum of the quadratic through the grid values
     ``E[index]``, as ``QuadraticModel.step``; ``ok`` False when it has none."""
     k, e = tv.shape[0], E[index]
@@ -184,6 +231,13 @@ def _model_step(E, index, tv, max_steps):
             H[i, :], H[:, i], H[i, i], g[i] = 0.0, 0.0, 1.0, 0.0
     if free == 0:
         return u, False
+    top = 0.0
+    for i in range(k):
+        if tv[i, 0] < tv[i, 1] and tv[i, 1] < tv[i, 2]:
+            top = max(top, H[i, i])
+    for i in range(k):
+        if tv[i, 0] < tv[i, 1] and tv[i, 1] < tv[i, 2]:
+            H[i, i] += damping * top
     for c in range(k):  # Gaussian elimination with partial pivoting
         piv = c + np.argmax(np.abs(H[c:, c]))
         if H[piv, c] == 0.0:
@@ -206,14 +260,14 @@ def _model_step(E, index, tv, max_steps):
     return np.minimum(np.maximum(u, -max_steps), max_steps), True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _digit(i, c, n_pre):
     """Digit (0, 1, 2 for -, 0, +) of variable column ``c`` in variant ``i`` of the
     prefix tree (``c < n_pre``; newest fastest) or the suffix tree (newest slowest)."""
     return (i // 3 ** (n_pre - 1 - c)) % 3 if c < n_pre else (i // 3 ** (c - n_pre)) % 3
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _pair_errors(P, S, T_target, w_pos, w_ang, paper, reg_p, reg_s):
     """``(Np * Ns,)`` errors of every (prefix, suffix) pair, prefix-major, as
     ``grid._pair_errors`` (plus the posture terms of each side)."""
@@ -255,8 +309,8 @@ def _pair_errors(P, S, T_target, w_pos, w_ang, paper, reg_p, reg_s):
     return E
 
 
-@numba.njit(cache=True)
-def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_steps):
+@numba.njit(cache=True, nogil=True)
+def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_steps, damping):
     """``BlockGrid.search_numpy`` in one call.
 
     Args:
@@ -303,10 +357,86 @@ def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_step
         q_best[blk[var_slots[c]]] = tv[var_slots[c], _digit(i, c, n_pre)]
     if not model:
         return q_best, E[best], q_model, False
-    u, ok = _model_step(E, st.index, tv, max_steps)
+    u, ok = _model_step(E, st.index, tv, max_steps, damping)
     for j in range(k):
         q_model[blk[j]] = min(max(q[blk[j]] + u[j] * step[blk[j]], lo[j]), hi[j])
     return q_best, E[best], q_model, ok
+
+
+@numba.njit(cache=True, nogil=True)
+def descend(st, lo, hi, sliding, q, err, p_err, o_err, T_target, w_pos, w_ang, paper,
+            pos_tol, ori_tol, position_only, rule, max_it, model, pattern, max_steps, damping,
+            pattern_cap, gains, lags, step_reduction):
+    """Steps 4-7 of Algorithm 1 in one call, as ``BlindSearchSolver._descend`` for one
+    block and no posture terms (``solver._descend`` is the reference).
+
+    Args:
+        st: the block's :class:`BlockStructure` (the whole chain).
+        lo, hi, sliding: ``(n,)`` limits and the sliding-joint mask.
+        q, err, p_err, o_err: the start, its total error and its pose errors.
+        rule: ``(auto (1.0 or 0.0), step_gain, k, rotary_step, sliding_step, length)``.
+        max_it: iterations allowed (``min(cmax, budget left)``).
+        gains, lags: the pattern gains and lags.
+
+    Returns:
+        ``(q, err, p_err, o_err, iterations)``.
+    """
+    n = q.shape[0]
+    G, ew, src, T_tail = st.G, st.ew, st.src, st.T_tail
+    history = np.empty((max_it + 1, n))
+    history[0] = q
+    h_len, scale, used = 1, 1.0, 0
+    step = np.empty(n)
+    n_lags, n_gains = lags.shape[0], gains.shape[0]
+    cand = np.empty((2 + n_lags * n_gains, n))
+    reg = np.zeros((st.blk.shape[0], 3))
+    for c in range(max_it):
+        if p_err <= pos_tol and (position_only or o_err <= ori_tol):
+            break
+        o = 0.0 if position_only else o_err
+        if rule[0] > 0.0:
+            e = p_err / rule[5]  # as solver._step (not hypot: its last bit differs)
+            delta = rule[1] * math.sqrt(e * e + o * o)
+            rot, slide = min(delta, rule[3]), min(delta * rule[5], rule[4])
+        else:
+            e = p_err + rule[5] * o
+            rot, slide = min(rule[2] * e, rule[3]), min(e, rule[4])
+        smax = 0.0
+        for j in range(n):
+            step[j] = (slide if sliding[j] else rot) * scale
+            smax = max(smax, step[j])
+        if smax < 1e-14:
+            break
+        used += 1
+        q_try, _, q_model, has_model = grid_search(st, q, step, T_target, w_pos, w_ang, paper,
+                                                   reg, model, max_steps, damping)
+        m = 1
+        cand[0] = q_try
+        if pattern:
+            for a in range(n_lags):
+                if h_len < lags[a]:
+                    continue
+                anchor = history[h_len - lags[a]]
+                for g in range(n_gains):
+                    for j in range(n):
+                        cap = pattern_cap * step[j]
+                        ext = min(max(gains[g] * (q_try[j] - anchor[j]), -cap), cap)
+                        cand[m, j] = min(max(q_try[j] + ext, lo[j]), hi[j])
+                    m += 1
+        if model and has_model:
+            cand[m] = q_model
+            m += 1
+        T_tips, errs = evaluate(G, ew, src, T_tail, cand[:m], T_target, w_pos, w_ang, paper)
+        k = np.argmin(errs)
+        if errs[k] < err:
+            q, err = cand[k].copy(), errs[k]
+            p_err, o_err = pose_errors(T_tips[k], T_target)
+            history[h_len] = q
+            h_len += 1
+            scale = min(1.0, scale / step_reduction)
+        else:
+            scale *= step_reduction
+    return q, err, p_err, o_err, used
 
 
 # ---------------------------------------------------------------------- Python side
@@ -341,7 +471,12 @@ def warm_up() -> None:
     fk_batch(G, ew, src, eye, q[None])
     evaluate(G, ew, src, eye, q[None], eye, 1.0, 1.0, False)
     pose_errors(eye, eye)
+    seed_check(G, ew, src, eye, q - 1.0, q + 1.0, q, eye)
     plan = np.array([[PLAN_BRANCH, 0, 0, 0]], dtype=np.int64)
     s = BlockStructure(G, ew, src, eye, src, q - 1.0, q + 1.0, plan[:0], plan, src, 0, 0, 0,
                        np.array([1, 2, 0], dtype=np.int64))
-    grid_search(s, q, q + 0.1, eye, 1.0, 1.0, False, np.zeros((1, 3)), True, 8.0)
+    grid_search(s, q, q + 0.1, eye, 1.0, 1.0, False, np.zeros((1, 3)), True, 8.0, 2e-3)
+    rule = np.array([1.0, 0.5, 3.49, 0.3, 0.1, 1.0])
+    descend(s, q - 1.0, q + 1.0, np.zeros(1, np.bool_), q.copy(), 1.0, 1.0, 1.0, eye, 1.0, 1.0,
+            False, 1e-5, 1e-4, False, rule, 2, True, True, 8.0, 2e-3, 64.0,
+            np.array([1.0, 2.0]), np.array([1, 2], dtype=np.int64), 0.35)

@@ -14,7 +14,9 @@ from ..checks import reach_problem, target_problem
 from ..config import SearchConfig
 from ..result import AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, SearchResult
 from .backend import make_backend
+from .batch import BatchResult, solve_batch
 from .grid import BlockGrid
+from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 from .problem import Budget, Problem
 from .waypoints import segment_count, waypoint_orientation_tolerance
 
@@ -23,6 +25,19 @@ from .waypoints import segment_count, waypoint_orientation_tolerance
 # median iterations 42 -> 12 for 3 mm moves).
 _PATTERN_LAGS = (1, 2, 4, 8)
 _PATTERN_GAINS = np.array([1.0, 2.0, 4.0, 8.0])
+# Largest extrapolation per joint, in current steps (8 lags x gain 8: what one
+# window of grid steps can reach without compounding on earlier extrapolations).
+PATTERN_CAP = 64.0
+
+
+def _continuous_joints(chain: Chain) -> np.ndarray:
+    """``(n,)`` True for joints that a whole turn leaves the pose unchanged: rotary,
+    unbounded both ways, driving only rotary elements with integer multipliers."""
+    turns = ~chain.is_sliding & np.isneginf(chain.lower) & np.isposinf(chain.upper)
+    for e, v in enumerate(chain.src):
+        if chain.prismatic[e] or chain.mult[e] != round(chain.mult[e]):
+            turns[v] = False
+    return turns
 
 # A descent that ends within _RESUME_BAND times the tolerances (a stall just
 # above them, in a flat or degenerate valley) resumes from its best point with
@@ -51,9 +66,17 @@ class BlindSearchSolver:
         self.backend = make_backend(chain, self.config.kernel)  # numpy or numba, once
         self.q_preferred = (chain.mid if q_preferred is None
                             else self._check_q(q_preferred, "q_preferred"))
-        self.joint_scale = np.where(chain.is_sliding, self.length, 1.0)
+        self._sliding = chain.is_sliding  # a property that builds the array: once here
+        self.joint_scale = np.where(self._sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
         self._restart_box = chain.finite_box()
+        self._turns = _continuous_joints(chain)
+        self._mid = chain.mid
+        cfg = self.config
+        self._tols = (cfg.etol, math.inf if cfg.position_only else cfg.orientation_tolerance)
+        # The whole descent in one compiled call: numba kernels, one block, no posture
+        # terms (the Python loop in _descend is the reference; tests compare them).
+        self.compiled_descent = self._compiled_descent_args()
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
@@ -85,6 +108,8 @@ class BlindSearchSolver:
                 outside the limits is clamped (``result.seed_clamped``).
             extra_seeds: optional ``(k, n)`` further starts (for example a
                 tracking extrapolation); the one with the lowest error is used.
+                A start that already meets the target is the answer as it is:
+                ``q_seed`` first, then the extra seeds in order.
 
         Returns:
             A SearchResult; on failure ``success`` is False and ``reason`` says why.
@@ -96,18 +121,30 @@ class BlindSearchSolver:
         T = np.asarray(T_base_target, dtype=float)
         if T.shape != (4, 4):
             raise ValueError(f"T_base_target: expected (4, 4), got {T.shape}")
-        q0 = self.chain.mid if q_seed is None else self._check_q(q_seed, "q_seed")
-        clamped = bool(np.any(self.chain.clamp(q0) != q0))
-        q0 = self.chain.clamp(q0)
-        invalid = target_problem(T)
-        if invalid:
-            return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
-        prob, err0 = self._problem(T, q0), None
+        q_in = self._mid if q_seed is None else np.asarray(q_seed, dtype=float)
+        if q_in.shape != (self.chain.n,):
+            self._check_q(q_in, "q_seed")  # raises, saying what was expected
+        q0, finite, clamped, rigid, p_err, o_err = self.backend.seed_check(q_in, T)
+        if not finite:
+            self._check_q(q_in, "q_seed")  # raises on the NaN or inf
+        extra = None
         if extra_seeds is not None:
             extra = np.asarray(extra_seeds, dtype=float)
             if extra.ndim != 2 or extra.shape[1] != self.chain.n:
                 raise ValueError(f"extra_seeds: expected shape (k, {self.chain.n}), "
                                  f"got {extra.shape}")
+        if rigid:
+            hit = self._seed_that_meets(q0, p_err, o_err, extra, T)
+            if hit is not None:  # no set-up, no search: the search would return it as it is
+                q_hit, p_hit, o_hit = hit
+                q_hit.setflags(write=False)
+                return SearchResult(q_hit, True, p_hit, o_hit, 0, CONVERGED,
+                                    time.perf_counter() - t0, 0, clamped)
+        invalid = "" if rigid else target_problem(T)
+        if invalid:
+            return self._result(q0, T, False, f"{INVALID_TARGET}: {invalid}", 0, t0, 0, clamped)
+        prob, err0, seed = self._problem(T, q0), None, q0
+        if extra is not None:
             starts = self.chain.clamp(np.vstack([q0[None], extra]))
             starts = starts[np.all(np.isfinite(starts), axis=1)]
             errs, T_tips = prob.evaluate(starts)
@@ -119,11 +156,32 @@ class BlindSearchSolver:
         if far:
             q, _ = self._descend(prob, q0, self.config.etol, self.config.orientation_tolerance,
                                  budget, err0)
-            return self._result(q, T, False, far, budget.used, t0, 0, clamped, prob)
+            return self._result(self._nearest_turn(q, seed), T, False, far, budget.used, t0, 0,
+                                clamped, prob)
         q, restarts = self._search_with_restarts(prob, q0, budget, err0)
+        q = self._nearest_turn(q, seed)
         ok = self._meets(prob, q, self.config.etol, self.config.orientation_tolerance)
         reason = CONVERGED if ok else self._failure_reason(q, budget)
         return self._result(q, T, ok, reason, budget.used, t0, restarts, clamped, prob)
+
+    def solve_batch(self, targets, seeds=None, threads=None) -> BatchResult:
+        """Solve many targets, in parallel over ``threads`` threads (default: every core).
+
+        Args:
+            targets: ``(k, 4, 4)`` target poses in the base frame.
+            seeds: ``(k, n)`` one seed per target, ``(n,)`` one for all, or None
+                (mid-limits).
+            threads: worker threads; None: every core this process may use.
+
+        Returns:
+            A :class:`~.batch.BatchResult` of arrays; row ``i`` equals
+            ``solve(targets[i], seeds[i])`` (with the iteration budget; a time
+            budget that runs out depends on the load).
+
+        Raises:
+            ValueError: for wrong shapes, a NaN or inf seed, or ``threads < 1``.
+        """
+        return solve_batch(self, targets, seeds, threads)
 
     def _problem(self, T, q_seed) -> Problem:
         """The error function of one solve, from this solver's settings."""
@@ -204,6 +262,8 @@ class BlindSearchSolver:
         Returns:
             ``(q, err)``: the best joints and their total error.
         """
+        if self.compiled_descent is not None and prob.reg is None:
+            return self._descend_compiled(prob, q, pos_tol, ori_tol, budget, err)
         cfg = self.config
         if err is None:
             err = prob.evaluate(q[None])[0][0]
@@ -216,7 +276,8 @@ class BlindSearchSolver:
             if step.max() < 1e-14 or not budget.spend():
                 break
             q_try, q_model = self._sweep(prob, q, step, self._sweeps[c % len(self._sweeps)])
-            cand = self._pattern_moves(q_try, history) if cfg.pattern_moves else q_try[None]
+            cand = self._pattern_moves(q_try, history, step) if cfg.pattern_moves \
+                else q_try[None]
             if q_model is not None:
                 cand = np.vstack([cand, q_model[None]])
             errs, T_tips = prob.evaluate(cand)
@@ -228,6 +289,38 @@ class BlindSearchSolver:
                 scale = min(1.0, scale / cfg.step_reduction)  # regrow after a success
             else:
                 scale *= cfg.step_reduction
+        return q, err
+
+    def _compiled_descent_args(self):
+        """The fixed arguments of ``fast_kernels.descend``, or None where it does not apply."""
+        fast = getattr(self.backend, "_fk", None)
+        if fast is None or len(self._sweeps) != 1 or len(self._sweeps[0]) != 1:
+            return None
+        cfg, ch = self.config, self.chain
+        rule = np.array([1.0 if cfg.step_mode == "auto" else 0.0, cfg.step_gain, cfg.k,
+                         cfg.rotary_step, cfg.sliding_step, self.length])
+        return (fast, self.backend._structure(self._sweeps[0][0]),
+                np.array(ch.lower, dtype=float), np.array(ch.upper, dtype=float),
+                np.array(self._sliding, dtype=np.bool_), rule,
+                np.array(_PATTERN_LAGS, dtype=np.int64), _PATTERN_GAINS.copy())
+
+    def _descend_compiled(self, prob: Problem, q, pos_tol, ori_tol, budget: Budget, err):
+        """``_descend`` in one call of ``fast_kernels.descend``; the time budget is checked
+        before it (so it can overrun by one descent, at most ``cmax`` iterations)."""
+        cfg = self.config
+        fast, st, lo, hi, sliding, rule, lags, gains = self.compiled_descent
+        if err is None:
+            err = prob.evaluate(q[None])[0][0]
+        p_err, o_err = prob.measure(q)
+        max_it = 0 if budget.spent() else min(cfg.cmax, budget.left)
+        q, err, _, _, used = fast.descend(
+            st, lo, hi, sliding, fast.c64(q), float(err), float(p_err), float(o_err),
+            fast.c64(prob.T), prob.w_pos, prob.w_ang, prob.paper, float(pos_tol),
+            float(ori_tol), cfg.position_only, rule, int(max_it), cfg.model_steps,
+            cfg.pattern_moves, MAX_MODEL_STEPS, MODEL_DAMPING, PATTERN_CAP, gains, lags,
+            cfg.step_reduction)
+        budget.left -= used
+        budget.used += used
         return q, err
 
     def _sweep(self, prob: Problem, q, step, grids):
@@ -252,15 +345,22 @@ class BlindSearchSolver:
                 q = pair[int(np.argmin(prob.evaluate(pair)[0]))]
         return q, None
 
-    def _pattern_moves(self, q_try, history) -> np.ndarray:
+    def _pattern_moves(self, q_try, history, step) -> np.ndarray:
         """``q_try`` and its extrapolations along the last accepted moves (Hooke-Jeeves).
+
+        Each joint's extrapolation is capped at ``PATTERN_CAP`` current steps:
+        uncapped, an accepted extrapolation enters the history and the next one
+        is up to 8 times longer, so along a flat direction (a continuous joint,
+        a self-motion) the moves grow geometrically.
 
         Returns:
             ``(k, n)`` candidates, clamped; row 0 is ``q_try`` itself.
         """
         anchors = [history[-h] for h in _PATTERN_LAGS if len(history) >= h]
         moves = q_try[None] - np.array(anchors)
-        cand = q_try[None, None] + _PATTERN_GAINS[None, :, None] * moves[:, None, :]
+        cap = PATTERN_CAP * step
+        ext = np.minimum(np.maximum(_PATTERN_GAINS[None, :, None] * moves[:, None, :], -cap), cap)
+        cand = q_try[None, None] + ext
         return self.chain.clamp(np.vstack([q_try[None], cand.reshape(-1, len(q_try))]))
 
     def _step(self, p_err: float, o_err: float) -> np.ndarray:
@@ -268,14 +368,42 @@ class BlindSearchSolver:
         cfg, L = self.config, self.length
         o_err = 0.0 if cfg.position_only else o_err
         if cfg.step_mode == "auto":
-            delta = cfg.step_gain * math.hypot(p_err / L, o_err)
+            e = p_err / L  # not math.hypot: its last bit differs from the compiled one
+            delta = cfg.step_gain * math.sqrt(e * e + o_err * o_err)
             rot, slide = min(delta, cfg.rotary_step), min(delta * L, cfg.sliding_step)
         else:
             e = p_err + L * o_err
             rot, slide = min(cfg.k * e, cfg.rotary_step), min(e, cfg.sliding_step)
-        return np.where(self.chain.is_sliding, slide, rot)
+        return np.where(self._sliding, slide, rot)
 
     # ------------------------------------------------------------------ helpers
+    def _seed_that_meets(self, q0, p_err, o_err, extra, T):
+        """``(q, position error, orientation error)`` of the first start that already meets
+        the target: the (clamped) seed ``q0`` with its errors, else the first such row of
+        ``extra`` (clamped; only if its continuous joints are within pi of ``q0``); None."""
+        pos_tol, ori_tol = self._tols
+        if p_err <= pos_tol and o_err <= ori_tol:
+            return q0, p_err, o_err
+        for row in () if extra is None else extra:
+            q, finite, _, _, p, o = self.backend.seed_check(row, T)
+            if finite and p <= pos_tol and o <= ori_tol and \
+                    np.all(np.abs(q - q0)[self._turns] <= np.pi):
+                return q, p, o
+        return None
+
+    def _nearest_turn(self, q, seed) -> np.ndarray:
+        """``q`` with each continuous joint turned by whole turns to within pi of ``seed``.
+
+        The same pose (FK is unchanged up to rounding): a robot commanded to
+        ``q`` then never spins extra turns. Other joints are left as they are.
+        """
+        if not self._turns.any():
+            return q
+        q = np.array(q, dtype=float)
+        i = self._turns
+        q[i] = seed[i] + np.remainder(q[i] - seed[i] + np.pi, 2.0 * np.pi) - np.pi
+        return q
+
     def _meets(self, prob: Problem, q, pos_tol, ori_tol) -> bool:
         p_err, o_err = prob.measure(q)
         return bool(p_err <= pos_tol and (self.config.position_only or o_err <= ori_tol))
