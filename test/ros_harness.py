@@ -3,10 +3,15 @@
 Every setpoint a client sees is checked with ``setpoint_checks.setpoint_problems``
 (finite, within limits, and in servo mode with the cap on, within velocity * dt
 of the previous one); the ``rig`` fixture fails the test on any problem.
+
+A rig's node is spun by the module's SingleThreadedExecutor (deterministic), or
+with ``threaded=True`` by its own MultiThreadedExecutor in a background thread,
+as ``blind_search_ik_node`` runs it.
 """
 
 import itertools
 import os
+import threading
 import time
 import zlib
 from dataclasses import dataclass
@@ -16,7 +21,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -25,7 +30,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
 from blind_search_ik.ros.conversions import diagnostic_values, pose_stamped, stamp_text
-from blind_search_ik.ros.node import BlindSearchIkNode
+from blind_search_ik.ros.node import EXECUTOR_THREADS, BlindSearchIkNode
+from blind_search_ik.ros.service import load_interfaces
 from setpoint_checks import bundled_chains, setpoint_problems
 
 TIMEOUT = 10.0  # [s] for every wait; nothing asserts a duration
@@ -83,9 +89,9 @@ class RosHarness:
         for _ in range(cycles):
             self.executor.spin_once(timeout_sec=0.05)
 
-    def start(self, namespace=None, **parameters) -> "Rig":
+    def start(self, namespace=None, threaded=False, **parameters) -> "Rig":
         """Start a BlindSearchIkNode with ``parameters`` and a connected client."""
-        return Rig(self, namespace or self.namespace(), parameters)
+        return Rig(self, namespace or self.namespace(), parameters, threaded)
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -95,13 +101,15 @@ class RosHarness:
 class Rig:
     """The node under test plus a client that publishes targets and records outputs."""
 
-    def __init__(self, harness: RosHarness, namespace: str, parameters: dict):
+    def __init__(self, harness: RosHarness, namespace: str, parameters: dict,
+                 threaded: bool = False):
         self.h, self.ns = harness, namespace
         self.node = BlindSearchIkNode(context=harness.context, namespace=namespace,
                                       parameter_overrides=[Parameter(k, value=v)
                                                            for k, v in parameters.items()])
         self.client = Node("client", namespace=namespace, context=harness.context)
         self.setpoints, self.flags, self.diags, self.problems = [], [], {}, []
+        self.results = []  # IkResult messages, when the interface package imports
         self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 10)
         self.joint_pub = self.client.create_publisher(JointState, "joint_states", 10)
         self.description_pub = self.client.create_publisher(String, "robot_description", LATCHED)
@@ -110,8 +118,22 @@ class Rig:
             self.client.create_subscription(Bool, "ik_error", lambda m: self.flags.append(m.data),
                                             100),
             self.client.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)]
+        self.result_type, self.srv_type = load_interfaces()
+        self.ik_client = None
+        if self.result_type is not None:
+            self.subs.append(self.client.create_subscription(
+                self.result_type, "ik_result", self.results.append, 100))
+            self.ik_client = self.client.create_client(self.srv_type, "compute_ik")
         self.params = AsyncParameterClient(self.client, f"{namespace}/blind_search_ik")
-        harness.executor.add_node(self.node)
+        self.node_executor = self.node_thread = None
+        if threaded:
+            self.node_executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS,
+                                                       context=harness.context)
+            self.node_executor.add_node(self.node)
+            self.node_thread = threading.Thread(target=self.node_executor.spin, daemon=True)
+            self.node_thread.start()
+        else:
+            harness.executor.add_node(self.node)
         harness.executor.add_node(self.client)
         assert harness.spin_until(lambda: self.target_pub.get_subscription_count() > 0 and all(
             s.get_publisher_count() > 0 for s in self.subs)), "client did not connect"
@@ -156,21 +178,49 @@ class Rig:
         self.assert_setpoints_ok()
         return ok
 
-    def send(self, T=None, frame_id: str = "", msg: PoseStamped = None) -> str:
-        """Publish a target (a (4, 4) pose or a ready message); returns its stamp text."""
+    def send(self, T=None, frame_id: str = "", msg: PoseStamped = None,
+             stamp=None) -> str:
+        """Publish a target (a (4, 4) pose or a ready message); returns its stamp text.
+
+        The stamp is ``stamp`` if given, else the client's clock now."""
         if msg is None:
             msg = pose_stamped(np.asarray(T, float), frame_id)
-        msg.header.stamp = self.client.get_clock().now().to_msg()
+        msg.header.stamp = self.client.get_clock().now().to_msg() if stamp is None else stamp
         self.target_pub.publish(msg)
         return stamp_text(msg.header.stamp)
 
+    def ask_async(self, T=None, frame_id: str = "", seed=None, timeout: float = 0.0,
+                  msg: PoseStamped = None):
+        """Call compute_ik (a (4, 4) pose or a ready PoseStamped); returns the future.
+
+        ``seed`` is None (empty) or ``(names, positions)``."""
+        assert self.ik_client is not None, "blind_search_ik_interfaces does not import"
+        assert self.ik_client.wait_for_service(timeout_sec=TIMEOUT), "no compute_ik service"
+        req = self.srv_type.Request()
+        req.target = msg if msg is not None else pose_stamped(np.asarray(T, float), frame_id)
+        if seed is not None:
+            req.seed.name = list(seed[0])
+            req.seed.position = [float(v) for v in seed[1]]
+        req.timeout = float(timeout)
+        return self.ik_client.call_async(req)
+
+    def ask(self, *args, **kwargs):
+        """Call compute_ik and wait for the response (see :meth:`ask_async`)."""
+        future = self.ask_async(*args, **kwargs)
+        assert self.spin_until(future.done), "compute_ik did not answer"
+        return future.result()
+
     def solve(self, T=None, frame_id: str = "", msg: PoseStamped = None) -> Outcome:
-        """Send one target and wait for its flag, diagnostics and (if solved) a setpoint."""
+        """Send one target and wait for its flag, diagnostics, ik_result (when the interface
+        package imports) and (if solved) a setpoint."""
         n_flags, n_sp = len(self.flags), len(self.setpoints)
         stamp = self.send(T, frame_id, msg)
         assert self.spin_until(lambda: len(self.flags) > n_flags and stamp in self.diags), \
             "no ik_error and diagnostics within the timeout"
         flag = self.flags[n_flags]
+        if self.result_type is not None:
+            assert self.spin_until(lambda: any(stamp_text(m.header.stamp) == stamp
+                                               for m in self.results)), "no ik_result"
         if not flag:
             assert self.spin_until(lambda: len(self.setpoints) > n_sp), "solved but no setpoint"
         else:
@@ -190,6 +240,11 @@ class Rig:
         self.joint_pub.publish(msg)
 
     def close(self) -> None:
+        if self.node_executor is not None:
+            self.node_executor.shutdown()
+            self.node_thread.join(timeout=TIMEOUT)
+        else:
+            self.h.executor.remove_node(self.node)
+        self.h.executor.remove_node(self.client)
         for node in (self.node, self.client):
-            self.h.executor.remove_node(node)
             node.destroy_node()

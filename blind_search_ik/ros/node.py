@@ -1,15 +1,18 @@
-"""The ``blind_search_ik`` node: PoseStamped targets in, JointState setpoints and ik_error out."""
+"""The ``blind_search_ik`` node: PoseStamped targets in, JointState setpoints, ik_error and
+ik_result out, and the ``compute_ik`` service."""
 
 from __future__ import annotations
 
 import sys
+import threading
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -20,10 +23,17 @@ from ..app.controller import IkController
 from ..app.robot_setup import initial_joints, load_robot_setup
 from . import conversions as conv
 from . import params
+from . import service
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
 TOPIC_SOURCES = ("robot", "robot_description", "urdf_path")
+# target_pose queue: deep enough that a burst is received whole, so that every
+# message gets its ik_result (the newest still wins: older ones are superseded).
+TARGET_DEPTH = 10
+# One thread per callback group (parameters, inputs, motion, compute_ik): more
+# could not run at once.
+EXECUTOR_THREADS = 4
 
 
 class BlindSearchIkNode(Node):
@@ -38,15 +48,28 @@ class BlindSearchIkNode(Node):
     three parameters turns the topic off.
 
     Topics (relative names): ``target_pose`` in (geometry_msgs/PoseStamped,
-    depth 1); ``joint_setpoints`` out (sensor_msgs/JointState: chain joint
+    depth 10); ``joint_setpoints`` out (sensor_msgs/JointState: chain joint
     names, positions, node-clock stamp); ``ik_error`` out (std_msgs/Bool, one
     per finished target: True failed or rejected, False solved);
-    ``/diagnostics`` out (one status per finished target); ``joint_states`` in
-    (best effort) when ``use_joint_states`` is true.
+    ``ik_result`` out (blind_search_ik_interfaces/IkResult: exactly one per
+    ``target_pose`` message, in finishing order, with the target's header,
+    an error code, the solution and its errors); ``/diagnostics`` out (one
+    status per finished target); ``joint_states`` in (best effort) when
+    ``use_joint_states`` is true.
+
+    Service ``compute_ik`` (blind_search_ik_interfaces/ComputeIK): answers an
+    IK question with a solver of its own and moves nothing (no setpoint, the
+    node's joints unchanged). Without the interface package the node runs
+    without ``compute_ik`` and ``ik_result`` and says so once in its log.
+
+    Threads: four callback groups (parameters and robot_description; targets
+    and joint_states; solves and servo ticks; compute_ik), so a long solve in
+    one never holds up the others on a multi-threaded executor (:func:`main`).
 
     Targets: the newest wins. A target waiting for the solver, or being
     approached in servo mode, is dropped without a flag when a newer valid one
-    arrives (``targets_dropped`` in the diagnostics). An invalid target (NaN, a
+    arrives (``targets_dropped`` in the diagnostics; PREEMPTED on
+    ``ik_result``). An invalid target (NaN, a
     zero quaternion, ``|norm - 1| > 1e-3``, an unknown frame) is rejected at
     once (flag True, error diagnostics, throttled warning) and does not disturb
     the target in progress. A frame other than "" or the base link is resolved
@@ -79,14 +102,32 @@ class BlindSearchIkNode(Node):
         params.check_node_values(values)
         self._values, self._candidate, self._topic_xml = values, None, None
         self._timer = self._rate = self._js_sub = self._rd_sub = None
+        self._timer_lock = threading.Lock()
+        self._inputs = MutuallyExclusiveCallbackGroup()  # target_pose, joint_states
+        self._motion = MutuallyExclusiveCallbackGroup()  # solves and servo ticks
+        self._questions = MutuallyExclusiveCallbackGroup()  # compute_ik
         self._setpoints = self.create_publisher(JointState, "joint_setpoints", 10)
         self._flags = self.create_publisher(Bool, "ik_error", 10)
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        result_type, srv_type = service.load_interfaces()
+        self._results = None
+        if result_type is not None:
+            self._result_type = result_type
+            self._results = self.create_publisher(result_type, "ik_result", 10)
         self.ik = IkController(load_robot_setup(**self._model_args(values)),
-                               params.node_settings(values), params.search_config(values), self._emit_setpoint,
-                               self._emit_outcome, self._log)
-        self.create_subscription(PoseStamped, "target_pose", self._on_target, 1)
-        self._wake = self.create_guard_condition(self._work)
+                               params.node_settings(values), params.search_config(values),
+                               self._emit_setpoint, self._emit_outcome, self._log,
+                               self._emit_result if self._results is not None else None)
+        self.compute_ik = None
+        if result_type is not None:
+            self.compute_ik = service.ComputeIkServer(self, self.ik, srv_type, self._questions)
+        else:
+            self.get_logger().warning(
+                f"the interface package {service.INTERFACE_PACKAGE} does not import "
+                f"({srv_type}): the compute_ik service and the ik_result topic are off")
+        self.create_subscription(PoseStamped, "target_pose", self._on_target, TARGET_DEPTH,
+                                 callback_group=self._inputs)
+        self._wake = self.create_guard_condition(self._work, callback_group=self._motion)
         self._apply(values)
         self.add_pre_set_parameters_callback(params.mirror_aliases)
         self.add_on_set_parameters_callback(self._on_set)
@@ -128,15 +169,18 @@ class BlindSearchIkNode(Node):
         """Take accepted parameter values: controller, timer and optional subscriptions."""
         self._values = values
         self.ik.configure(params.node_settings(values), params.search_config(values))
-        if self._rate != values["control_rate"]:
-            if self._timer is not None:
-                self.destroy_timer(self._timer)
-            self._rate = values["control_rate"]
-            self._timer = self.create_timer(1.0 / self._rate, self._tick)
-            if self.ik.servo is None:
-                self._timer.cancel()
+        with self._timer_lock:
+            if self._rate != values["control_rate"]:
+                if self._timer is not None:
+                    self.destroy_timer(self._timer)
+                self._rate = values["control_rate"]
+                self._timer = self.create_timer(1.0 / self._rate, self._tick,
+                                                callback_group=self._motion)
+                if self.ik.servo is None:
+                    self._timer.cancel()
         self._js_sub = self._toggle(self._js_sub, values["use_joint_states"], JointState,
-                                    "joint_states", self._on_joint_states, qos_profile_sensor_data)
+                                    "joint_states", self._on_joint_states, qos_profile_sensor_data,
+                                    self._inputs)
         if self._js_sub is None:
             self.ik.set_measured(None)
         use_topic = not any(values[k].strip() for k in TOPIC_SOURCES)
@@ -144,10 +188,11 @@ class BlindSearchIkNode(Node):
                                     self._on_description, LATCHED)
         self._topic_xml = self._topic_xml if use_topic else None
 
-    def _toggle(self, sub, wanted: bool, msg_type, topic: str, callback, qos):
+    def _toggle(self, sub, wanted: bool, msg_type, topic: str, callback, qos, group=None):
         """Create or destroy an optional subscription; returns it (or None)."""
         if wanted and sub is None:
-            return self.create_subscription(msg_type, topic, callback, qos)
+            return self.create_subscription(msg_type, topic, callback, qos,
+                                            callback_group=group)
         if not wanted and sub is not None:
             self.destroy_subscription(sub)
             return None
@@ -177,16 +222,19 @@ class BlindSearchIkNode(Node):
     def _on_target(self, msg: PoseStamped) -> None:
         T, problem = conv.target_matrix(msg)
         info = {"frame_id": msg.header.frame_id, "target_stamp": conv.stamp_text(msg.header.stamp)}
-        if self.ik.submit(T, msg.header.frame_id, info, problem):
+        if self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header):
             self._wake.trigger()
 
     def _work(self) -> None:
         if self.ik.work():
-            self._timer.reset()
+            with self._timer_lock:
+                self._timer.reset()
 
     def _tick(self) -> None:
         if not self.ik.tick():
-            self._timer.cancel()
+            with self._timer_lock:
+                if self.ik.servo is None:
+                    self._timer.cancel()
 
     # ------------------------------------------------------------ outputs
     def _emit_setpoint(self, names, q) -> None:
@@ -204,27 +252,36 @@ class BlindSearchIkNode(Node):
             self.get_logger().warning(f"target in frame {values['frame_id']!r} "
                                       f"{values['outcome']}: {reason}", throttle_duration_sec=1.0)
 
+    def _emit_result(self, header, outcome) -> None:
+        """Publish a finished target's IkResult (its header verbatim)."""
+        self._results.publish(service.ik_result(self._result_type, header, outcome))
+
     def _log(self, level: str, text: str) -> None:
         getattr(self.get_logger(), level)(text)
 
 
 def main(args=None) -> int:
-    """Run the node until Ctrl-C (console script ``blind_search_ik_node``).
+    """Run the node on a multi-threaded executor until Ctrl-C (console script
+    ``blind_search_ik_node``).
 
     Returns:
         0, or 1 for a configuration error (printed to stderr).
     """
     rclpy.init(args=args)
-    node = None
+    node = executor = None
     try:
         node = BlindSearchIkNode()
-        rclpy.spin(node)
+        executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, ParameterException) as exc:
         print(f"blind_search_ik_node: configuration error: {exc}", file=sys.stderr)
         return 1
     finally:
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -1,7 +1,8 @@
-"""``blind-search-ik``: solve from the shell, and the ROS tools (demo, echo, load).
+"""``blind-search-ik``: solve from the shell, and the ROS tools (ik, demo, echo, load).
 
-Exit status of ``solve``: 0 solved, 1 error flag raised (reason on stderr),
-2 bad input.
+Exit status of ``solve`` (and of ``ik``, which asks a running node): 0 solved,
+1 error flag raised or a failure code (reason on stderr), 2 bad input (or, for
+``ik``, no service in time).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import numpy as np
 ROS_TOOLS = {
     "demo": ("blind_search_ik.tools.demo", "start the node on a bundled arm plus a client that "
              "streams targets and prints a summary"),
+    "ik": ("blind_search_ik.tools.ik_client", "ask a running node's compute_ik service for the "
+           "joints of one pose (nothing moves)"),
     "echo": ("blind_search_ik.tools.echo", "print the messages of a topic (ros2 topic echo without "
              "ros2cli)"),
     "load": ("blind_search_ik.tools.load", "stream targets at a high rate at a node and report "

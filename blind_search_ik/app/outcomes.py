@@ -1,0 +1,124 @@
+"""Outcome codes of a finished target or IK question, with no ROS import.
+
+The codes are MoveIt's ``MoveItErrorCodes`` values, as plain ints; they mirror
+the constants of ``blind_search_ik_interfaces/msg/IkResult`` (a test checks that
+they are equal). :func:`outcome_code` maps the solver's reason text to a code,
+and :class:`IkOutcome` is what the node publishes on ``ik_result`` and answers
+on ``compute_ik``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.chain import Chain
+from ..core.pose_error import orientation_error, position_error
+from ..core.result import AT_LIMITS, INVALID_TARGET, NOT_CONVERGED, OUT_OF_REACH
+from ..core.search.problem import TIME_SPENT
+
+SUCCESS = 1
+FAILURE = 99999
+NO_IK_SOLUTION = -31
+TIMED_OUT = -6
+PREEMPTED = -7
+INVALID_GOAL_CONSTRAINTS = -16
+INVALID_ROBOT_STATE = -17
+FRAME_TRANSFORM_FAILURE = -21
+
+CODE_NAMES = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", NO_IK_SOLUTION: "NO_IK_SOLUTION",
+              TIMED_OUT: "TIMED_OUT", PREEMPTED: "PREEMPTED",
+              INVALID_GOAL_CONSTRAINTS: "INVALID_GOAL_CONSTRAINTS",
+              INVALID_ROBOT_STATE: "INVALID_ROBOT_STATE",
+              FRAME_TRANSFORM_FAILURE: "FRAME_TRANSFORM_FAILURE"}
+
+# uint32 field of the messages
+_MAX_ITERATIONS = 2 ** 32 - 1
+
+
+def outcome_code(ok: bool, reason: str) -> int:
+    """The code of a solve (or a servo run) from its success and its reason text.
+
+    * ``SUCCESS`` when ``ok``;
+    * ``TIMED_OUT`` for "not converged: time budget spent ...";
+    * ``NO_IK_SOLUTION`` for the other "not converged" reasons (iteration
+      budget, cmax), "out of reach" and "held at the joint limits";
+    * ``INVALID_GOAL_CONSTRAINTS`` for "invalid target" (a matrix that is not
+      a rigid transform);
+    * ``FAILURE`` for anything else (for example a setpoint that failed the checks).
+    """
+    if ok:
+        return SUCCESS
+    if reason.startswith(NOT_CONVERGED):
+        return TIMED_OUT if reason[len(NOT_CONVERGED):].lstrip(": ").startswith(TIME_SPENT) \
+            else NO_IK_SOLUTION
+    if reason.startswith((OUT_OF_REACH, AT_LIMITS)):
+        return NO_IK_SOLUTION
+    if reason.startswith(INVALID_TARGET):
+        return INVALID_GOAL_CONSTRAINTS
+    return FAILURE
+
+
+@dataclass(frozen=True)
+class IkOutcome:
+    """One answer: a code, a message and the joints, with their real errors.
+
+    Attributes:
+        code: one of the codes above.
+        message: ``"converged"`` or why not (the solver's reason, or why the
+            target or seed was refused), plus notes such as a clamped seed.
+        joint_names: the chain's joint names, base to tip.
+        positions: ``(n,)`` the solution, a best effort on failure (the
+            current joints when nothing was solved); finite and within limits.
+        position_error: distance [m] from the tip at ``positions`` to the
+            target (forward kinematics); NaN when the target could not be used.
+        orientation_error: angle [rad] between the tip's and the target's axes
+            at ``positions``; NaN when the target could not be used.
+        iterations: search iterations spent on the target.
+        solve_time: wall time of the solves [s].
+    """
+
+    code: int
+    message: str
+    joint_names: tuple
+    positions: np.ndarray
+    position_error: float
+    orientation_error: float
+    iterations: int = 0
+    solve_time: float = 0.0
+
+    @property
+    def code_name(self) -> str:
+        """The constant's name, e.g. ``"NO_IK_SOLUTION"``."""
+        return CODE_NAMES.get(self.code, str(self.code))
+
+
+def make_outcome(chain: Chain, code: int, message: str, q, T=None, solves=()) -> IkOutcome:
+    """An :class:`IkOutcome` whose errors are the forward kinematics of ``q`` against ``T``.
+
+    Args:
+        chain: the chain ``q`` is for.
+        code: the outcome code.
+        message: the outcome text.
+        q: ``(n,)`` the joints to report (clamped into the limits here).
+        T: ``(4, 4)`` target in the chain's base frame, or None when there is
+            none (errors NaN).
+        solves: the SearchResults spent on the target (iterations, solve time).
+    """
+    q = chain.clamp(np.asarray(q, dtype=float))
+    p_err = o_err = math.nan
+    if T is not None:
+        T_tip = chain.fk(q)[None]
+        p_err = float(position_error(T_tip, T)[0])
+        o_err = float(orientation_error(T_tip, T)[0])
+    iterations = min(sum(int(r.iterations) for r in solves), _MAX_ITERATIONS)
+    q.setflags(write=False)
+    return IkOutcome(int(code), message, tuple(chain.joint_names), q, p_err, o_err,
+                     iterations, float(sum(r.solve_time for r in solves)))
+
+
+__all__ = ["SUCCESS", "FAILURE", "NO_IK_SOLUTION", "TIMED_OUT", "PREEMPTED",
+           "INVALID_GOAL_CONSTRAINTS", "INVALID_ROBOT_STATE", "FRAME_TRANSFORM_FAILURE",
+           "CODE_NAMES", "outcome_code", "IkOutcome", "make_outcome"]

@@ -1,0 +1,160 @@
+"""IK questions (the ``compute_ik`` service) answered without moving anything; no ROS import.
+
+A question is a target pose in a frame, an optional seed by joint name and an
+optional time budget. :class:`QueryAnswerer` answers it with its own solver
+(never the controller's), from a :class:`~.controller.Snapshot` of the node's
+state taken under the controller's lock, and checks the answer like a
+setpoint (:func:`motion.setpoint_problem`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.config import SearchConfig
+from ..core.search import BlindSearchSolver
+from . import outcomes as oc
+from .motion import setpoint_problem
+from .targets import UnknownFrame, frame_transform, pose_matrix, pose_problem
+
+
+@dataclass(frozen=True)
+class IkQuery:
+    """One question, in plain values.
+
+    Attributes:
+        position: ``(3,)`` target position [m] in ``frame_id``.
+        quat_xyzw: ``(4,)`` target orientation (ROS order).
+        frame_id: the target's frame (see :func:`targets.frame_transform`).
+        seed_names: joint names of the seed; empty (with ``seed_positions``
+            empty): the node's current joints.
+        seed_positions: positions of the seed [rad or m], one per name.
+        timeout: time budget [s]; 0: the node's own ``timeout``.
+    """
+
+    position: tuple
+    quat_xyzw: tuple
+    frame_id: str = ""
+    seed_names: tuple = ()
+    seed_positions: tuple = ()
+    timeout: float = 0.0
+
+
+def seed_joints(chain, names, positions, current):
+    """The seed of a question, matched by name.
+
+    Args:
+        chain: the chain.
+        names: joint names of the seed (any order; names the chain does not
+            use are ignored).
+        positions: one value per name [rad or m].
+        current: ``(n,)`` the node's current joints, used when both are empty.
+
+    Returns:
+        ``(q (n,) or None, problem, clamped)``: the seed within the limits;
+        ``problem`` says why there is none (lengths differ, duplicate names,
+        missing chain joints, NaN or inf); ``clamped`` lists the joints that
+        were outside their limits and were clamped.
+    """
+    names, positions = list(names), [float(v) for v in positions]
+    if not names and not positions:
+        return np.array(current, dtype=float), "", []
+    if len(names) != len(positions):
+        return None, (f"the seed has {len(names)} names but {len(positions)} positions; the "
+                      "lengths must match"), []
+    if len(set(names)) != len(names):
+        return None, f"duplicate joint names in the seed: {names}", []
+    given = dict(zip(names, positions))
+    missing = [n for n in chain.joint_names if n not in given]
+    if missing:
+        return None, (f"the seed lacks chain joints {missing}; it must name every joint of "
+                      f"{list(chain.joint_names)} (got {names})"), []
+    q = np.array([given[n] for n in chain.joint_names])
+    bad = [n for n, v in zip(chain.joint_names, q) if not math.isfinite(v)]
+    if bad:
+        return None, f"NaN or inf seed positions for joints {bad}", []
+    q_in = chain.clamp(q)
+    clamped = [n for n, a, b in zip(chain.joint_names, q, q_in) if a != b]
+    return q_in, "", clamped
+
+
+class QueryAnswerer:
+    """Answers IK questions with solvers of its own (one thread at a time).
+
+    The solver is rebuilt when the robot or the configuration changes; one is
+    kept per time budget asked for (at most a few).
+    """
+
+    _KEEP = 4
+
+    def __init__(self):
+        self._setup = None
+        self._solvers: dict = {}
+
+    def _solver(self, setup, config: SearchConfig) -> BlindSearchSolver:
+        if setup is not self._setup:
+            self._setup, self._solvers = setup, {}
+        solver = self._solvers.get(config)
+        if solver is None:
+            if len(self._solvers) >= self._KEEP:
+                self._solvers.pop(next(iter(self._solvers)))
+            solver = self._solvers[config] = BlindSearchSolver(setup.chain, config)
+        return solver
+
+    def answer(self, snapshot, query: IkQuery, still_current=None) -> oc.IkOutcome:
+        """Answer one question; nothing of the node changes.
+
+        Args:
+            snapshot: the node's robot, configuration and joints
+                (:meth:`IkController.snapshot`).
+            query: the question.
+            still_current: ``still_current(snapshot) -> bool``, asked after the
+                solve; False (the robot was replaced meanwhile) gives PREEMPTED.
+
+        Returns:
+            The outcome: ``SUCCESS``, or the code and message of the failure.
+        """
+        chain = snapshot.setup.chain
+
+        def refuse(code, message, T=None):
+            return oc.make_outcome(chain, code, message, snapshot.q, T)
+
+        problem = pose_problem(query.position, query.quat_xyzw)
+        if problem:
+            return refuse(oc.INVALID_GOAL_CONSTRAINTS, f"invalid target: {problem}")
+        try:
+            T = frame_transform(snapshot.setup.model, chain.base_link, query.frame_id,
+                                snapshot.frame_joints) @ pose_matrix(query.position,
+                                                                     query.quat_xyzw)
+        except UnknownFrame as exc:
+            return refuse(oc.FRAME_TRANSFORM_FAILURE, f"invalid target: {exc}")
+        timeout = float(query.timeout)
+        config = snapshot.config
+        if timeout != 0.0:
+            try:
+                config = config.replace(timeout=timeout)
+            except ValueError as exc:
+                return refuse(oc.FAILURE, f"invalid timeout (0 means the node's own "
+                                          f"{snapshot.config.timeout:g} s): {exc}", T)
+        q0, problem, clamped = seed_joints(chain, query.seed_names, query.seed_positions,
+                                           snapshot.q)
+        if problem:
+            return refuse(oc.INVALID_ROBOT_STATE, f"invalid seed: {problem}", T)
+        result = self._solver(snapshot.setup, config).solve(T, q0)
+        code, message = oc.outcome_code(result.success, result.reason), result.reason
+        problem = setpoint_problem(chain, result.q)
+        if problem:
+            code, message = oc.FAILURE, f"the answer failed the setpoint checks: {problem}"
+        if clamped:
+            message += (f"; the seed was outside the limits and was clamped for joints "
+                        f"{clamped}")
+        if still_current is not None and not still_current(snapshot):
+            code = oc.PREEMPTED
+            message = f"robot model replaced during the solve (it had: {message})"
+        return oc.make_outcome(chain, code, message, result.q, T, [result])
+
+
+__all__ = ["IkQuery", "seed_joints", "QueryAnswerer"]

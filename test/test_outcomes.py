@@ -1,0 +1,163 @@
+"""Outcome codes (app.outcomes) and IK questions (app.query), without ROS; the codes equal the
+interface package's constants."""
+
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from blind_search_ik import SearchConfig, load_robot
+from blind_search_ik.app import outcomes as oc
+from blind_search_ik.app.controller import IkController
+from blind_search_ik.app.query import IkQuery, QueryAnswerer, seed_joints
+from blind_search_ik.app.robot_setup import load_robot_setup
+from blind_search_ik.app.settings import NodeSettings
+from blind_search_ik.app.targets import pose_matrix
+from blind_search_ik.core.kinematics import make_transform, matrix_to_quat_xyzw
+from blind_search_ik.core.pose_error import orientation_error
+from blind_search_ik.core.robots import TOOL_DOWN
+from blind_search_ik.core.search import BlindSearchSolver
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DOWN = tuple(matrix_to_quat_xyzw(TOOL_DOWN))
+
+
+def test_codes_equal_the_interface_constants():
+    """The plain ints of app.outcomes are IkResult's constants (MoveIt's values)."""
+    try:
+        from blind_search_ik_interfaces.msg import IkResult
+    except ImportError:
+        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
+            pytest.fail("scripts/setup.sh made this venv, so blind_search_ik_interfaces must "
+                        "import")
+        pytest.skip("blind_search_ik_interfaces is not installed")
+    for code, name in oc.CODE_NAMES.items():
+        assert getattr(IkResult, name) == code, name
+    consts = {k for k in dir(IkResult) if k.isupper() and isinstance(getattr(IkResult, k), int)}
+    assert consts == set(oc.CODE_NAMES.values())
+    assert (oc.SUCCESS, oc.NO_IK_SOLUTION, oc.TIMED_OUT, oc.PREEMPTED) == (1, -31, -6, -7)
+    assert (oc.INVALID_GOAL_CONSTRAINTS, oc.INVALID_ROBOT_STATE, oc.FRAME_TRANSFORM_FAILURE,
+            oc.FAILURE) == (-16, -17, -21, 99999)
+
+
+@pytest.mark.parametrize("ok, reason, code", [
+    (True, "converged", oc.SUCCESS),
+    (False, "not converged: time budget spent after 812 iterations", oc.TIMED_OUT),
+    (False, "not converged: time budget spent after 9 iterations; held at the joint limits: "
+            "elbow_joint", oc.TIMED_OUT),
+    (False, "not converged: iteration budget spent after 20000 iterations", oc.NO_IK_SOLUTION),
+    (False, "not converged: cmax reached from the seed and 40 restarts after 6150 iterations",
+     oc.NO_IK_SOLUTION),
+    (False, "not converged: cmax reached from the seed and 0 restarts after 150 iterations; "
+            "held at the joint limits: a, b", oc.NO_IK_SOLUTION),
+    (False, "held at the joint limits: a", oc.NO_IK_SOLUTION),
+    (False, "out of reach: the target is 2 m from the first joint, the chain reaches 1.24 m",
+     oc.NO_IK_SOLUTION),
+    (False, "invalid target: the matrix contains NaN or inf", oc.INVALID_GOAL_CONSTRAINTS),
+    (False, "setpoint failed the checks", oc.FAILURE),
+    (False, "waypoint solution refused: joints ['a'] are outside their limits", oc.FAILURE),
+])
+def test_reason_to_code(ok, reason, code):
+    assert oc.outcome_code(ok, reason) == code
+
+
+def test_make_outcome_reports_the_forward_kinematics_errors():
+    chain = load_robot("ur5")[0]
+    q = chain.mid + 0.3
+    T = make_transform(TOOL_DOWN, [0.4, 0.1, 0.3])
+    out = oc.make_outcome(chain, oc.NO_IK_SOLUTION, "x", q, T)
+    T_tip = chain.fk(q)
+    assert out.position_error == pytest.approx(np.linalg.norm(T_tip[:3, 3] - T[:3, 3]))
+    assert out.orientation_error == pytest.approx(orientation_error(T_tip[None], T)[0])
+    assert out.joint_names == tuple(chain.joint_names) and out.code_name == "NO_IK_SOLUTION"
+    none = oc.make_outcome(chain, oc.INVALID_GOAL_CONSTRAINTS, "y", chain.mid)
+    assert math.isnan(none.position_error) and math.isnan(none.orientation_error)
+
+
+def test_seed_joints_by_name():
+    chain = load_robot("ur5")[0]
+    names = list(chain.joint_names)
+    q = np.linspace(-1.0, 1.0, chain.n)
+    got, problem, clamped = seed_joints(chain, names[::-1] + ["other"], list(q[::-1]) + [9.0],
+                                        chain.mid)
+    assert problem == "" and clamped == [] and np.array_equal(got, q)
+    assert np.array_equal(seed_joints(chain, [], [], q)[0], q)
+    for bad_names, bad_q, why in ((names[1:], q[1:], "lacks chain joints ['shoulder_pan_joint']"),
+                                  (names, q[1:], "lengths must match"),
+                                  (names + names[:1], list(q) + [0.0], "duplicate"),
+                                  (names, [math.nan] + list(q[1:]), "NaN or inf")):
+        got, problem, _ = seed_joints(chain, bad_names, bad_q, chain.mid)
+        assert got is None and why in problem
+    high = q.copy()
+    high[2] = 10.0  # elbow_joint: limits +-pi
+    got, problem, clamped = seed_joints(chain, names, high, chain.mid)
+    assert problem == "" and clamped == ["elbow_joint"] and got[2] == pytest.approx(math.pi)
+
+
+def _controller(**config):
+    results = []
+    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(), SearchConfig(**config),
+                       lambda *a: None, lambda *a: None, lambda *a: None,
+                       lambda tag, outcome: results.append((tag, outcome)))
+    return ctl, results
+
+
+def test_answerer_solves_from_the_seed_and_moves_nothing():
+    """The answer is the solver's from the named seed, its errors are FK's, and the
+    controller's joints are unchanged."""
+    ctl, results = _controller()
+    chain = ctl.setup.chain
+    q_before = ctl.q.copy()
+    T = make_transform(TOOL_DOWN, [0.4, 0.15, 0.3])
+    seed = chain.mid + 0.2
+    out = QueryAnswerer().answer(ctl.snapshot(), IkQuery(tuple(T[:3, 3]), DOWN, "",
+                                                         tuple(chain.joint_names)[::-1],
+                                                         tuple(seed[::-1])))
+    T = pose_matrix(T[:3, 3], DOWN)  # what the answerer solves for, to the last bit
+    ref = BlindSearchSolver(chain, SearchConfig()).solve(T, seed)
+    assert out.code == oc.SUCCESS and np.array_equal(out.positions, ref.q)
+    assert out.iterations == ref.iterations
+    assert out.position_error == pytest.approx(np.linalg.norm(chain.fk(ref.q)[:3, 3] - T[:3, 3]),
+                                               rel=1e-12, abs=1e-15)
+    assert np.array_equal(ctl.q, q_before) and results == []
+
+
+@pytest.mark.parametrize("query, code, why", [
+    (IkQuery((0.4, 0.1, math.nan), DOWN), oc.INVALID_GOAL_CONSTRAINTS, "NaN"),
+    (IkQuery((0.4, 0.1, 0.3), (0.0, 0.0, 0.0, 0.0)), oc.INVALID_GOAL_CONSTRAINTS, "zero quat"),
+    (IkQuery((0.4, 0.1, 0.3), (0.0, 0.0, 0.0, 1.1)), oc.INVALID_GOAL_CONSTRAINTS, "unit quat"),
+    (IkQuery((0.4, 0.1, 0.3), DOWN, "world"), oc.FRAME_TRANSFORM_FAILURE, "unknown frame"),
+    (IkQuery((0.4, 0.1, 0.3), DOWN, "", ("elbow_joint",), (0.0,)), oc.INVALID_ROBOT_STATE,
+     "lacks chain joints"),
+    (IkQuery((0.4, 0.1, 0.3), DOWN, timeout=-1.0), oc.FAILURE, "invalid timeout"),
+    (IkQuery((2.0, 0.0, 0.0), DOWN), oc.NO_IK_SOLUTION, "out of reach"),
+    (IkQuery((0.0, 0.0, 0.0), DOWN, timeout=0.05), oc.TIMED_OUT, "time budget spent"),
+], ids=["nan", "zero-quaternion", "non-unit", "frame", "seed", "timeout", "reach", "time"])
+def test_answerer_failure_codes(query, code, why):
+    ctl, _ = _controller()
+    out = QueryAnswerer().answer(ctl.snapshot(), query)
+    assert out.code == code and why in out.message
+    chain = ctl.setup.chain
+    assert np.all(np.isfinite(out.positions))
+    assert np.all(out.positions >= chain.lower) and np.all(out.positions <= chain.upper)
+
+
+def test_controller_emits_one_result_per_target_in_finishing_order():
+    """Rejected, superseded (PREEMPTED, no flag) and solved targets each get one outcome with
+    their tag; the error flag sink sees only the finished ones."""
+    flags, results = [], []
+    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(), SearchConfig(),
+                       lambda *a: None, lambda ok, *a: flags.append(ok), lambda *a: None,
+                       lambda tag, outcome: results.append((tag, outcome.code)))
+    T = make_transform(TOOL_DOWN, [0.4, 0.1, 0.3])
+    assert ctl.submit(T, "", {}, tag="a")
+    assert not ctl.submit(None, "", {}, "the position contains NaN", tag="b")
+    assert not ctl.submit(T, "world", {}, tag="c")
+    assert ctl.submit(T, "", {}, tag="d")  # supersedes a
+    assert not ctl.work()
+    assert results == [("b", oc.INVALID_GOAL_CONSTRAINTS), ("c", oc.FRAME_TRANSFORM_FAILURE),
+                       ("a", oc.PREEMPTED), ("d", oc.SUCCESS)]
+    assert flags == [False, False, True]  # ok of b, c (rejected) and d (solved)
+    assert ctl.stats["dropped"] == 1
