@@ -206,6 +206,35 @@ def test_service_moves_nothing(rig, ros):
     assert_reaches(chain, later[0].position, T2, ETOL, OTOL)
 
 
+def test_service_frames_are_resolved_at_the_current_joints(rig, ros):
+    """A target in the moving tool0 frame is resolved at the node's current joints (its last
+    setpoint), not at the seed; the base link and "/base_link" are used as they are."""
+    r = rig()
+    chain = ur5(ros)
+    q_now = np.array(r.solve(tool_down(GOOD)).setpoints[-1].position)
+    offset = make_transform(np.eye(3), [0.0, 0.02, 0.03])
+    a = r.ask(offset, "tool0", seed=(UR5_JOINTS, chain.mid + 0.3))
+    assert a.error_code == oc.SUCCESS
+    assert_reaches(chain, a.solution.position, chain.fk(q_now) @ offset, ETOL, OTOL)
+    for frame in ("base_link", "/base_link"):
+        a = r.ask(tool_down([0.4, 0.1, 0.3]), frame)
+        assert a.error_code == oc.SUCCESS
+        assert_reaches(chain, a.solution.position, tool_down([0.4, 0.1, 0.3]), ETOL, OTOL)
+
+
+def test_service_empty_seed_is_the_measured_joints(rig, ros):
+    """With use_joint_states, an empty seed means the measured joints: a question about the
+    pose at those joints is answered in no iterations with exactly them."""
+    r = rig(use_joint_states=True)
+    chain = ur5(ros)
+    q_meas = np.array([0.4, -1.3, 1.2, -1.4, -1.6, 0.5])
+    r.publish_joints(list(UR5_JOINTS[::-1]), q_meas[::-1])
+    assert r.spin_until(lambda: r.node.ik.measured is not None)
+    a = r.ask(chain.fk(q_meas))
+    assert a.error_code == oc.SUCCESS and a.iterations == 0
+    assert np.array_equal(np.array(a.solution.position), q_meas)
+
+
 # ------------------------------------------------------------------ ik_result
 def _stamp(i):
     return Time(sec=1000 + i, nanosec=1000 * i + 7)

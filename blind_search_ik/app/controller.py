@@ -42,14 +42,19 @@ class Snapshot:
         setup: the robot.
         config: the search configuration.
         q: ``(n,)`` the current joints (measured if known, else commanded).
-        frame_joints: joint name -> value for frame transforms (measured
-            joints of other chains included).
+        measured: the measured joints by name (other chains' included), or None.
     """
 
     setup: RobotSetup
     config: SearchConfig
     q: np.ndarray
-    frame_joints: dict
+    measured: dict | None
+
+    @property
+    def frame_joints(self) -> dict:
+        """joint name -> value for frame transforms: the measured joints, the chain's at ``q``."""
+        return dict(self.measured or {}, **dict(zip(self.setup.chain.joint_names,
+                                                    self.q.tolist())))
 
 
 @dataclass(frozen=True)
@@ -94,7 +99,7 @@ class IkController:
         """
         self.settings, self.config = settings, config
         self._emit_setpoint, self._emit_outcome, self._log = emit_setpoint, emit_outcome, log
-        self._emit_result = emit_result or (lambda tag, outcome: None)
+        self._emit_result = emit_result
         self.lock = threading.RLock()
         self.stats = dict.fromkeys(("received", "solved", "failed", "rejected", "dropped"), 0)
         self.setup = self.q = self.last_pub = self.measured = None
@@ -162,7 +167,7 @@ class IkController:
         """The robot, configuration and joints now, for an IK question (:mod:`.query`)."""
         with self.lock:
             return Snapshot(self.setup, self.config, np.array(self.current_q(), dtype=float),
-                            self._frame_joints())
+                            self.measured)
 
     def is_current(self, snapshot: Snapshot) -> bool:
         """True while the robot of ``snapshot`` is still the controller's."""
@@ -322,6 +327,8 @@ class IkController:
     def _result(self, job: _Job, code: int, message: str, solves: list, q=None) -> None:
         """Emit a target's outcome: the joints are ``q``, else the last solve's, else the
         current ones, with their errors against the target (NaN for a rejected one)."""
+        if self._emit_result is None:
+            return
         chain = job.setup.chain
         if q is None:
             q = solves[-1].q if solves else (self.current_q() if job.setup is self.setup

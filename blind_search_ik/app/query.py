@@ -125,10 +125,11 @@ class QueryAnswerer:
         problem = pose_problem(query.position, query.quat_xyzw)
         if problem:
             return refuse(oc.INVALID_GOAL_CONSTRAINTS, f"invalid target: {problem}")
+        T = pose_matrix(query.position, query.quat_xyzw)
         try:
-            T = frame_transform(snapshot.setup.model, chain.base_link, query.frame_id,
-                                snapshot.frame_joints) @ pose_matrix(query.position,
-                                                                     query.quat_xyzw)
+            if query.frame_id.lstrip("/") not in ("", chain.base_link):
+                T = frame_transform(snapshot.setup.model, chain.base_link, query.frame_id,
+                                    snapshot.frame_joints) @ T
         except UnknownFrame as exc:
             return refuse(oc.FRAME_TRANSFORM_FAILURE, f"invalid target: {exc}")
         timeout = float(query.timeout)

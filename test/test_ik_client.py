@@ -1,0 +1,118 @@
+"""``blind-search-ik ik`` against the console script blind_search_ik_node, each in its own
+process: exit 0 on SUCCESS, 1 on a failure code, 2 on bad input or no service."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from blind_search_ik.core.kinematics import make_transform, rpy_to_matrix
+from setpoint_checks import assert_reaches, setpoint_problems
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BIN = os.path.dirname(sys.executable)
+NODE = os.path.join(BIN, "blind_search_ik_node")
+NS = "/cli_arm"
+
+
+def _env(ros):
+    return dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id),
+                PYTHONPATH=os.pathsep.join([REPO] + [p for p in [os.environ.get("PYTHONPATH")]
+                                                    if p]))  # run this tree's code
+
+
+@pytest.fixture(scope="module")
+def node_process(ros):
+    """blind_search_ik_node in namespace /cli_arm on the module's domain."""
+    if not os.path.exists(NODE):
+        message = f"console script {NODE} is missing; install the package first"
+        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
+            pytest.fail("scripts/setup.sh made this venv, so the script must be there: " + message)
+        pytest.skip(message)
+    try:
+        import blind_search_ik_interfaces.srv  # noqa: F401
+    except ImportError:
+        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
+            pytest.fail("scripts/setup.sh made this venv, so blind_search_ik_interfaces must "
+                        "import")
+        pytest.skip("blind_search_ik_interfaces is not installed")
+    proc = subprocess.Popen([NODE, "--ros-args", "-r", f"__ns:={NS}", "-p", "timeout:=0.5"],
+                            env=_env(ros), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    yield proc
+    if proc.poll() is None:
+        proc.kill()
+    proc.communicate(timeout=10)
+
+
+def ik(ros, *args, wait="20"):
+    """Run ``python -m blind_search_ik.tools.cli ik ARGS`` (this tree) and return it done."""
+    cmd = [sys.executable, "-m", "blind_search_ik.tools.cli", "ik", *map(str, args)]
+    if wait is not None:
+        cmd += ["--wait", wait]
+    return subprocess.run(cmd, env=_env(ros), cwd=REPO, capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_ik_client_success_prints_the_joints(ros, node_process):
+    """A reachable pose: exit 0, JSON with the chain's joints that reach it, SUCCESS."""
+    chain = ros.chains[("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                        "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")]
+    proc = ik(ros, "--xyz", 0.45, 0.1, 0.35, "--rpy", np.pi, 0, 0, "--frame", "base_link",
+              "--service", f"{NS}/compute_ik", "--json")
+    assert node_process.poll() is None, node_process.communicate()[1]
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["error_code"] == 1 and out["error_name"] == "SUCCESS"
+    assert out["joint_names"] == list(chain.joint_names)
+    assert setpoint_problems(chain, out["positions"]) == []
+    T = make_transform(rpy_to_matrix([np.pi, 0.0, 0.0]), [0.45, 0.1, 0.35])
+    assert_reaches(chain, out["positions"], T, 2e-5, 1e-4)
+    assert out["position_error"] <= 2e-5
+
+
+def test_ik_client_text_output_and_seed(ros, node_process):
+    """Without --json: one line per joint and a summary; a seed by name is used."""
+    names = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+             "wrist_2_joint", "wrist_3_joint"]
+    seed = [f"{n}={v}" for n, v in zip(names[::-1], [0.2, -1.5, -1.6, 1.4, -1.2, 0.3])]
+    proc = ik(ros, "--xyz", 0.35, -0.2, 0.3, "--rpy", np.pi, 0, 0, "--seed", *seed,
+              "--service", f"{NS}/compute_ik")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert [line.split(":")[0] for line in lines[:6]] == names
+    assert lines[6].startswith("# SUCCESS: converged; position error ")
+
+
+def test_ik_client_failure_code_exits_1(ros, node_process):
+    """Out of reach: exit 1 with NO_IK_SOLUTION and the reason; a short --timeout on an
+    unreachable pose: TIMED_OUT; a bad seed: INVALID_ROBOT_STATE."""
+    service = ["--service", f"{NS}/compute_ik"]
+    proc = ik(ros, "--xyz", 2.0, 0, 0, "--rpy", 0, 0, 0, "--json", *service)
+    assert proc.returncode == 1, proc.stderr
+    assert json.loads(proc.stdout)["error_name"] == "NO_IK_SOLUTION"
+    assert "NO_IK_SOLUTION: out of reach" in proc.stderr
+    proc = ik(ros, "--xyz", 0, 0, 0, "--rpy", np.pi, 0, 0, "--timeout", 0.1, "--json", *service)
+    assert proc.returncode == 1 and json.loads(proc.stdout)["error_name"] == "TIMED_OUT"
+    assert 0.1 <= json.loads(proc.stdout)["solve_time"] < 0.4
+    proc = ik(ros, "--xyz", 0.4, 0, 0.3, "--rpy", np.pi, 0, 0, "--seed", "elbow_joint=0",
+              *service)
+    assert proc.returncode == 1 and "INVALID_ROBOT_STATE: invalid seed" in proc.stderr
+
+
+def test_ik_client_bad_input_or_no_service_exits_2(ros, node_process):
+    """Bad input exits 2 before any ROS traffic; no service within --wait exits 2."""
+    for args in (["--xyz", 0.4, 0, "--rpy", 0, 0, 0],  # two values
+                 ["--xyz", 0.4, 0, 0.3],  # no orientation
+                 ["--xyz", 0.4, 0, "nan", "--rpy", 0, 0, 0],
+                 ["--xyz", 0.4, 0, 0.3, "--rpy", 0, 0, 0, "--seed", "elbow_joint"],
+                 ["--xyz", 0.4, 0, 0.3, "--rpy", 0, 0, 0, "--timeout", -1]):
+        proc = ik(ros, *args)
+        assert proc.returncode == 2, (args, proc.stdout, proc.stderr)
+        assert proc.stderr
+    proc = ik(ros, "--xyz", 0.4, 0, 0.3, "--rpy", 0, 0, 0, "--service", "/nobody/compute_ik",
+              wait="1")
+    assert proc.returncode == 2 and "no service /nobody/compute_ik within 1 s" in proc.stderr
