@@ -22,7 +22,7 @@ the overhead; ``bare solve`` re-runs the same solve in this process with no ROS.
 
 Where the overhead goes: the CPU time per call of this client process
 (``time.process_time``, all its threads) and of the node process (``/proc/PID/stat``
-over each batch, minus the solves), and the cost of the node's own service code
+over each batch, solves included), and the cost of the node's own service code
 (request -> snapshot -> answer -> response, without the solve) timed in process.
 Whatever is left is waiting: DDS delivery and the scheduler (on a loaded machine,
 mostly the scheduler).
@@ -293,15 +293,16 @@ def main(argv=None) -> int:
             print(f"| {robot} | {kind} | {r['n']} | {solved} | {pct(r['rtt'], 50):.3f} / "
                   f"{pct(r['rtt'], 99):.3f} | {solve} | {pct(over, 50):.3f} / "
                   f"{pct(over, 99):.3f} | {bare} |", flush=True)
-            node_cpu = (r["node_cpu"] - sum(r["solve"])) / r["n"]
+            node_cpu = r["node_cpu"] / r["n"]
             glue = f"{pct(r['glue'], 50):.3f}" if "glue" in r else "-"
+            solve = f"{pct(r['solve'], 50):.3f}" if r["solve"] else "-"
             costs.append(f"| {robot} | {kind} | {pct(over, 50):.3f} | {pct(r['cpu'], 50):.3f} "
-                         f"| {node_cpu * 1e3:.3f} | {glue} |")
-    print(f"\n# where the overhead goes (p50 per call; node CPU: the batch's mean, solves "
-          f"subtracted); load average after: {os.getloadavg()}")
-    print("| robot | workload | overhead [ms] | client CPU [ms] | node CPU [ms] | node's "
-          "service code w/o solve [ms] |")
-    print("|---|---|---|---|---|---|")
+                         f"| {node_cpu * 1e3:.3f} | {solve} | {glue} |")
+    print(f"\n# where the overhead goes (client CPU: p50 per call; node CPU: the batch's mean "
+          f"per call, solves included); load average after: {os.getloadavg()}")
+    print("| robot | workload | overhead p50 [ms] | client CPU [ms] | node CPU [ms] | of which "
+          "solve (wall) p50 [ms] | node's service code w/o solve p50 [ms] |")
+    print("|---|---|---|---|---|---|---|")
     print("\n".join(costs))
     return 0
 

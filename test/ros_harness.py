@@ -135,8 +135,10 @@ class Rig:
         else:
             harness.executor.add_node(self.node)
         harness.executor.add_node(self.client)
+        results = getattr(self.node, "_results", None)  # the node skips ik_result unheard
         assert harness.spin_until(lambda: self.target_pub.get_subscription_count() > 0 and all(
-            s.get_publisher_count() > 0 for s in self.subs)), "client did not connect"
+            s.get_publisher_count() > 0 for s in self.subs) and (
+            results is None or results.get_subscription_count() > 0)), "client did not connect"
 
     # ------------------------------------------------------------ recording
     def _on_setpoint(self, msg: JointState) -> None:

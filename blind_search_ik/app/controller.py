@@ -79,7 +79,7 @@ class IkController:
 
     def __init__(self, setup: RobotSetup, settings: NodeSettings, config: SearchConfig,
                  emit_setpoint: Callable, emit_outcome: Callable, log: Callable,
-                 emit_result: Callable | None = None):
+                 emit_result: Callable | None = None, wake: Callable | None = None):
         """Start on a robot.
 
         Args:
@@ -93,6 +93,9 @@ class IkController:
             emit_result: ``emit_result(tag, outcome)`` gets an
                 :class:`~.outcomes.IkOutcome` for every target, with the ``tag``
                 given to :meth:`submit`; None: not used.
+            wake: ``wake()`` asks for a :meth:`work` call soon; :meth:`submit` calls it
+                when it queues a target and none was waiting (a waiting one already
+                has its call coming). None: the caller calls :meth:`work` itself.
 
         Raises:
             ValueError: if ``initial_positions`` do not fit the chain.
@@ -100,10 +103,15 @@ class IkController:
         self.settings, self.config = settings, config
         self._emit_setpoint, self._emit_outcome, self._log = emit_setpoint, emit_outcome, log
         self._emit_result = emit_result
+        self._wake = wake or (lambda: None)
+        # The node sets this to "ik_result has a subscriber": with none, building the
+        # outcome of every target (a flood of superseded ones) would be work for nobody.
+        self.results_wanted = lambda: True
         self.lock = threading.RLock()
         self.stats = dict.fromkeys(("received", "solved", "failed", "rejected", "dropped"), 0)
         self.setup = self.q = self.last_pub = self.measured = None
         self.servo = self._servo_job = self._pending = self._solvers = None
+        self._fk_cache = None  # (chain, q, chain.fk(q)) of the last outcome
         self.install(setup, strict=True)
 
     # ------------------------------------------------------------ inputs
@@ -205,10 +213,13 @@ class IkController:
                 self._end(_Job(None, info, tag, self.setup), False, f"invalid target: {problem}",
                           [], rejected=True, code=code)
                 return False
-            if self._pending is not None:
+            waiting = self._pending is not None
+            if waiting:
                 self.stats["dropped"] += 1
                 self._preempt(self._pending, "superseded by a newer target before its solve")
             self._pending = _Job(T, info, tag, self.setup)
+            if not waiting:
+                self._wake()
             return True
 
     # ------------------------------------------------------------ work
@@ -327,10 +338,19 @@ class IkController:
     def _result(self, job: _Job, code: int, message: str, solves: list, q=None) -> None:
         """Emit a target's outcome: the joints are ``q``, else the last solve's, else the
         current ones, with their errors against the target (NaN for a rejected one)."""
-        if self._emit_result is None:
+        if self._emit_result is None or not self.results_wanted():
             return
         chain = job.setup.chain
         if q is None:
             q = solves[-1].q if solves else (self.current_q() if job.setup is self.setup
                                               else chain.mid)
-        self._emit_result(job.tag, oc.make_outcome(chain, code, message, q, job.T, solves))
+        T_tip = None
+        if job.T is not None:  # a burst reports the same joints many times: FK them once
+            cached = self._fk_cache
+            if cached is not None and cached[0] is chain and np.array_equal(cached[1], q):
+                T_tip = cached[2]
+            else:
+                T_tip = chain.fk(chain.clamp(np.asarray(q, dtype=float)))
+                self._fk_cache = (chain, np.array(q, dtype=float), T_tip)
+        self._emit_result(job.tag, oc.make_outcome(chain, code, message, q, job.T, solves,
+                                                   T_tip))

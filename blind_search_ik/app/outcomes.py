@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.chain import Chain
-from ..core.pose_error import orientation_error, position_error
 from ..core.result import AT_LIMITS, INVALID_TARGET, NOT_CONVERGED, OUT_OF_REACH
 from ..core.search.problem import TIME_SPENT
 
@@ -95,7 +94,20 @@ class IkOutcome:
         return CODE_NAMES.get(self.code, str(self.code))
 
 
-def make_outcome(chain: Chain, code: int, message: str, q, T=None, solves=()) -> IkOutcome:
+def pose_errors(T_tip: np.ndarray, T: np.ndarray) -> tuple:
+    """``(position error [m], orientation error [rad])`` of one tip pose against ``T``:
+    :func:`pose_error.position_error` and :func:`pose_error.orientation_error` for a
+    single pose, in plain floats (this runs for every target)."""
+    d = T[:3, 3] - T_tip[:3, 3]
+    R = T_tip[:3, :3].T @ T[:3, :3]
+    vx, vy, vz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
+    return (math.sqrt(float(d @ d)),
+            math.atan2(0.5 * math.sqrt(vx * vx + vy * vy + vz * vz),
+                       0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
+
+
+def make_outcome(chain: Chain, code: int, message: str, q, T=None, solves=(),
+                 T_tip=None) -> IkOutcome:
     """An :class:`IkOutcome` whose errors are the forward kinematics of ``q`` against ``T``.
 
     Args:
@@ -106,13 +118,12 @@ def make_outcome(chain: Chain, code: int, message: str, q, T=None, solves=()) ->
         T: ``(4, 4)`` target in the chain's base frame, or None when there is
             none (errors NaN).
         solves: the SearchResults spent on the target (iterations, solve time).
+        T_tip: ``chain.fk(q)`` if the caller has it already.
     """
     q = chain.clamp(np.asarray(q, dtype=float))
     p_err = o_err = math.nan
     if T is not None:
-        T_tip = chain.fk(q)[None]
-        p_err = float(position_error(T_tip, T)[0])
-        o_err = float(orientation_error(T_tip, T)[0])
+        p_err, o_err = pose_errors(chain.fk(q) if T_tip is None else T_tip, T)
     iterations = min(sum(int(r.iterations) for r in solves), _MAX_ITERATIONS)
     q.setflags(write=False)
     return IkOutcome(int(code), message, tuple(chain.joint_names), q, p_err, o_err,
@@ -121,4 +132,4 @@ def make_outcome(chain: Chain, code: int, message: str, q, T=None, solves=()) ->
 
 __all__ = ["SUCCESS", "FAILURE", "NO_IK_SOLUTION", "TIMED_OUT", "PREEMPTED",
            "INVALID_GOAL_CONSTRAINTS", "INVALID_ROBOT_STATE", "FRAME_TRANSFORM_FAILURE",
-           "CODE_NAMES", "outcome_code", "IkOutcome", "make_outcome"]
+           "CODE_NAMES", "outcome_code", "IkOutcome", "pose_errors", "make_outcome"]

@@ -7,6 +7,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..core import kinematics as kin
@@ -29,13 +31,14 @@ def pose_problem(position, quat_xyzw, tolerance: float = QUAT_NORM_TOLERANCE) ->
         quat_xyzw: ``(4,)`` orientation quaternion in ROS order.
         tolerance: largest accepted ``|norm - 1|`` of the quaternion [-].
     """
-    p = np.asarray(position, dtype=float)
-    q = np.asarray(quat_xyzw, dtype=float)
-    if not np.all(np.isfinite(p)):
-        return f"the position contains NaN or inf: {p.tolist()}"
-    if not np.all(np.isfinite(q)):
-        return f"the orientation contains NaN or inf: {q.tolist()}"
-    norm = float(np.linalg.norm(q))
+    # plain floats: this runs for every target message, and numpy costs ~100 us here
+    p = [float(v) for v in position]
+    q = [float(v) for v in quat_xyzw]
+    if not all(math.isfinite(v) for v in p):
+        return f"the position contains NaN or inf: {p}"
+    if not all(math.isfinite(v) for v in q):
+        return f"the orientation contains NaN or inf: {q}"
+    norm = math.sqrt(sum(v * v for v in q))
     if norm < 1e-9:
         return "the orientation is a zero quaternion (x = y = z = w = 0)"
     if abs(norm - 1.0) > tolerance:

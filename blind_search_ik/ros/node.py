@@ -11,7 +11,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import InvalidHandle, ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -114,10 +114,14 @@ class BlindSearchIkNode(Node):
         if result_type is not None:
             self._result_type = result_type
             self._results = self.create_publisher(result_type, "ik_result", 10)
+        self._wake = self.create_guard_condition(self._work, callback_group=self._motion)
         self.ik = IkController(load_robot_setup(**self._model_args(values)),
                                params.node_settings(values), params.search_config(values),
                                self._emit_setpoint, self._emit_outcome, self._log,
-                               self._emit_result if self._results is not None else None)
+                               self._emit_result if self._results is not None else None,
+                               self._wake.trigger)
+        if self._results is not None:
+            self.ik.results_wanted = lambda: self._results.get_subscription_count() > 0
         self.compute_ik = None
         if result_type is not None:
             self.compute_ik = service.ComputeIkServer(self, self.ik, srv_type, self._questions)
@@ -125,9 +129,9 @@ class BlindSearchIkNode(Node):
             self.get_logger().warning(
                 f"the interface package {service.INTERFACE_PACKAGE} does not import "
                 f"({srv_type}): the compute_ik service and the ik_result topic are off")
-        self.create_subscription(PoseStamped, "target_pose", self._on_target, TARGET_DEPTH,
-                                 callback_group=self._inputs)
-        self._wake = self.create_guard_condition(self._work, callback_group=self._motion)
+        self._target_sub = self.create_subscription(PoseStamped, "target_pose",
+                                                    self._on_target, TARGET_DEPTH,
+                                                    callback_group=self._inputs)
         self._apply(values)
         self.add_pre_set_parameters_callback(params.mirror_aliases)
         self.add_on_set_parameters_callback(self._on_set)
@@ -220,10 +224,24 @@ class BlindSearchIkNode(Node):
         self.ik.set_measured(positions)
 
     def _on_target(self, msg: PoseStamped) -> None:
-        T, problem = conv.target_matrix(msg)
-        info = {"frame_id": msg.header.frame_id, "target_stamp": conv.stamp_text(msg.header.stamp)}
-        if self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header):
-            self._wake.trigger()
+        """Take a target and every one queued behind it (a burst in one go: the newest is
+        left pending, the others are superseded at once)."""
+        while msg is not None:  # the controller wakes _work when it queues one
+            T, problem = conv.target_matrix(msg)
+            info = {"frame_id": msg.header.frame_id,
+                    "target_stamp": conv.stamp_text(msg.header.stamp)}
+            self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
+            msg = self._take_queued(self._target_sub)
+
+    @staticmethod
+    def _take_queued(sub):
+        """The next message already waiting on ``sub``, or None (never blocks)."""
+        try:
+            with sub.handle:
+                got = sub.handle.take_message(sub.msg_type, sub.raw)
+        except InvalidHandle:
+            return None
+        return None if got is None else got[0]
 
     def _work(self) -> None:
         if self.ik.work():

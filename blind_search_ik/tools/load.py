@@ -6,8 +6,10 @@ A client in this process publishes PoseStamped targets at ``--rate`` Hz for
 target lies on a circle, so FK of each setpoint tells which target it
 answers. Reported: targets sent, setpoints and flags received, latency from
 a target to the setpoint that answers it (percentiles), how many targets
-behind the newest the answered one was (newest-wins), and the node's RSS
-over time (after a warm-up). Nothing here is asserted: it is a measurement.
+behind the newest the answered one was (newest-wins), the node's RSS over
+time (after a warm-up) and its CPU use, and with ``--ik-result`` the
+``ik_result`` messages by code (one per target the node took). Nothing here
+is asserted: it is a measurement.
 """
 
 from __future__ import annotations
@@ -53,8 +55,17 @@ def _start_node(domain: int):
     return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 
-def run(rate: float, duration: float, domain: int, radius: float) -> dict:
-    """Run the load and return the measured figures."""
+def _cpu_s(pid: int) -> float:
+    """CPU time [s] (user + system, all threads) of a process so far."""
+    with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def run(rate: float, duration: float, domain: int, radius: float,
+        ik_result: bool = False) -> dict:
+    """Run the load and return the measured figures (with ``ik_result``, also subscribe
+    to the node's ik_result and count its messages by code)."""
     import rclpy
     from geometry_msgs.msg import PoseStamped
     from rclpy.executors import SingleThreadedExecutor
@@ -83,6 +94,21 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
     pub = node.create_publisher(PoseStamped, "target_pose", 10)
     node.create_subscription(JointState, "joint_setpoints", on_setpoint, 100)
     node.create_subscription(Bool, "ik_error", on_flag, 100)
+    results = None
+    if ik_result:
+        from ..app.outcomes import CODE_NAMES
+        from ..ros.service import load_interfaces
+
+        result_type, why = load_interfaces()
+        if result_type is None:
+            raise RuntimeError(f"--ik-result: the interface package does not import ({why})")
+        results = {}
+
+        def on_result(msg):
+            name = CODE_NAMES.get(msg.error_code, str(msg.error_code))
+            results[name] = results.get(name, 0) + 1
+
+        node.create_subscription(result_type, "ik_result", on_result, 1000)
     try:
         deadline = time.perf_counter() + 20.0  # discovery: wait for the node to answer
         while not answers and time.perf_counter() < deadline:
@@ -91,7 +117,10 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
         if not answers:
             raise RuntimeError("the node did not answer within 20 s")
         answers.clear()
-        start = time.perf_counter()
+        if results is not None:
+            ex.spin_once(timeout_sec=0.5)
+            results.clear()
+        cpu0, start = _cpu_s(proc.pid), time.perf_counter()
         period, k, next_rss = 1.0 / rate, 0, start
         while (now := time.perf_counter()) < start + duration:
             while start + k * period <= now:
@@ -103,6 +132,7 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
                 rss.append((now - start, _rss_kib(proc.pid)))
                 next_rss += 1.0
             ex.spin_once(timeout_sec=0.0005)
+        node_cpu = 100.0 * (_cpu_s(proc.pid) - cpu0) / (time.perf_counter() - start)
         end = time.perf_counter() + 2.0
         while time.perf_counter() < end:
             ex.spin_once(timeout_sec=0.01)
@@ -111,7 +141,11 @@ def run(rate: float, duration: float, domain: int, radius: float) -> dict:
         rclpy.try_shutdown(context=ctx)
         proc.terminate()
         proc.wait(timeout=10)
-    return _figures(chain, pts, sent_at, answers, flags, rss, duration, rate)
+    figures = _figures(chain, pts, sent_at, answers, flags, rss, duration, rate)
+    figures["node_cpu_pct_of_one_core"] = node_cpu
+    if results is not None:
+        figures["ik_results"] = dict(results, total=sum(results.values()))
+    return figures
 
 
 def _figures(chain, pts, sent_at, answers, flags, rss, duration, rate) -> dict:
@@ -147,8 +181,11 @@ def main(argv=None) -> int:
     parser.add_argument("--radius", type=float, default=0.1, help="circle radius [m]")
     parser.add_argument("--domain", type=int, default=(os.getpid() % 100) + 100,
                         help="ROS domain id for this run")
+    parser.add_argument("--ik-result", action="store_true",
+                        help="also subscribe to ik_result and count its messages by code "
+                        "(the node builds them only while someone listens)")
     args = parser.parse_args(argv)
-    figures = run(args.rate, args.duration, args.domain, args.radius)
+    figures = run(args.rate, args.duration, args.domain, args.radius, args.ik_result)
     for key, value in figures.items():
         print(f"{key}: {value}")
     return 0
