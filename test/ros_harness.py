@@ -7,10 +7,15 @@ mode); the ``rig`` fixture fails the test on any problem. Each target's
 outcome (reason, errors, iterations, counters) is recorded from the
 controller's outcome sink, in process: the node publishes no per-target
 diagnostics.
+
+A rig's node is spun by the module's SingleThreadedExecutor (deterministic), or
+with ``threaded=True`` by its own MultiThreadedExecutor in a background thread,
+as ``blind_search_ik_node`` runs it.
 """
 
 import itertools
 import os
+import threading
 import time
 import zlib
 from dataclasses import dataclass
@@ -20,7 +25,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -31,7 +36,8 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from blind_search_ik.ros.conversions import diagnostic_values, pose_stamped, stamp_text
-from blind_search_ik.ros.node import BlindSearchIkNode
+from blind_search_ik.ros.node import EXECUTOR_THREADS, BlindSearchIkNode
+from blind_search_ik.ros.service import load_interfaces
 from setpoint_checks import bundled_chains, command_problems
 
 MODEL_PARAMS = ("robot", "robot_description", "urdf_path")
@@ -109,7 +115,7 @@ class RosHarness:
         for _ in range(cycles):
             self.executor.spin_once(timeout_sec=0.05)
 
-    def start(self, namespace=None, **parameters) -> "Rig":
+    def start(self, namespace=None, threaded=False, **parameters) -> "Rig":
         """Start a BlindSearchIkNode with ``parameters`` and a connected client.
 
         ``robot="ur5"`` is passed unless a robot source is given (the node
@@ -117,7 +123,7 @@ class RosHarness:
         """
         if not any(k in parameters for k in MODEL_PARAMS):
             parameters = dict(parameters, robot="ur5")
-        return Rig(self, namespace or self.namespace(), parameters)
+        return Rig(self, namespace or self.namespace(), parameters, threaded)
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -127,7 +133,8 @@ class RosHarness:
 class Rig:
     """The node under test plus a client that publishes targets and records outputs."""
 
-    def __init__(self, harness: RosHarness, namespace: str, parameters: dict):
+    def __init__(self, harness: RosHarness, namespace: str, parameters: dict,
+                 threaded: bool = False):
         self.h, self.ns = harness, namespace
         self.node = BlindSearchIkNode(context=harness.context, namespace=namespace,
                                       parameter_overrides=[Parameter(k, value=v)
@@ -135,6 +142,7 @@ class Rig:
         self.client = Node("client", namespace=namespace, context=harness.context)
         self.setpoints, self.flags, self.diags, self.problems = [], [], {}, []
         self.statuses, self._last = [], {}
+        self.results = []  # IkResult messages, when the interface package imports
         emit = self.node.ik._emit_outcome
 
         def record(ok, rejected, reason, values):  # the outcome sink, seen in process
@@ -155,12 +163,28 @@ class Rig:
             self.client.create_subscription(Bool, "ik_error", lambda m: self.flags.append(m.data),
                                             100),
             self.client.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)]
+        self.result_type, self.srv_type = load_interfaces()
+        self.ik_client = None
+        if self.result_type is not None:
+            self.subs.append(self.client.create_subscription(
+                self.result_type, "ik_result", self.results.append, 100))
+            self.ik_client = self.client.create_client(self.srv_type, "compute_ik")
         self.params = AsyncParameterClient(self.client, f"{namespace}/blind_search_ik")
         self.stop_client = self.client.create_client(Trigger, "blind_search_ik/stop")
-        harness.executor.add_node(self.node)
+        self.node_executor = self.node_thread = None
+        if threaded:
+            self.node_executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS,
+                                                       context=harness.context)
+            self.node_executor.add_node(self.node)
+            self.node_thread = threading.Thread(target=self.node_executor.spin, daemon=True)
+            self.node_thread.start()
+        else:
+            harness.executor.add_node(self.node)
         harness.executor.add_node(self.client)
+        results = getattr(self.node, "_results", None)  # the node skips ik_result unheard
         assert harness.spin_until(lambda: self.target_pub.get_subscription_count() > 0 and all(
-            s.get_publisher_count() > 0 for s in self.subs)), "client did not connect"
+            s.get_publisher_count() > 0 for s in self.subs) and (
+            results is None or results.get_subscription_count() > 0)), "client did not connect"
 
     # ------------------------------------------------------------ recording
     def _on_command(self, kind: str, msg) -> None:
@@ -224,21 +248,49 @@ class Rig:
         self.assert_setpoints_ok()
         return ok
 
-    def send(self, T=None, frame_id: str = "", msg: PoseStamped = None) -> str:
-        """Publish a target (a (4, 4) pose or a ready message); returns its stamp text."""
+    def send(self, T=None, frame_id: str = "", msg: PoseStamped = None,
+             stamp=None) -> str:
+        """Publish a target (a (4, 4) pose or a ready message); returns its stamp text.
+
+        The stamp is ``stamp`` if given, else the client's clock now."""
         if msg is None:
             msg = pose_stamped(np.asarray(T, float), frame_id)
-        msg.header.stamp = self.client.get_clock().now().to_msg()
+        msg.header.stamp = self.client.get_clock().now().to_msg() if stamp is None else stamp
         self.target_pub.publish(msg)
         return stamp_text(msg.header.stamp)
 
+    def ask_async(self, T=None, frame_id: str = "", seed=None, timeout: float = 0.0,
+                  msg: PoseStamped = None):
+        """Call compute_ik (a (4, 4) pose or a ready PoseStamped); returns the future.
+
+        ``seed`` is None (empty) or ``(names, positions)``."""
+        assert self.ik_client is not None, "blind_search_ik_interfaces does not import"
+        assert self.ik_client.wait_for_service(timeout_sec=TIMEOUT), "no compute_ik service"
+        req = self.srv_type.Request()
+        req.target = msg if msg is not None else pose_stamped(np.asarray(T, float), frame_id)
+        if seed is not None:
+            req.seed.name = list(seed[0])
+            req.seed.position = [float(v) for v in seed[1]]
+        req.timeout = float(timeout)
+        return self.ik_client.call_async(req)
+
+    def ask(self, *args, **kwargs):
+        """Call compute_ik and wait for the response (see :meth:`ask_async`)."""
+        future = self.ask_async(*args, **kwargs)
+        assert self.spin_until(future.done), "compute_ik did not answer"
+        return future.result()
+
     def solve(self, T=None, frame_id: str = "", msg: PoseStamped = None) -> Outcome:
-        """Send one target and wait for its flag, diagnostics and (if solved) a setpoint."""
+        """Send one target and wait for its flag, diagnostics, ik_result (when the interface
+        package imports) and (if solved) a setpoint."""
         n_flags, n_sp = len(self.flags), len(self.setpoints)
         stamp = self.send(T, frame_id, msg)
         assert self.spin_until(lambda: len(self.flags) > n_flags and stamp in self.diags), \
             "no ik_error and diagnostics within the timeout"
         flag = self.flags[n_flags]
+        if self.result_type is not None:
+            assert self.spin_until(lambda: any(stamp_text(m.header.stamp) == stamp
+                                               for m in self.results)), "no ik_result"
         if not flag:
             assert self.spin_until(lambda: len(self.setpoints) > n_sp), "solved but no setpoint"
         else:
@@ -266,6 +318,11 @@ class Rig:
         self.joint_pub.publish(msg)
 
     def close(self) -> None:
+        if self.node_executor is not None:
+            self.node_executor.shutdown()
+            self.node_thread.join(timeout=TIMEOUT)
+        else:
+            self.h.executor.remove_node(self.node)
+        self.h.executor.remove_node(self.client)
         for node in (self.node, self.client):
-            self.h.executor.remove_node(node)
             node.destroy_node()

@@ -4,8 +4,9 @@ outcomes, and the hold on stale joint states.
 :class:`CommandOutputs` is the part of
 :class:`~blind_search_ik.app.controller.IkController` that turns chain-order
 joints into checked :class:`commands.Command` objects for the
-``emit_setpoint`` sink, finishes targets through the ``emit_outcome`` sink,
-and knows the caps (velocity per period, acceleration) and the age of the
+``emit_setpoint`` sink, finishes targets through the ``emit_outcome`` sink
+(the flag) and the ``emit_result`` sink (the code, once per target), and
+knows the caps (velocity per period, acceleration) and the age of the
 measured joints.
 """
 
@@ -15,29 +16,42 @@ import numpy as np
 
 from .commands import command_order, make_command, velocity_caps
 from .motion import outcome_values, step_caps
+from .outcomes import kind_code
 
 
 class CommandOutputs:
     """Caps and checked commands of :class:`IkController` (which sets the attributes used here:
     ``setup``, ``settings``, ``q``, ``last_pub``, ``_last_vel``, ``_order``,
-    ``_order_problem``, ``_clock``, ``_js_time``, ``_paused``, ``_motion_info``, ``stats``,
-    ``window``, ``_emit_setpoint``, ``_emit_outcome``, ``_log``)."""
+    ``_order_problem``, ``_clock``, ``_js_time``, ``_paused``, ``_motion_job``, ``stats``,
+    ``window``, ``_emit_setpoint``, ``_emit_outcome``, ``_log``, and ``_result(job, code,
+    message, solves, q)`` for the ``emit_result`` sink)."""
 
-    def _end(self, info: dict, kind: str, reason: str, solves: list) -> None:
-        """Finish a target: count it, add it to the window, emit its outcome."""
+    def _end(self, job, kind: str, reason: str, solves: list, code: int | None = None,
+             q=None) -> None:
+        """Finish a target: count it, add it to the window, emit its flag, then its outcome.
+
+        Args:
+            job: the target (``info`` for the flag's values, ``tag`` for its outcome).
+            kind: ``"solved"``, ``"failed"``, ``"rejected"`` or ``"stopped"``.
+            reason: why (the solver's reason, or why it was refused or stopped).
+            solves: the SearchResults spent on it.
+            code: its outcome code; None: :func:`outcomes.kind_code` of kind and reason.
+            q: the joints its outcome reports; None: the last solve's, else the current.
+        """
         self.stats[kind] += 1
         self.window.add(kind, sum(r.solve_time for r in solves) if solves else None)
         ok, rejected = kind == "solved", kind == "rejected"
-        values = outcome_values(ok, rejected, reason, dict(info, mode=self.settings.mode),
+        values = outcome_values(ok, rejected, reason, dict(job.info, mode=self.settings.mode),
                                 solves, self.stats)
         values["outcome"] = kind
         self._emit_outcome(ok, rejected, reason, values)
+        self._result(job, kind_code(kind, reason) if code is None else code, reason, solves, q)
 
     def _hold_if_stale(self) -> bool:
         """True while the measured joints are stale: the motion holds (flag raised once)."""
         stale = self.joint_states_problem()
         if stale and not self._paused:  # hold the last command, raise the flag once
-            values = dict(self._motion_info, outcome="paused", reason=stale)
+            values = dict(self._motion_job.info, outcome="paused", reason=stale)
             self._emit_outcome(False, False, stale, values)
         elif not stale and self._paused:
             self._log("info", "joint_states are fresh again: the motion resumes")

@@ -36,10 +36,13 @@ class DiagnosticsTask:
     def publish(self) -> None:
         """Take the window and publish one status."""
         ik = self.controller
-        kinds, times = ik.window.take()
-        level, message, values = status_report(ik.stats, kinds, times, PERIOD, self.problem())
+        with ik.lock:  # the controller's state, copied in one go (other threads change it)
+            kinds, times = ik.window.take()
+            stats, setup = dict(ik.stats), ik.setup
+            problem = self.problem()
+        level, message, values = status_report(stats, kinds, times, PERIOD, problem)
         status = DiagnosticStatus(level=LEVELS[level], name=self.name, message=message,
-                                  hardware_id=ik.setup.name if ik.setup is not None else "")
+                                  hardware_id=setup.name if setup is not None else "")
         status.values = [KeyValue(key=k, value=v) for k, v in values]
         out = DiagnosticArray(status=[status])
         out.header.stamp = self.node.get_clock().now().to_msg()
