@@ -372,15 +372,17 @@ def test_service_and_parameters_answer_during_a_long_topic_solve(rig, ros):
 
 
 def test_topic_and_parameters_answer_during_a_long_service_solve(rig, ros):
-    """While a 2 s compute_ik solve runs, a topic target is solved (setpoint and ik_result)
-    and get/set_parameters answer; then the service answers."""
+    """While a 2 s compute_ik solve runs, a topic target is solved (its capped setpoints and
+    ik_result) and get/set_parameters answer; then the service answers."""
     r = rig(threaded=True, **SLOW_PARAMS)
     assert r.params.wait_for_services(timeout_sec=TIMEOUT)
-    r.solve(tool_down([0.4, -0.1, 0.3]))  # warm up the node's solvers
+    r.solve(tool_down(GOOD))  # warm up the node's solvers
     n_sp = len(r.setpoints)
     t0 = time.monotonic()
     future = r.ask_async(tool_down(SLOW), timeout=2.0)
-    T = tool_down(GOOD)
+    # a short move: direct mode streams capped steps at control_rate, and the target's
+    # result comes after the last one, well within the service's 2 s
+    T = tool_down([GOOD[0], GOOD[1] + 0.02, GOOD[2]])
     r.send(T, stamp=_stamp(5))
     assert r.spin_until(lambda: len(r.results) == 2 and len(r.setpoints) > n_sp)
     assert r.results[-1].error_code == oc.SUCCESS and r.results[-1].header.stamp == _stamp(5)
@@ -391,6 +393,34 @@ def test_topic_and_parameters_answer_during_a_long_service_solve(rig, ros):
     assert r.spin_until(future.done)
     a = future.result()
     assert a.error_code == oc.TIMED_OUT and a.solve_time >= 2.0
+
+
+def test_stop_during_a_long_topic_solve_answers_at_once_and_preempts_it(rig, ros):
+    """On the multi-threaded executor, ~/stop during a 2 s direct solve of a topic target
+    answers while the solve still runs: the target is finished with the flag raised
+    ("stopped") and PREEMPTED on ik_result, its answer is never published, and the next
+    target is solved as usual."""
+    r = rig(threaded=True, timeout=2.0, **SLOW_PARAMS)
+    r.solve(tool_down(GOOD))  # warm up
+    n_sp, n_flags, n_res = len(r.setpoints), len(r.flags), len(r.results)
+    r.send(tool_down(SLOW), stamp=_stamp(7))
+    assert r.spin_until(lambda: r.node.ik._solving is not None), "the solve did not start"
+    t0 = time.monotonic()
+    assert r.stop() == "stopped the solve in progress"
+    assert r.spin_until(lambda: len(r.results) == n_res + 1 and len(r.flags) == n_flags + 1)
+    assert time.monotonic() - t0 < 1.5  # the 2 s solve is still running
+    res = r.results[-1]
+    assert res.header.stamp == _stamp(7) and res.error_code == oc.PREEMPTED
+    assert res.message == "stopped" and r.flags[-1] is True
+    # barrier: a next target is worked only after the stopped solve has returned (one motion
+    # group); its result and commands are the only ones after the stop
+    T = tool_down([GOOD[0], GOOD[1] + 0.02, GOOD[2]])
+    r.send(T, stamp=_stamp(8))
+    assert r.spin_until(lambda: len(r.results) == n_res + 2, timeout=TIMEOUT)
+    assert [m.header.stamp for m in r.results[n_res:]] == [_stamp(7), _stamp(8)]
+    assert r.results[-1].error_code == oc.SUCCESS and r.flags[n_flags:] == [True, False]
+    assert r.setpoints[n_sp:]
+    assert_reaches(ur5(ros), r.setpoints[-1].position, T, ETOL, OTOL)
 
 
 def test_robot_replaced_during_a_service_solve_is_preempted(rig, ros):
