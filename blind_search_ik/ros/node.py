@@ -1,14 +1,17 @@
-"""The ``blind_search_ik`` node: PoseStamped targets in, controller commands and ik_error out."""
+"""The ``blind_search_ik`` node: PoseStamped targets in, controller commands, ik_error and
+ik_result out, the ``compute_ik`` and ``~/stop`` services."""
 
 from __future__ import annotations
 
 import sys
+import threading
 
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import InvalidHandle, ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -23,14 +26,21 @@ from ..app.robot_setup import initial_joints, load_robot_setup
 from ..core.text import cut
 from . import conversions as conv
 from . import params
+from . import service
 from .commands import MESSAGE_TYPES, command_message
 from .diagnostics import DiagnosticsTask
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
+# target_pose queue: deep enough that a burst is received whole, so that every
+# message gets its ik_result (the newest still wins: older ones are superseded).
+TARGET_DEPTH = 10
 # Best effort accepts both best-effort and reliable publishers (teleop often uses best effort).
-TARGET_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+TARGET_QOS = QoSProfile(depth=TARGET_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)
 TOPIC_SOURCES = ("robot", "robot_description", "urdf_path")
+# One thread per callback group (parameters, robot_description and the status;
+# inputs and ~/stop; motion; compute_ik): more could not run at once.
+EXECUTOR_THREADS = 4
 
 
 class BlindSearchIkNode(Node):
@@ -45,16 +55,32 @@ class BlindSearchIkNode(Node):
     Setting any of the three parameters turns the topic off.
 
     Topics (relative names): ``target_pose`` in (geometry_msgs/PoseStamped,
-    depth 1, best effort: reliable publishers connect too); the commands out
+    depth 10, best effort: reliable publishers connect too); the commands out
     on ``command_out_topic`` as ``command_out_type`` (``ros.commands``);
     ``ik_error`` out (std_msgs/Bool, one per finished target: True failed,
-    rejected or stopped, False solved); ``/diagnostics`` out (one status per
-    second, ``ros.diagnostics``); ``joint_states`` in (best effort) when
-    ``use_joint_states`` is true. Service ``~/stop`` (std_srvs/Trigger).
+    rejected or stopped, False solved); ``ik_result`` out
+    (blind_search_ik_interfaces/IkResult: exactly one per ``target_pose``
+    message, in finishing order, with the target's header, an error code
+    (``app.outcomes``), the solution and its errors); ``/diagnostics`` out (one
+    status per second, ``ros.diagnostics``); ``joint_states`` in (best effort)
+    when ``use_joint_states`` is true. Service ``~/stop`` (std_srvs/Trigger).
+
+    Service ``compute_ik`` (blind_search_ik_interfaces/ComputeIK): answers an
+    IK question with a solver of its own and moves nothing (no command, the
+    node's joints unchanged). Without the interface package the node runs
+    without ``compute_ik`` and ``ik_result`` and says so once in its log.
+
+    Threads: four mutually exclusive callback groups (parameters,
+    robot_description and the 1 Hz status; targets, joint_states and
+    ``~/stop``; solves and control ticks; compute_ik), so a long solve in one
+    never holds up the others on a multi-threaded executor (:func:`main`).
+    Every callback that touches the controller takes its lock
+    (``IkController.lock``) only for short sections: the solves run outside
+    it, and compute_ik only takes a snapshot.
 
     Targets: the newest wins. A target waiting for the solver, or being
     approached, is dropped without a flag when a newer valid one arrives
-    (``targets_dropped``). An invalid target (NaN, a zero quaternion, ``|norm
+    (``targets_dropped``; PREEMPTED on ``ik_result``). An invalid target (NaN, a zero quaternion, ``|norm
     - 1| > 1e-3``, an unknown frame) is rejected at once (flag True,
     throttled warning) and does not disturb the target in progress. A frame
     other than "" or the base link is resolved through the URDF at the
@@ -86,17 +112,39 @@ class BlindSearchIkNode(Node):
         self._values, self._candidate, self._topic_xml = values, None, None
         self._timer = self._rate = self._js_sub = self._rd_sub = None
         self._commands, self._command_kind = None, None
+        self._timer_lock = threading.Lock()
+        self._inputs = MutuallyExclusiveCallbackGroup()  # target_pose, joint_states, ~/stop
+        self._motion = MutuallyExclusiveCallbackGroup()  # solves and control ticks
+        self._questions = MutuallyExclusiveCallbackGroup()  # compute_ik
         self._flags = self.create_publisher(Bool, "ik_error", 10)
+        result_type, srv_type = service.load_interfaces()
+        self._results = None
+        if result_type is not None:
+            self._result_type = result_type
+            self._results = self.create_publisher(result_type, "ik_result", 10)
         setup = load_robot_setup(**self._model_args(values))
         if setup is not None:
             command_order(setup.chain.joint_names, values["command_joints"])
+        self._wake = self.create_guard_condition(self._work, callback_group=self._motion)
         self.ik = IkController(setup, params.node_settings(values), params.search_config(values),
                                self._emit_setpoint, self._emit_outcome, self._log,
+                               self._emit_result if self._results is not None else None,
+                               self._wake.trigger,
                                clock=lambda: self.get_clock().now().nanoseconds * 1e-9)
-        self.create_subscription(PoseStamped, "target_pose", self._on_target, TARGET_QOS)
-        self.create_service(Trigger, "~/stop", self._on_stop)
+        if self._results is not None:
+            self.ik.results_wanted = lambda: self._results.get_subscription_count() > 0
+        self.compute_ik = None
+        if result_type is not None:
+            self.compute_ik = service.ComputeIkServer(self, self.ik, srv_type, self._questions)
+        else:
+            self.get_logger().warning(
+                f"the interface package {service.INTERFACE_PACKAGE} does not import "
+                f"({srv_type}): the compute_ik service and the ik_result topic are off")
+        self._target_sub = self.create_subscription(PoseStamped, "target_pose",
+                                                    self._on_target, TARGET_QOS,
+                                                    callback_group=self._inputs)
+        self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)
         self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)
-        self._wake = self.create_guard_condition(self._work)
         self._apply(values)
         self.add_pre_set_parameters_callback(params.mirror_aliases)
         self.add_on_set_parameters_callback(self._on_set)
@@ -145,15 +193,18 @@ class BlindSearchIkNode(Node):
             kind = (values["command_out_type"], values["command_out_topic"].strip())
             self._commands = self.create_publisher(MESSAGE_TYPES[kind[0]], kind[1], 10)
             self._command_kind = kind
-        if self._rate != values["control_rate"]:
-            if self._timer is not None:
-                self.destroy_timer(self._timer)
-            self._rate = values["control_rate"]
-            self._timer = self.create_timer(1.0 / self._rate, self._tick)
-            if self.ik.motion is None:
-                self._timer.cancel()
+        with self._timer_lock:
+            if self._rate != values["control_rate"]:
+                if self._timer is not None:
+                    self.destroy_timer(self._timer)
+                self._rate = values["control_rate"]
+                self._timer = self.create_timer(1.0 / self._rate, self._tick,
+                                                callback_group=self._motion)
+                if self.ik.motion is None:
+                    self._timer.cancel()
         self._js_sub = self._toggle(self._js_sub, values["use_joint_states"], JointState,
-                                    "joint_states", self._on_joint_states, qos_profile_sensor_data)
+                                    "joint_states", self._on_joint_states, qos_profile_sensor_data,
+                                    self._inputs)
         if self._js_sub is None:
             self.ik.set_measured(None)
         use_topic = not any(values[k].strip() for k in TOPIC_SOURCES)
@@ -161,10 +212,11 @@ class BlindSearchIkNode(Node):
                                     self._on_description, LATCHED)
         self._topic_xml = self._topic_xml if use_topic else None
 
-    def _toggle(self, sub, wanted: bool, msg_type, topic: str, callback, qos):
+    def _toggle(self, sub, wanted: bool, msg_type, topic: str, callback, qos, group=None):
         """Create or destroy an optional subscription; returns it (or None)."""
         if wanted and sub is None:
-            return self.create_subscription(msg_type, topic, callback, qos)
+            return self.create_subscription(msg_type, topic, callback, qos,
+                                            callback_group=group)
         if not wanted and sub is not None:
             self.destroy_subscription(sub)
             return None
@@ -185,46 +237,69 @@ class BlindSearchIkNode(Node):
         self.ik.install(setup)
 
     def _on_joint_states(self, msg: JointState) -> None:
-        if self.ik.setup is None:
-            return
-        positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names,
-                                                  self.ik.setup.model.joints)
+        with self.ik.lock:  # the robot must not change between the check and the update
+            if self.ik.setup is None:
+                return
+            positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names,
+                                                      self.ik.setup.model.joints)
+            if not problem:
+                self.ik.set_measured(positions)
         if problem:
             self.get_logger().warning(f"joint_states message ignored: {problem}",
                                       throttle_duration_sec=2.0)
-            return
-        self.ik.set_measured(positions)
 
     def _on_target(self, msg: PoseStamped) -> None:
-        T, problem = conv.target_matrix(msg)
-        info = {"frame_id": cut(msg.header.frame_id),  # a long one is cut in logs and diagnostics
-                "target_stamp": conv.stamp_text(msg.header.stamp)}
-        if self.ik.submit(T, msg.header.frame_id, info, problem):
-            self._wake.trigger()
+        """Take a target and every one queued behind it (a burst in one go: the newest is
+        left pending, the others are superseded at once)."""
+        while msg is not None:  # the controller wakes _work when it queues one
+            T, problem = conv.target_matrix(msg)
+            info = {"frame_id": cut(msg.header.frame_id),  # a long one is cut in logs
+                    "target_stamp": conv.stamp_text(msg.header.stamp)}
+            self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
+            msg = self._take_queued(self._target_sub)
+
+    @staticmethod
+    def _take_queued(sub):
+        """The next message already waiting on ``sub``, or None (never blocks)."""
+        try:
+            with sub.handle:
+                got = sub.handle.take_message(sub.msg_type, sub.raw)
+        except InvalidHandle:
+            return None
+        return None if got is None else got[0]
 
     def _work(self) -> None:
         if self.ik.work():
-            self._timer.reset()
+            with self._timer_lock:
+                self._timer.reset()
 
     def _tick(self) -> None:
         if not self.ik.tick():
-            self._timer.cancel()
+            self._cancel_timer_if_idle()
+
+    def _cancel_timer_if_idle(self) -> None:
+        with self._timer_lock, self.ik.lock:
+            if self.ik.motion is None:
+                self._timer.cancel()
 
     def _on_stop(self, request, response):
-        """``~/stop``: end the motion (the last command holds), drop the pending target."""
+        """``~/stop``: end the motion (the last command holds), drop the pending target and
+        a direct solve in progress (its answer is not published)."""
         response.message = self.ik.stop()
         response.success = True
-        self._timer.cancel()
+        self._cancel_timer_if_idle()
         self.get_logger().info(f"~/stop: {response.message}")
         return response
 
     def _problem(self) -> str:
         """Why the node cannot work now (for the periodic status), or ``""``."""
-        if self.ik.setup is None:
-            return f"{NO_MODEL}: waiting for robot_description"
-        if self.ik.settings.use_joint_states and self.ik.measured is None:
-            return "no joint_states yet: targets are refused until a complete message arrives"
-        return self.ik.joint_states_problem()
+        with self.ik.lock:
+            if self.ik.setup is None:
+                return f"{NO_MODEL}: waiting for robot_description"
+            if self.ik.settings.use_joint_states and self.ik.measured is None:
+                return ("no joint_states yet: targets are refused until a complete message "
+                        "arrives")
+            return self.ik.joint_states_problem()
 
     # ------------------------------------------------------------ outputs
     def _live(self) -> bool:
@@ -255,6 +330,10 @@ class BlindSearchIkNode(Node):
             self.get_logger().warning(f"target in frame {values['frame_id']!r} "
                                       f"{values['outcome']}: {reason}", throttle_duration_sec=1.0)
 
+    def _emit_result(self, header, outcome) -> None:
+        """Publish a finished target's IkResult (its header verbatim)."""
+        self._results.publish(service.ik_result(self._result_type, header, outcome))
+
     def _log(self, level: str, text: str) -> None:
         if not self._live():
             return
@@ -269,16 +348,19 @@ class BlindSearchIkNode(Node):
 
 
 def main(args=None) -> int:
-    """Run the node until Ctrl-C (console script ``blind_search_ik_node``).
+    """Run the node on a multi-threaded executor until Ctrl-C (console script
+    ``blind_search_ik_node``).
 
     Returns:
         0, or 1 for a configuration error (printed to stderr).
     """
     rclpy.init(args=args)
-    node = None
+    node = executor = None
     try:
         node = BlindSearchIkNode()
-        rclpy.spin(node)
+        executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, ParameterException) as exc:
@@ -288,7 +370,14 @@ def main(args=None) -> int:
         if rclpy.ok():  # a real failure; else SIGINT/SIGTERM came while the node was starting
             raise
     finally:
-        # rclpy.spin has returned: nothing spins any more. Then the node, then the context.
+        # The executor's threads first (rclpy 7.1.6's Executor.shutdown does not wait for
+        # callbacks still running on a MultiThreadedExecutor's pool: wait for the pool, see
+        # ros.spinning), then the node, then the context.
+        if executor is not None:
+            pool = getattr(executor, "_executor", None)
+            if pool is not None and hasattr(pool, "shutdown"):
+                pool.shutdown(wait=True)
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
