@@ -72,6 +72,7 @@ class RunInProgress:
         t0 = time.time()
         _, line, stamp = self.r.wait_for_log_entry(*words, start=start)
         took = stamp - t0
+        print(f"refused {took:.3f} s after it was handed over: {line[:100]}")
         assert took <= REJECT_BOUND, f"refused {took:.2f} s after it was handed over"
         assert self.running(), "the run ended before the input was refused: make it longer"
         return line
