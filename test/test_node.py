@@ -193,9 +193,12 @@ def test_outcome_carries_the_numbers_of_each_solve(rig, ros):
     from core_helpers import untimed
 
     r = rig()  # untimed: bounded by iterations, the same count as the solve below
+    from blind_search_ik.ros.conversions import pose_stamped, target_matrix
+
     T = tool_down([0.45, 0.1, 0.35])
     chain = ur5(ros)
-    expected = Tracker(BlindSearchSolver(chain, untimed())).solve(T, chain.mid)
+    T_sent, _ = target_matrix(pose_stamped(T, ""))  # what the node gets: T through a message
+    expected = Tracker(BlindSearchSolver(chain, untimed())).solve(T_sent, chain.mid)
     assert expected.success and expected.iterations > 0
     ok = r.solve(T).diag
     bad = r.solve(tool_down([2.0, 0.0, 0.0])).diag
