@@ -7,6 +7,7 @@ import sys
 import threading
 
 import rclpy
+from rclpy.serialization import deserialize_message
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -24,6 +25,7 @@ from ..app.commands import command_order
 from ..app.controller import NO_MODEL, IkController
 from ..app.robot_setup import initial_joints, load_robot_setup
 from ..core.text import cut
+from ..core.urdf import MAX_URDF_CHARS
 from . import conversions as conv
 from . import params
 from . import service
@@ -132,7 +134,7 @@ class BlindSearchIkNode(Node):
                                self._wake.trigger,
                                clock=lambda: self.get_clock().now().nanoseconds * 1e-9)
         if self._results is not None:
-            self.ik.results_wanted = lambda: self._results.get_subscription_count() > 0
+            self.ik.results_wanted = self._results_wanted
         self.compute_ik = None
         if result_type is not None:
             self.compute_ik = service.ComputeIkServer(self, self.ik, srv_type, self._questions)
@@ -209,20 +211,45 @@ class BlindSearchIkNode(Node):
             self.ik.set_measured(None)
         use_topic = not any(values[k].strip() for k in TOPIC_SOURCES)
         self._rd_sub = self._toggle(self._rd_sub, use_topic, String, "robot_description",
-                                    self._on_description, LATCHED)
+                                    self._on_description_bytes, LATCHED,
+                                    raw=True)
         self._topic_xml = self._topic_xml if use_topic else None
 
-    def _toggle(self, sub, wanted: bool, msg_type, topic: str, callback, qos, group=None):
+    def _toggle(self, sub, wanted: bool, msg_type, topic: str, callback, qos, group=None,
+                raw: bool = False):
         """Create or destroy an optional subscription; returns it (or None)."""
         if wanted and sub is None:
             return self.create_subscription(msg_type, topic, callback, qos,
-                                            callback_group=group)
+                                            callback_group=group, raw=raw)
         if not wanted and sub is not None:
             self.destroy_subscription(sub)
             return None
         return sub
 
     # ------------------------------------------------------------ inputs
+    def _results_wanted(self) -> bool:
+        """True while someone subscribes to ik_result (False once the context is gone)."""
+        if not self._live():
+            return False
+        try:
+            return self._results.get_subscription_count() > 0
+        except _rclpy.RCLError:  # the context went down meanwhile (SIGINT / SIGTERM)
+            if self._live():
+                raise
+            return False
+
+    def _on_description_bytes(self, data: bytes) -> None:
+        """A serialized robot_description: refuse a text too long to be a URDF before it is
+        turned into a Python string (that alone takes most of a second for 50 MB)."""
+        if len(data) > 4 * MAX_URDF_CHARS:  # UTF-8: at most 4 bytes per character
+            keeping = self.ik.setup.label if self.ik.setup is not None else "none"
+            self.get_logger().error(
+                f"robot_description message ignored, keeping robot {keeping}: URDF is at "
+                f"least {len(data) // 4} characters long ({len(data)} bytes); at most "
+                f"{MAX_URDF_CHARS} are accepted")
+            return
+        self._on_description(deserialize_message(data, String))
+
     def _on_description(self, msg: String) -> None:
         if msg.data == self._topic_xml:
             return
