@@ -113,8 +113,9 @@ def _msg(xyz=GOOD, q=None, frame=""):
         "unknown-frame", "missing-joint", "lengths", "inf-seed", "bad-timeout"])
 def test_service_failure_codes(rig, ros, kwargs, code, why):
     """Each failure code from a request that causes it; the message says why, and the joints
-    are still a valid best effort for the chain."""
-    r = rig()
+    are still a valid best effort for the chain. The budgets in iterations and restarts are
+    out of reach (SLOW_PARAMS), so only the time budget can end the slow target's solve."""
+    r = rig(**SLOW_PARAMS)
     a = r.ask(**kwargs)
     assert code_name(a.error_code) == code_name(code), a.message
     assert why in a.message
