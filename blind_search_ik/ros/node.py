@@ -229,14 +229,7 @@ class BlindSearchIkNode(Node):
     # ------------------------------------------------------------ inputs
     def _results_wanted(self) -> bool:
         """True while someone subscribes to ik_result (False once the context is gone)."""
-        if not self._live():
-            return False
-        try:
-            return self._results.get_subscription_count() > 0
-        except _rclpy.RCLError:  # the context went down meanwhile (SIGINT / SIGTERM)
-            if self._live():
-                raise
-            return False
+        return self._quietly(lambda: self._results.get_subscription_count() > 0, False)
 
     def _on_description_bytes(self, data: bytes) -> None:
         """A serialized robot_description: refuse a text too long to be a URDF before it is
@@ -333,16 +326,22 @@ class BlindSearchIkNode(Node):
         """False once the context is shut down (SIGINT or SIGTERM during a callback)."""
         return self.context.ok()
 
-    def _send(self, publisher, msg) -> None:
-        """Publish, unless the context went down meanwhile: then the message is dropped
-        quietly (the process is ending), instead of a traceback from a dead publisher."""
+    def _quietly(self, call, default=None):
+        """``call()``, unless the context is down or goes down meanwhile (SIGINT or SIGTERM
+        during a callback): then ``default``, instead of a traceback from a dead handle."""
         if not self._live():
-            return
+            return default
         try:
-            publisher.publish(msg)
+            return call()
         except _rclpy.RCLError:
             if self._live():
                 raise
+            return default
+
+    def _send(self, publisher, msg) -> None:
+        """Publish, unless the context went down: then the message is dropped quietly (the
+        process is ending)."""
+        self._quietly(lambda: publisher.publish(msg))
 
     def _emit_setpoint(self, command) -> None:
         self._send(self._commands, command_message(self._command_kind[0], command,
@@ -359,7 +358,7 @@ class BlindSearchIkNode(Node):
 
     def _emit_result(self, header, outcome) -> None:
         """Publish a finished target's IkResult (its header verbatim)."""
-        self._results.publish(service.ik_result(self._result_type, header, outcome))
+        self._send(self._results, service.ik_result(self._result_type, header, outcome))
 
     def _log(self, level: str, text: str) -> None:
         if not self._live():
