@@ -1,13 +1,16 @@
 """Shared helpers for the core (ROS-free) tests."""
 
 import os
+import sys
 
 import numpy as np
+import pytest
 
 from blind_search_ik import SearchConfig, chain_from_dh, load_robot
 from blind_search_ik.core.kinematics import make_transform
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
 MIMIC_ARM = os.path.join(HERE, "urdf", "mimic_arm.urdf")
 POS_TOL, ORI_TOL = 2e-5, 1e-4
 # A time budget no solve of the suite comes near: results are then bounded by iterations only
@@ -74,3 +77,41 @@ def smooth_path(chain, rng, poses, max_move=1e-3, max_rot=np.radians(0.5)):
 def translate(T, dxyz):
     """``T`` moved by ``dxyz`` [m] in the base frame."""
     return make_transform(T[:3, :3], T[:3, 3] + np.asarray(dxyz))
+
+
+def skip_or_fail(requirement: str, message: str) -> None:
+    """Something a test needs is missing: fail inside the venv that ``scripts/setup.sh``
+    made (it installs everything, so its absence is a bug), skip anywhere else.
+
+    Args:
+        requirement: what set-up guarantees, e.g. ``"colcon must be there"``.
+        message: what is missing and how to get it.
+    """
+    if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
+        pytest.fail(f"scripts/setup.sh made this venv, so {requirement}: {message}")
+    pytest.skip(message)
+
+
+def require_interfaces() -> None:
+    """Skip (or, in the set-up venv, fail) unless blind_search_ik_interfaces imports."""
+    try:
+        import blind_search_ik_interfaces.msg  # noqa: F401
+        import blind_search_ik_interfaces.srv  # noqa: F401
+    except ImportError:
+        skip_or_fail("blind_search_ik_interfaces must import",
+                     "blind_search_ik_interfaces is not installed")
+
+
+def ur5_controller(**values):
+    """An IkController on the bundled ur5 with ``NodeSettings(**values)``, recording its
+    commands and its outcomes ``(ok, reason)``; returns ``(controller, out)``."""
+    from blind_search_ik.app.controller import IkController
+    from blind_search_ik.app.robot_setup import load_robot_setup
+    from blind_search_ik.app.settings import NodeSettings
+
+    out = {"commands": [], "outcomes": []}
+    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(**values), SearchConfig(),
+                       out["commands"].append,
+                       lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
+                       lambda level, text: None)
+    return ctl, out

@@ -14,6 +14,7 @@ import sys
 import xml.etree.ElementTree as ET
 
 import pytest
+from core_helpers import skip_or_fail
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COLCON = os.path.join(sys.prefix, "bin", "colcon")
@@ -54,9 +55,7 @@ def test_colcon_builds_both_packages_and_runs_a_test_file(tmp_path):
     if not os.path.exists(COLCON):
         message = (f"colcon is not installed in {sys.prefix}: "
                    f"{sys.executable} -m pip install -r {REPO}/requirements-build.txt")
-        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
-            pytest.fail("scripts/setup.sh made this venv, so colcon must be there: " + message)
-        pytest.skip(message)
+        skip_or_fail("colcon must be there", message)
     if not os.path.exists(os.path.join(REPO, QUICK_TESTS)):
         pytest.fail(f"{QUICK_TESTS} is gone: point QUICK_TESTS at another quick test file")
 

@@ -15,6 +15,7 @@ from blind_search_ik.core.config import SearchConfig
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.ros.params import ALIASES, CONFIG_DEFAULTS, alias_conflicts
+from core_helpers import ur5_controller
 
 UR5, _ = load_robot("ur5")
 HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
@@ -82,21 +83,12 @@ def test_joint_run_steps_are_capped_and_end_on_the_goal():
     assert n == int(np.ceil(np.max(np.abs(goal - HOME) / caps)))
 
 
-def _controller(**values):
-    out = {"commands": [], "outcomes": []}
-    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(**values), SearchConfig(),
-                       out["commands"].append,
-                       lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
-                       lambda level, text: None)
-    return ctl, out
-
-
 @pytest.mark.parametrize("kind", ["joint_state", "trajectory", "multi_array"])
 @pytest.mark.parametrize("mode", ["direct", "servo"])
 def test_every_command_of_every_type_is_within_the_caps(kind, mode):
     """Every command the controller emits, for a far target and a near one, of each type and
     mode, passes the limits and velocity caps against the previous command (from the start)."""
-    ctl, out = _controller(mode=mode, command_out_type=kind, initial_positions=list(HOME),
+    ctl, out = ur5_controller(mode=mode, command_out_type=kind, initial_positions=list(HOME),
                            velocity_limit_scale=0.5)
     vcaps = velocity_caps(UR5, 0.5)
     for xyz in ([0.45, 0.1, 0.35], [0.45, 0.12, 0.34]):
@@ -118,7 +110,7 @@ def test_every_command_of_every_type_is_within_the_caps(kind, mode):
 def test_controller_stop_and_no_model():
     """stop() ends a run with the flag and "stopped", and says when there is nothing to stop;
     a controller with no robot refuses a target with "no robot model yet"."""
-    ctl, out = _controller(mode="servo", initial_positions=list(HOME), velocity_limit_scale=0.1)
+    ctl, out = ur5_controller(mode="servo", initial_positions=list(HOME), velocity_limit_scale=0.1)
     assert ctl.stop() == "nothing to stop" and out["outcomes"] == []
     assert ctl.submit(make_transform(TOOL_DOWN, UR5.fk(HOME)[:3, 3] + [0, -0.1, 0]), "", {})
     assert ctl.work() and ctl.tick() and ctl.tick()

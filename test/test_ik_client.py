@@ -11,6 +11,7 @@ import pytest
 
 from blind_search_ik.core.kinematics import make_transform, rpy_to_matrix
 from setpoint_checks import assert_reaches, setpoint_problems
+from core_helpers import require_interfaces, skip_or_fail
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.dirname(sys.executable)
@@ -30,16 +31,8 @@ def node_process(ros):
     /cli_arm on the module's domain."""
     if not os.path.exists(NODE):
         message = f"console script {NODE} is missing; install the package first"
-        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
-            pytest.fail("scripts/setup.sh made this venv, so the script must be there: " + message)
-        pytest.skip(message)
-    try:
-        import blind_search_ik_interfaces.srv  # noqa: F401
-    except ImportError:
-        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
-            pytest.fail("scripts/setup.sh made this venv, so blind_search_ik_interfaces must "
-                        "import")
-        pytest.skip("blind_search_ik_interfaces is not installed")
+        skip_or_fail("the script must be there", message)
+    require_interfaces()
     proc = subprocess.Popen([NODE, "--ros-args", "-r", f"__ns:={NS}", "-p", "robot:=ur5", "-p",
                              "timeout:=0.5"],
                             env=_env(ros), stdout=subprocess.PIPE, stderr=subprocess.PIPE,

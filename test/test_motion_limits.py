@@ -13,18 +13,10 @@ from blind_search_ik.core.config import SearchConfig
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN
 from setpoint_checks import assert_reaches
+from core_helpers import ur5_controller
 
 UR5, _ = load_robot("ur5")
 HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
-
-
-def _controller(**values):
-    out = {"commands": [], "outcomes": []}
-    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(**values), SearchConfig(),
-                       out["commands"].append,
-                       lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
-                       lambda level, text: None)
-    return ctl, out
 
 
 def _js_controller(clock, **values):
@@ -95,7 +87,7 @@ def test_servo_waypoint_solve_is_bounded_by_the_period_and_overruns_are_counted(
     """The servo's local solver gets timeout = one control period; a waypoint whose solve runs
     out of it publishes nothing that period, counts an overrun, and the run goes on from the
     best joints found and still reaches the target."""
-    ctl, out = _controller(mode="servo", initial_positions=list(HOME), control_rate=50.0)
+    ctl, out = ur5_controller(mode="servo", initial_positions=list(HOME), control_rate=50.0)
     direct, local = ctl._get_solvers()
     assert local.solver.config.timeout == 0.02 and direct.solver.config.timeout == 2.0
     calls, seeds = [0], []
@@ -143,7 +135,7 @@ def test_streamed_steps_ramp_under_the_acceleration_cap(mode, kind):
     far = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35] if mode == "direct" else
                          UR5.fk(HOME)[:3, 3] + [0.0, -0.15, 0.0])
     near = make_transform(TOOL_DOWN, UR5.fk(HOME)[:3, 3] + [0.02, -0.03, -0.02])
-    ctl, out = _controller(acceleration_time=0.3, **params)
+    ctl, out = ur5_controller(acceleration_time=0.3, **params)
     assert ctl.submit(far, "", {}) and ctl.work()
     for _ in range(12):
         assert ctl.tick()
@@ -158,7 +150,7 @@ def test_streamed_steps_ramp_under_the_acceleration_cap(mode, kind):
     assert np.max(np.abs(steps[12]) / acc) > 2  # moving fast when the newer target came
     ctl.submit(near, "", {})
     assert_reaches(UR5, last, near, 2e-5, 1e-4)
-    ctl0, out0 = _controller(acceleration_time=0.0, **params)
+    ctl0, out0 = ur5_controller(acceleration_time=0.0, **params)
     assert ctl0.submit(far, "", {}) and ctl0.work()
     ctl0.tick()
     assert np.any(np.abs(_steps_of(HOME, out0["commands"][:1])[1]) > acc * 2)

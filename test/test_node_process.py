@@ -19,6 +19,7 @@ from setpoint_checks import assert_reaches, setpoint_problems
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
+from core_helpers import skip_or_fail
 
 
 def start_node(ros, *ros_args):
@@ -26,9 +27,7 @@ def start_node(ros, *ros_args):
     if not os.path.exists(SCRIPT):
         message = (f"console script {SCRIPT} is missing; install the package first: "
                    f"{sys.executable} -m pip install {REPO}")
-        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
-            pytest.fail("scripts/setup.sh made this venv, so the script must be there: " + message)
-        pytest.skip(message)
+        skip_or_fail("the script must be there", message)
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id), PYTHONFAULTHANDLER="1",
                PYTHONPATH=os.pathsep.join([REPO] + [p for p in [os.environ.get("PYTHONPATH")]
                                                    if p]))  # run this tree's code

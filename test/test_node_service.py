@@ -21,6 +21,7 @@ from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.core.search import BlindSearchSolver
 from ros_harness import TIMEOUT
 from setpoint_checks import assert_reaches, setpoint_problems
+from core_helpers import require_interfaces
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
@@ -36,13 +37,7 @@ SLOW_PARAMS = dict(restarts=100000, max_iterations=10000000)
 
 @pytest.fixture(autouse=True)
 def _interfaces(ros):
-    try:
-        import blind_search_ik_interfaces.srv  # noqa: F401
-    except ImportError:
-        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
-            pytest.fail("scripts/setup.sh made this venv, so blind_search_ik_interfaces must "
-                        "import")
-        pytest.skip("blind_search_ik_interfaces is not installed")
+    require_interfaces()
 
 
 def tool_down(xyz):

@@ -2,8 +2,6 @@
 interface package's constants."""
 
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
@@ -19,20 +17,15 @@ from blind_search_ik.core.kinematics import make_transform, matrix_to_quat_xyzw
 from blind_search_ik.core.pose_error import orientation_error
 from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.core.search import BlindSearchSolver
+from core_helpers import require_interfaces
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOWN = tuple(matrix_to_quat_xyzw(TOOL_DOWN))
 
 
 def test_codes_equal_the_interface_constants():
     """The plain ints of app.outcomes are IkResult's constants (MoveIt's values)."""
-    try:
-        from blind_search_ik_interfaces.msg import IkResult
-    except ImportError:
-        if os.path.realpath(sys.prefix) == os.path.realpath(os.path.join(REPO, ".venv")):
-            pytest.fail("scripts/setup.sh made this venv, so blind_search_ik_interfaces must "
-                        "import")
-        pytest.skip("blind_search_ik_interfaces is not installed")
+    require_interfaces()
+    from blind_search_ik_interfaces.msg import IkResult
     for code, name in oc.CODE_NAMES.items():
         assert getattr(IkResult, name) == code, name
     consts = {k for k in dir(IkResult) if k.isupper() and isinstance(getattr(IkResult, k), int)}
