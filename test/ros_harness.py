@@ -48,6 +48,15 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
 
 
+def pose_msg(x: float, y: float, z: float, quat_xyzw) -> PoseStamped:
+    """A PoseStamped with exactly these numbers (none checked or normalised), empty header."""
+    msg = PoseStamped()
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = quat_xyzw
+    return msg
+
+
 def domain_id_for(name: str) -> int:
     """A ROS domain id in [10, 99] from the process id, the xdist worker and ``name``."""
     worker = os.environ.get("PYTEST_XDIST_WORKER", "main")

@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PoseStamped
 
 from blind_search_ik.core.kinematics import make_transform
 from setpoint_checks import assert_reaches
@@ -12,6 +11,7 @@ from setpoint_checks import assert_reaches
 UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
               "wrist_2_joint", "wrist_3_joint")
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
+from ros_harness import pose_msg
 ETOL, OTOL = 2e-5, 1e-4  # the SearchConfig defaults the node starts with
 
 
@@ -65,11 +65,7 @@ def test_unreachable_target_flags_and_node_goes_on(rig, ros):
 
 
 def _pose(x=0.45, y=0.1, z=0.35, q=(0.0, 0.0, 0.0, 1.0)):
-    msg = PoseStamped()
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = q
-    return msg
+    return pose_msg(x, y, z, q)
 
 
 @pytest.mark.parametrize("msg, why", [

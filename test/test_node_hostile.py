@@ -29,6 +29,7 @@ from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
 from blind_search_ik.core.urdf import MAX_LINKS, MAX_URDF_CHARS
 from setpoint_checks import assert_reaches
+from ros_harness import pose_msg
 
 HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
 UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
@@ -283,11 +284,7 @@ def test_megabyte_frame_id_is_refused_and_cut_in_the_log(rig, ros):
 
 
 def pose(x, y, z, q=(1.0, 0.0, 0.0, 0.0)):
-    msg = PoseStamped()
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = q
-    return msg
+    return pose_msg(x, y, z, q)
 
 
 @pytest.mark.parametrize("x, outcome, words", [
