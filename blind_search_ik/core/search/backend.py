@@ -122,8 +122,7 @@ class NumbaBackend:
         self.chain, self._fk = chain, fast
         self._arrays = fast.chain_arrays(chain)
         self._lo, self._hi = (np.array(a, dtype=np.float64) for a in (chain.lower, chain.upper))
-        self._structures: dict = {}
-        self._no_reg: dict = {}
+        self._structures: dict = {}  # id(grid) -> (structure, zero posture table, grid)
 
     def fk_batch(self, qs: np.ndarray) -> np.ndarray:
         """``qs (B, n)`` -> ``T_base_tip (B, 4, 4)``."""
@@ -149,10 +148,9 @@ class NumbaBackend:
     def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
                      model: bool):
         """As :meth:`NumpyBackend.block_search`, in one compiled call."""
-        fk, st = self._fk, self._structure(grid)
-        if reg is None:
-            table = self._no_reg.setdefault(id(grid), np.zeros((len(grid.block), 3)))
-        else:
+        fk = self._fk
+        st, table = self._cached(grid)
+        if reg is not None:
             tv = grid.test_values(q, step)
             table = np.array([reg(v, tv[s]) for s, v in enumerate(grid.block)], dtype=float)
         q_best, e_best, q_model, ok = fk.grid_search(
@@ -160,9 +158,14 @@ class NumbaBackend:
             bool(paper), table, bool(model), MAX_MODEL_STEPS, MODEL_DAMPING)
         return q_best, e_best, (q_model if model and ok else None)
 
-    def _structure(self, grid: BlockGrid):
-        st = self._structures.get(id(grid))
-        if st is None:
+    def block_structure(self, grid: BlockGrid):
+        """The compiled kernels' :class:`~.fast_kernels.BlockStructure` of a grid."""
+        return self._cached(grid)[0]
+
+    def _cached(self, grid: BlockGrid):
+        """``(BlockStructure, zero posture table (k, 3))`` of a grid, built once."""
+        cached = self._structures.get(id(grid))
+        if cached is None:
             def rows(plan):
                 return np.array([(kind, e, max(col, 0), grid.slot_of(grid.chain.src[e]))
                                  for kind, e, col in plan], dtype=np.int64).reshape(-1, 4)
@@ -173,6 +176,6 @@ class NumbaBackend:
                 np.array(self.chain.upper[b], float), rows(grid.pre_plan), rows(grid.suf_plan),
                 grid.var_slots.astype(np.int64), len(grid.pre_vars), int(grid.first),
                 int(grid.last), grid.model.index.astype(np.int64))
-            self._structures[id(grid)] = (st, grid)  # keep grid alive: its id stays unique
-            return st
-        return st[0]
+            # the grid is kept alive with its entry, so its id stays unique
+            cached = self._structures[id(grid)] = (st, np.zeros((len(b), 3)), grid)
+        return cached[0], cached[1]

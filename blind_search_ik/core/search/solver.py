@@ -299,7 +299,7 @@ class BlindSearchSolver:
         cfg, ch = self.config, self.chain
         rule = np.array([1.0 if cfg.step_mode == "auto" else 0.0, cfg.step_gain, cfg.k,
                          cfg.rotary_step, cfg.sliding_step, self.length])
-        return (fast, self.backend._structure(self._sweeps[0][0]),
+        return (fast, self.backend.block_structure(self._sweeps[0][0]),
                 np.array(ch.lower, dtype=float), np.array(ch.upper, dtype=float),
                 np.array(self._sliding, dtype=np.bool_), rule,
                 np.array(_PATTERN_LAGS, dtype=np.int64), _PATTERN_GAINS.copy())
