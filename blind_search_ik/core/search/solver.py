@@ -13,6 +13,7 @@ from ..chain import Chain
 from ..checks import reach_problem, target_problem
 from ..config import SearchConfig
 from ..result import AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, SearchResult
+from . import compiled
 from .backend import make_backend
 from .batch import BatchResult, solve_batch
 from .grid import BlockGrid
@@ -77,6 +78,8 @@ class BlindSearchSolver:
         # The whole descent in one compiled call: numba kernels, one block, no posture
         # terms (the Python loop in _descend is the reference; tests compare them).
         self.compiled_descent = self._compiled_descent_args()
+        # ... and the whole solve on its common path (seed checks, attempts, restarts)
+        self.compiled_solve = self._compiled_solve_args()
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
@@ -124,15 +127,17 @@ class BlindSearchSolver:
         q_in = self._mid if q_seed is None else np.asarray(q_seed, dtype=float)
         if q_in.shape != (self.chain.n,):
             self._check_q(q_in, "q_seed")  # raises, saying what was expected
-        q0, finite, clamped, rigid, p_err, o_err = self.backend.seed_check(q_in, T)
-        if not finite:
-            self._check_q(q_in, "q_seed")  # raises on the NaN or inf
         extra = None
         if extra_seeds is not None:
             extra = np.asarray(extra_seeds, dtype=float)
             if extra.ndim != 2 or extra.shape[1] != self.chain.n:
                 raise ValueError(f"extra_seeds: expected shape (k, {self.chain.n}), "
                                  f"got {extra.shape}")
+        if self.compiled_solve is not None and self.compiled_descent is not None:
+            return compiled.solve(self, *self.compiled_solve, T, q_in, extra, t0)
+        q0, finite, clamped, rigid, p_err, o_err = self.backend.seed_check(q_in, T)
+        if not finite:
+            self._check_q(q_in, "q_seed")  # raises on the NaN or inf
         if rigid:
             hit = self._seed_that_meets(q0, p_err, o_err, extra, T)
             if hit is not None:  # no set-up, no search: the search would return it as it is
@@ -303,6 +308,17 @@ class BlindSearchSolver:
                 np.array(ch.lower, dtype=float), np.array(ch.upper, dtype=float),
                 np.array(self._sliding, dtype=np.bool_), rule,
                 np.array(_PATTERN_LAGS, dtype=np.int64), _PATTERN_GAINS.copy())
+
+    def _compiled_solve_args(self):
+        """``(fast_solve module, SolveStructure)`` for ``compiled.solve``, or None where
+        it does not apply (no compiled descent, or posture terms)."""
+        cfg = self.config
+        if self.compiled_descent is None or cfg.posture_weight > 0 or \
+                cfg.displacement_weight > 0:
+            return None
+        from . import fast_solve
+        return (fast_solve, *compiled.solve_structure(self, fast_solve, self.compiled_descent,
+                                                     _RESUME_BAND, _RESUMES))
 
     def _descend_compiled(self, prob: Problem, q, pos_tol, ori_tol, budget: Budget, err):
         """``_descend`` in one call of ``fast_kernels.descend``; the time budget is checked

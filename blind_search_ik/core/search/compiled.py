@@ -1,0 +1,131 @@
+"""The Python side of the compiled solve (:mod:`.fast_solve`): its fixed arguments, and
+``solve`` in one compiled call on the common path.
+
+Used by ``BlindSearchSolver.solve`` with the numba kernels on chains of at
+most ``block_size`` joints without posture terms. Python does the shape
+checks, builds the result and, when the first attempt fails, draws the
+restarts' random starts (the same generator and order as the Python path)
+and checks the time budget between chunks of restarts.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..result import CONVERGED, INVALID_TARGET, SearchResult
+from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
+from .problem import Budget
+from .waypoints import waypoint_orientation_tolerance
+
+# Restarts per compiled call: the time budget is checked between calls, so a
+# solve can overrun its timeout by at most this many attempts.
+RESTART_CHUNK = 4
+
+
+def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int):
+    """The packed :class:`~.fast_solve.SolveStructure` of a solver: ``(floats, ints)``.
+
+    Args:
+        solver: the ``BlindSearchSolver``.
+        fast: the :mod:`.fast_solve` module.
+        descent_args: the solver's ``compiled_descent`` tuple.
+        resume_band, resumes: the solver's resume rule.
+    """
+    cfg, ch = solver.config, solver.chain
+    _, st, lo, hi, sliding, rule, lags, gains = descent_args
+    from .solver import PATTERN_CAP  # the solver defines it next to the Python loop
+    f = np.array([cfg.etol, cfg.orientation_tolerance, cfg.waypoint_tolerance,
+                  waypoint_orientation_tolerance(cfg.waypoint_tolerance, solver.length),
+                  cfg.max_step, cfg.max_rotation_step, solver.reach, cfg.step_reduction,
+                  MAX_MODEL_STEPS, MODEL_DAMPING, PATTERN_CAP, resume_band,
+                  cfg.Kp if cfg.metric == "paper" else cfg.Kp / solver.length ** 2,
+                  0.0 if cfg.position_only else cfg.Ka], dtype=np.float64)
+    return fast.pack(fast.SolveStructure(
+        st, lo, hi, sliding, np.array(solver._turns, dtype=np.bool_), rule, lags, gains,
+        np.array(ch.first_joint_origin(), dtype=np.float64), f,
+        np.array([cfg.cmax, resumes], dtype=np.int64),
+        np.array([cfg.position_only, cfg.model_steps, cfg.pattern_moves,
+                  cfg.metric == "paper"], dtype=np.bool_)))
+
+
+_NO_EXTRA = np.empty((0, 0))
+
+
+def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
+    """``BlindSearchSolver.solve`` on the compiled path (shapes already checked).
+
+    Args:
+        solver: the ``BlindSearchSolver``; ``fast``: :mod:`.fast_solve`; ``fb, ib``: its
+            packed :class:`~.fast_solve.SolveStructure`.
+        T: ``(4, 4)``; ``q_in``: ``(n,)``; ``extra``: ``(k, n)`` or None.
+        t0: the solve's start [s] (``time.perf_counter``).
+    """
+    cfg = solver.config
+    budget = Budget(cfg.max_iterations, cfg.timeout)
+    T = fast_c64(T)
+    ex = _NO_EXTRA.reshape(0, len(q_in)) if extra is None else fast_c64(extra)
+    code, q, err, used, seed, clamped, q_out, p, o, met = fast.solve_start(
+        fb, ib, fast_c64(q_in), ex, T, budget.left)
+    if code == fast.MET_BY_SEED:
+        q_out.setflags(write=False)
+        return SearchResult(q_out, True, p, o, 0, CONVERGED, time.perf_counter() - t0, 0,
+                            clamped)
+    if code == fast.BAD_SEED:
+        solver._check_q(q_in, "q_seed")  # raises on the NaN or inf
+    if code == fast.BAD_TARGET:
+        from ..checks import target_problem
+        return solver._result(q, T, False, f"{INVALID_TARGET}: {target_problem(T)}", 0, t0, 0,
+                              clamped)
+    budget.left -= used
+    budget.used += used
+    restarts = 0
+    if code == fast.OUT_OF_REACH:
+        from ..checks import reach_problem
+        reason = reach_problem(solver.chain, T, cfg.etol, solver.reach)
+        return _result(q_out, False, p, o, reason, budget, t0, 0, clamped)
+    if not met and cfg.restarts and not budget.spent():
+        q, restarts = _restarts(solver, fast, fb, ib, T, q, err, budget)
+        q_out, p, o, met = fast.finish(fb, ib, q, seed, T)
+    q = q_out
+    reason = CONVERGED if met else solver._failure_reason(q, budget)
+    return _result(q, met, p, o, reason, budget, t0, restarts, clamped)
+
+
+def _restarts(solver, fast, fb, ib, T, q_best, err, budget: Budget):
+    """Restarts from seeded random starts, in chunks, while the budget lasts.
+
+    Returns:
+        ``(q, restarts used)``: the best joints (not yet turned to the seed).
+    """
+    cfg, n = solver.config, solver.chain.n
+    rng = np.random.default_rng(cfg.random_seed)
+    lo, hi = solver._restart_box
+    attempts = 0
+    while attempts < cfg.restarts:
+        c = min(RESTART_CHUNK, cfg.restarts - attempts)
+        starts = rng.uniform(lo, hi, size=(c, n))
+        q_best, err, used, done, met = fast.solve_restarts(fb, ib, starts, T, fast_c64(q_best),
+                                                           float(err), budget.left)
+        budget.left -= used
+        budget.used += used
+        attempts += done
+        if met or budget.spent():
+            break
+    return q_best, attempts
+
+
+def _result(q, ok, p, o, reason, budget, t0, restarts, clamped) -> SearchResult:
+    assert np.all(np.isfinite(q)), "internal error: non-finite joints"
+    q.setflags(write=False)
+    return SearchResult(q, bool(ok), float(p), float(o), int(budget.used), reason,
+                        time.perf_counter() - t0, int(restarts), clamped)
+
+
+def fast_c64(a: np.ndarray) -> np.ndarray:
+    """``a`` as a writable C-ordered float64 array (a copy only when needed)."""
+    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
+

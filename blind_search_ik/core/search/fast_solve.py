@@ -1,0 +1,333 @@
+"""The common path of one solve in compiled calls (numba): ``BlindSearchSolver.solve``
+for one block and no posture terms, as the solver's Python methods do it.
+
+:func:`solve_start` does the seed clamp and check, the extra seeds, the start
+choice, the reach check and the first attempt (approach in increments,
+descent, resume from a stall just above the tolerances) in one call;
+:func:`solve_restarts` runs further attempts from given random starts;
+:func:`finish` turns continuous joints to within pi of the seed. The Python
+methods of the solver (``_approach``, ``_resume``, ``_search_with_restarts``)
+stay the readable reference; tests compare the outcomes.
+
+This file's kernels call those of :mod:`.fast_kernels`. numba's cache is
+keyed on each function's own source file: after editing ``fast_kernels.py``
+alone, touch this file too (a reinstall rewrites both).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from .fast_kernels import BlockStructure, descend, evaluate, fk_batch, pose_errors, seed_check
+
+# Indices into SolveStructure.f (floats), .i (ints) and .b (flags).
+ETOL, OTOL, WP_TOL, WP_OTOL, MAX_STEP, MAX_ROT, REACH, REDUCTION = 0, 1, 2, 3, 4, 5, 6, 7
+MODEL_MAX, DAMPING, PATTERN_CAP, BAND, W_POS, W_ANG = 8, 9, 10, 11, 12, 13
+CMAX, RESUMES = 0, 1
+POSITION_ONLY, MODEL, PATTERN, PAPER = 0, 1, 2, 3
+# solve_start's outcome codes
+MET_BY_SEED, BAD_SEED, BAD_TARGET, OUT_OF_REACH, SEARCHED = 0, 1, 2, 3, 4
+
+
+class SolveStructure(NamedTuple):
+    """Everything the solve kernels need that is fixed per solver.
+
+    ``st``: the whole chain's :class:`~.fast_kernels.BlockStructure`; ``lo,
+    hi, sliding, turns (n,)``: limits, sliding joints, continuous joints;
+    ``rule``: as ``fast_kernels.descend``; ``lags, gains``: pattern moves;
+    ``origin (3,)``: the first joint's origin [m]; ``f, i, b``: the settings
+    at the indices named in this module.
+    """
+
+    st: BlockStructure
+    lo: np.ndarray
+    hi: np.ndarray
+    sliding: np.ndarray
+    turns: np.ndarray
+    rule: np.ndarray
+    lags: np.ndarray
+    gains: np.ndarray
+    origin: np.ndarray
+    f: np.ndarray
+    i: np.ndarray
+    b: np.ndarray
+
+
+# Header of the packed int buffer: the sizes, then the int settings and flags.
+_H_M, _H_N, _H_K, _H_PRE, _H_SUF, _H_VARS, _H_IDX, _H_LAGS, _H_GAINS = range(9)
+_H_NPRE, _H_FIRST, _H_LAST, _H_I, _H_B = 9, 10, 11, 12, 14
+_HEADER = 18
+
+
+def pack(ss: SolveStructure):
+    """``ss`` as two flat buffers ``(floats, ints)``: a call then unboxes two arrays,
+    not some thirty (about 12 us less per call)."""
+    st = ss.st
+    m, n, k = st.G.shape[0], ss.lo.shape[0], st.blk.shape[0]
+    head = [m, n, k, len(st.pre_plan), len(st.suf_plan), len(st.var_slots), len(st.index),
+            len(ss.lags), len(ss.gains), st.n_pre, st.first, st.last, *ss.i, *ss.b]
+    assert len(head) == _HEADER
+    ints = np.concatenate([np.array(head, np.int64)] + [np.asarray(a, np.int64).ravel() for a in (
+        st.src, st.blk, st.pre_plan, st.suf_plan, st.var_slots, st.index, ss.lags, ss.sliding,
+        ss.turns)])
+    floats = np.concatenate([np.asarray(a, np.float64).ravel() for a in (
+        st.G, st.ew, st.T_tail, st.lo, st.hi, ss.lo, ss.hi, ss.rule, ss.gains, ss.origin, ss.f)])
+    return floats, ints
+
+
+@numba.njit(cache=True, nogil=True)
+def _take(buf, at, size):
+    return buf[at:at + size], at + size
+
+
+@numba.njit(cache=True, nogil=True)
+def _unpack(fb, ib):
+    """The :class:`SolveStructure` of :func:`pack`'s buffers (views, no copies)."""
+    m, n, k, r_pre, r_suf = ib[_H_M], ib[_H_N], ib[_H_K], ib[_H_PRE], ib[_H_SUF]
+    src, a = _take(ib, _HEADER, m)
+    blk, a = _take(ib, a, k)
+    pre, a = _take(ib, a, 4 * r_pre)
+    suf, a = _take(ib, a, 4 * r_suf)
+    slots, a = _take(ib, a, ib[_H_VARS])
+    index, a = _take(ib, a, ib[_H_IDX])
+    lags, a = _take(ib, a, ib[_H_LAGS])
+    sliding, a = _take(ib, a, n)
+    turns, a = _take(ib, a, n)
+    G, b = _take(fb, 0, 64 * m)
+    ew, b = _take(fb, b, 4 * m)
+    tail, b = _take(fb, b, 16)
+    blo, b = _take(fb, b, k)
+    bhi, b = _take(fb, b, k)
+    lo, b = _take(fb, b, n)
+    hi, b = _take(fb, b, n)
+    rule, b = _take(fb, b, 6)
+    gains, b = _take(fb, b, ib[_H_GAINS])
+    origin, b = _take(fb, b, 3)
+    st = BlockStructure(G.reshape((m, 4, 16)), ew.reshape((m, 4)), src, tail.reshape((4, 4)),
+                        blk, blo, bhi, pre.reshape((r_pre, 4)), suf.reshape((r_suf, 4)), slots,
+                        ib[_H_NPRE], ib[_H_FIRST], ib[_H_LAST], index)
+    return SolveStructure(st, lo, hi, sliding != 0, turns != 0, rule, lags, gains, origin,
+                          fb[b:], ib[_H_I:_H_I + 2], ib[_H_B:_H_B + 4] != 0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _errors(ss, q, T):
+    """(position error [m], orientation error [rad]) of ``q (n,)`` against ``T``."""
+    st = ss.st
+    return pose_errors(fk_batch(st.G, st.ew, st.src, st.T_tail, q.reshape((1, q.shape[0])))[0],
+                       T)
+
+
+@numba.njit(cache=True, nogil=True)
+def _total(ss, qs, T):
+    """``(B,)`` total errors of ``qs (B, n)``."""
+    st = ss.st
+    return evaluate(st.G, st.ew, st.src, st.T_tail, qs, T, ss.f[W_POS], ss.f[W_ANG],
+                    ss.b[PAPER])[1]
+
+
+@numba.njit(cache=True, nogil=True)
+def _meets(ss, p, o, pos_tol, ori_tol):
+    return p <= pos_tol and (ss.b[POSITION_ONLY] or o <= ori_tol)
+
+
+@numba.njit(cache=True, nogil=True)
+def _descend(ss, q, err, T, pos_tol, ori_tol, left):
+    """``solver._descend_compiled``: ``(q, err, iterations)``; ``err`` NaN: compute it."""
+    if math.isnan(err):
+        err = _total(ss, q.reshape((1, q.shape[0])), T)[0]
+    p, o = _errors(ss, q, T)
+    max_it = min(ss.i[CMAX], left) if left > 0 else 0
+    f, b = ss.f, ss.b
+    q, err, _, _, used = descend(
+        ss.st, ss.lo, ss.hi, ss.sliding, q, err, p, o, T, f[W_POS], f[W_ANG], b[PAPER], pos_tol,
+        ori_tol, b[POSITION_ONLY], ss.rule, max_it, b[MODEL], b[PATTERN], f[MODEL_MAX],
+        f[DAMPING], f[PATTERN_CAP], ss.gains, ss.lags, f[REDUCTION])
+    return q, err, used
+
+
+@numba.njit(cache=True, nogil=True)
+def _rotvec(R):
+    """``kinematics.matrix_to_rotvec``."""
+    vee = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    angle = math.atan2(0.5 * math.sqrt(vee[0] ** 2 + vee[1] ** 2 + vee[2] ** 2),
+                       0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0))
+    if angle < 1e-9:
+        return 0.5 * vee
+    if angle < math.pi - 1e-6:
+        return vee * (angle / (2.0 * math.sin(angle)))
+    B = 0.5 * (R + np.eye(3))
+    i = np.argmax(np.diag(B))
+    axis = B[:, i] / math.sqrt(max(B[i, i], 1e-300))
+    if axis[0] * vee[0] + axis[1] * vee[1] + axis[2] * vee[2] < 0:
+        axis = -axis
+    return axis / math.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2) * angle
+
+
+@numba.njit(cache=True, nogil=True)
+def _interpolate(T_a, T_b, s):
+    """``kinematics.interpolate_pose``: a fraction ``s`` from ``T_a`` to ``T_b``."""
+    R_a = np.ascontiguousarray(T_a[:3, :3])
+    w = s * _rotvec(R_a.T @ np.ascontiguousarray(T_b[:3, :3]))
+    angle = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if angle < 1e-12:
+        R = np.eye(3) + K
+    else:
+        K = K / angle
+        R = np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
+    out = np.eye(4)
+    out[:3, :3] = R_a @ R
+    for r in range(3):
+        out[r, 3] = (1 - s) * T_a[r, 3] + s * T_b[r, 3]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _attempt(ss, q, err, T, left):
+    """``solver._approach`` then ``solver._resume``: ``(q, err, iterations)``."""
+    f = ss.f
+    dist, angle = _errors(ss, q, T)
+    angle = 0.0 if ss.b[POSITION_ONLY] else angle
+    pieces = max(1, math.ceil(dist / f[MAX_STEP] - 1e-9), math.ceil(angle / f[MAX_ROT] - 1e-9))
+    used = 0
+    if pieces > 1:
+        st = ss.st
+        T_start = fk_batch(st.G, st.ew, st.src, st.T_tail, q.reshape((1, q.shape[0])))[0]
+        for i in range(1, pieces):
+            q, _, u = _descend(ss, q, math.nan, _interpolate(T_start, T, i / pieces),
+                               f[WP_TOL], f[WP_OTOL], left - used)
+            used += u
+        err = math.nan
+    q, err, u = _descend(ss, q, err, T, f[ETOL], f[OTOL], left - used)
+    used += u
+    for _ in range(ss.i[RESUMES]):
+        p, o = _errors(ss, q, T)
+        if left - used <= 0 or _meets(ss, p, o, f[ETOL], f[OTOL]) or not _meets(
+                ss, p, o, f[ETOL] * f[BAND], f[OTOL] * f[BAND]):
+            break
+        q_new, err_new, u = _descend(ss, q, err, T, f[ETOL], f[OTOL], left - used)
+        used += u
+        if not err_new < err:
+            break
+        q, err = q_new, err_new
+    return q, err, used
+
+
+@numba.njit(cache=True, nogil=True)
+def _first_meeting(ss, q0, p, o, extra, T):
+    """Row of ``extra`` that meets the target (clamped, continuous joints within pi of
+    ``q0``), as ``solver._seed_that_meets``: ``(row or -1, q, p, o)``."""
+    st, f = ss.st, ss.f
+    o_tol = math.inf if ss.b[POSITION_ONLY] else f[OTOL]
+    if p <= f[ETOL] and o <= o_tol:
+        return -1, q0, p, o, True
+    for r in range(extra.shape[0]):
+        q, finite, _, _, pr, orr = seed_check(st.G, st.ew, st.src, st.T_tail, ss.lo, ss.hi,
+                                              np.ascontiguousarray(extra[r]), T)
+        if not (finite and pr <= f[ETOL] and orr <= o_tol):
+            continue
+        near = True
+        for j in range(q.shape[0]):
+            near = near and (not ss.turns[j] or abs(q[j] - q0[j]) <= np.pi)
+        if near:
+            return r, q, pr, orr, True
+    return -1, q0, p, o, False
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_start(fb, ib, q_in, extra, T, left):
+    """The seed checks and the first attempt of a solve.
+
+    Args:
+        fb, ib: the solver's :class:`SolveStructure`, packed by :func:`pack`.
+        q_in: ``(n,)`` the seed as given; ``extra``: ``(k, n)`` further starts.
+        T: ``(4, 4)`` the target; ``left``: iterations allowed.
+
+    Returns:
+        ``(code, q (n,), err, iterations, seed (n,), clamped, q_out (n,), p, o,
+        met)``: ``code`` one of this module's outcome codes; ``q`` the best
+        point (met by a seed: that seed; out of reach: one descent; searched:
+        the first attempt's best) and ``err`` its total error; ``seed`` the
+        clamped seed; ``q_out`` the answer (``q`` turned as :func:`finish`
+        does, the seed unchanged), ``p, o`` its errors and ``met`` whether it
+        meets the target (NaN, False on a bad seed or target).
+    """
+    ss = _unpack(fb, ib)
+    st, f = ss.st, ss.f
+    q0, finite, clamped, rigid, p, o = seed_check(st.G, st.ew, st.src, st.T_tail, ss.lo, ss.hi,
+                                                  q_in, T)
+    if not finite:
+        return BAD_SEED, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False
+    if not rigid:
+        return BAD_TARGET, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False
+    _, q_hit, p_hit, o_hit, hit = _first_meeting(ss, q0, p, o, extra, T)
+    if hit:
+        return MET_BY_SEED, q_hit, math.nan, 0, q0, clamped, q_hit, p_hit, o_hit, True
+    n = q0.shape[0]
+    starts = np.empty((1 + extra.shape[0], n))
+    starts[0], m = q0, 1
+    for r in range(extra.shape[0]):
+        ok = True
+        for j in range(n):  # as chain.clamp, then dropping rows that are not finite
+            v = extra[r, j]
+            ok = ok and not math.isnan(v)
+            starts[m, j] = v if math.isnan(v) else min(max(v, ss.lo[j]), ss.hi[j])
+            ok = ok and math.isfinite(starts[m, j])
+        m += ok
+    errs = _total(ss, starts[:m], T)
+    k = np.argmin(errs)
+    q, err = starts[k].copy(), errs[k]
+    d = math.sqrt((T[0, 3] - ss.origin[0]) ** 2 + (T[1, 3] - ss.origin[1]) ** 2
+                  + (T[2, 3] - ss.origin[2]) ** 2)
+    if d > f[REACH] + f[ETOL]:
+        q, err, used = _descend(ss, q, err, T, f[ETOL], f[OTOL], left)
+        q_out, p, o, met = _finish(ss, q, q0, T)
+        return OUT_OF_REACH, q, err, used, q0, clamped, q_out, p, o, met
+    q, err, used = _attempt(ss, q, err, T, left)
+    q_out, p, o, met = _finish(ss, q, q0, T)
+    return SEARCHED, q, err, used, q0, clamped, q_out, p, o, met
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_restarts(fb, ib, starts, T, q_best, best_err, left):
+    """Attempts from ``starts (r, n)`` in order, as ``solver._search_with_restarts``,
+    until the best meets the target or ``left`` iterations are spent.
+
+    Returns:
+        ``(q_best, best_err, iterations, attempts run, met)``.
+    """
+    ss = _unpack(fb, ib)
+    f, used, done = ss.f, 0, 0
+    met = False
+    for r in range(starts.shape[0]):
+        q, err, u = _attempt(ss, starts[r].copy(), math.nan, T, left - used)
+        used, done = used + u, done + 1
+        if err < best_err:
+            q_best, best_err = q, err
+        p, o = _errors(ss, q_best, T)
+        met = _meets(ss, p, o, f[ETOL], f[OTOL])
+        if met or left - used <= 0:
+            break
+    return q_best, best_err, used, done, met
+
+
+@numba.njit(cache=True, nogil=True)
+def finish(fb, ib, q, seed, T):
+    """``q`` with continuous joints turned to within pi of ``seed`` (as
+    ``solver._nearest_turn``), its pose errors and whether it meets the target."""
+    return _finish(_unpack(fb, ib), q, seed, T)
+
+
+@numba.njit(cache=True, nogil=True)
+def _finish(ss, q, seed, T):
+    q = q.copy()
+    for j in range(q.shape[0]):
+        if ss.turns[j]:
+            q[j] = seed[j] + np.remainder(q[j] - seed[j] + np.pi, 2.0 * np.pi) - np.pi
+    p, o = _errors(ss, q, T)
+    return q, p, o, _meets(ss, p, o, ss.f[ETOL], ss.f[OTOL])
