@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from .. import kinematics as kin
 from ..chain import Chain
 from ..checks import target_problem
 from .grid import BlockGrid
@@ -102,6 +103,10 @@ class NumpyBackend:
             return q, True, clamped, False, math.nan, math.nan
         return (q, True, clamped, True) + self.pose_errors(q, T_target)
 
+    def interpolate_pose(self, T_a, T_b, s: float) -> np.ndarray:
+        """``(4, 4)`` pose a fraction ``s`` from ``T_a`` to ``T_b`` (lerp and slerp)."""
+        return kin.interpolate_pose(T_a, T_b, s)
+
     def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
                      model: bool):
         """The best combination of one block: see :meth:`BlockGrid.search_numpy`.
@@ -144,6 +149,13 @@ class NumbaBackend:
         """As :meth:`NumpyBackend.seed_check`, in one compiled call."""
         fk = self._fk
         return fk.seed_check(*self._arrays, self._lo, self._hi, fk.c64(q_in), fk.c64(T_target))
+
+    def interpolate_pose(self, T_a, T_b, s: float) -> np.ndarray:
+        """As :meth:`NumpyBackend.interpolate_pose`, compiled (the compiled solve's own,
+        so both give the same waypoints to the last bit)."""
+        from .fast_solve import interpolate_pose
+        fk = self._fk
+        return interpolate_pose(fk.c64(T_a), fk.c64(T_b), float(s))
 
     def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
                      model: bool):

@@ -50,8 +50,6 @@ def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int
                   cfg.metric == "paper"], dtype=np.bool_)))
 
 
-_NO_EXTRA = np.empty((0, 0))
-
 
 def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
     """``BlindSearchSolver.solve`` on the compiled path (shapes already checked).
@@ -63,15 +61,15 @@ def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
         t0: the solve's start [s] (``time.perf_counter``).
     """
     cfg = solver.config
-    budget = Budget(cfg.max_iterations, cfg.timeout)
     T = fast_c64(T)
-    ex = _NO_EXTRA.reshape(0, len(q_in)) if extra is None else fast_c64(extra)
+    ex = solver._no_extra if extra is None else fast_c64(extra)
     code, q, err, used, seed, clamped, q_out, p, o, met = fast.solve_start(
-        fb, ib, fast_c64(q_in), ex, T, budget.left)
-    if code == fast.MET_BY_SEED:
+        fb, ib, fast_c64(q_in), ex, T, cfg.max_iterations)
+    if code == fast.MET_BY_SEED or (met and code == fast.SEARCHED):
         q_out.setflags(write=False)
-        return SearchResult(q_out, True, p, o, 0, CONVERGED, time.perf_counter() - t0, 0,
+        return SearchResult(q_out, True, p, o, used, CONVERGED, time.perf_counter() - t0, 0,
                             clamped)
+    budget = Budget(cfg.max_iterations, cfg.timeout - (time.perf_counter() - t0))
     if code == fast.BAD_SEED:
         solver._check_q(q_in, "q_seed")  # raises on the NaN or inf
     if code == fast.BAD_TARGET:
@@ -125,7 +123,8 @@ def _result(q, ok, p, o, reason, budget, t0, restarts, clamped) -> SearchResult:
 
 def fast_c64(a: np.ndarray) -> np.ndarray:
     """``a`` as a writable C-ordered float64 array (a copy only when needed)."""
-    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
+    flags = a.flags
+    if flags.c_contiguous and flags.writeable and a.dtype == np.float64:
         return a
     return np.array(a, dtype=np.float64, order="C")
 

@@ -169,7 +169,7 @@ def _rotvec(R):
 
 
 @numba.njit(cache=True, nogil=True)
-def _interpolate(T_a, T_b, s):
+def interpolate_pose(T_a, T_b, s):
     """``kinematics.interpolate_pose``: a fraction ``s`` from ``T_a`` to ``T_b``."""
     R_a = np.ascontiguousarray(T_a[:3, :3])
     w = s * _rotvec(R_a.T @ np.ascontiguousarray(T_b[:3, :3]))
@@ -199,7 +199,7 @@ def _attempt(ss, q, err, T, left):
         st = ss.st
         T_start = fk_batch(st.G, st.ew, st.src, st.T_tail, q.reshape((1, q.shape[0])))[0]
         for i in range(1, pieces):
-            q, _, u = _descend(ss, q, math.nan, _interpolate(T_start, T, i / pieces),
+            q, _, u = _descend(ss, q, math.nan, interpolate_pose(T_start, T, i / pieces),
                                f[WP_TOL], f[WP_OTOL], left - used)
             used += u
         err = math.nan

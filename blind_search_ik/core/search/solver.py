@@ -7,7 +7,6 @@ import time
 
 import numpy as np
 
-from .. import kinematics as kin
 from .. import pose_error as pe
 from ..chain import Chain
 from ..checks import reach_problem, target_problem
@@ -80,6 +79,8 @@ class BlindSearchSolver:
         self.compiled_descent = self._compiled_descent_args()
         # ... and the whole solve on its common path (seed checks, attempts, restarts)
         self.compiled_solve = self._compiled_solve_args()
+        self._n = chain.n
+        self._no_extra = np.empty((0, chain.n))
 
     def _make_sweeps(self, size: int):
         """Block partitions; long chains alternate two offset partitions."""
@@ -125,13 +126,13 @@ class BlindSearchSolver:
         if T.shape != (4, 4):
             raise ValueError(f"T_base_target: expected (4, 4), got {T.shape}")
         q_in = self._mid if q_seed is None else np.asarray(q_seed, dtype=float)
-        if q_in.shape != (self.chain.n,):
+        if q_in.shape != (self._n,):
             self._check_q(q_in, "q_seed")  # raises, saying what was expected
         extra = None
         if extra_seeds is not None:
             extra = np.asarray(extra_seeds, dtype=float)
-            if extra.ndim != 2 or extra.shape[1] != self.chain.n:
-                raise ValueError(f"extra_seeds: expected shape (k, {self.chain.n}), "
+            if extra.ndim != 2 or extra.shape[1] != self._n:
+                raise ValueError(f"extra_seeds: expected shape (k, {self._n}), "
                                  f"got {extra.shape}")
         if self.compiled_solve is not None and self.compiled_descent is not None:
             return compiled.solve(self, *self.compiled_solve, T, q_in, extra, t0)
@@ -245,10 +246,10 @@ class BlindSearchSolver:
         angle = 0.0 if cfg.position_only else angle
         pieces = segment_count(dist, angle, cfg.max_step, cfg.max_rotation_step)
         if pieces > 1:
-            T_start, T_final = self.chain.fk(q), prob.T
+            T_start, T_final = self.backend.fk_batch(q[None])[0], prob.T
             wp_tol = cfg.waypoint_tolerance
             for i in range(1, pieces):
-                prob.T = kin.interpolate_pose(T_start, T_final, i / pieces)
+                prob.T = self.backend.interpolate_pose(T_start, T_final, i / pieces)
                 q, _ = self._descend(prob, q, wp_tol,
                                      waypoint_orientation_tolerance(wp_tol, self.length), budget)
             prob.T, err = T_final, None

@@ -32,17 +32,19 @@ class Tracker:
             q_seed: ``(n,)`` measured or commanded joints; the last solution
                 if None.
         """
+        last, move = self._last, self._move
         if q_seed is None:
-            q_seed = self._last
+            q_seed = last
         extra = None
-        if self._last is not None and self._move is not None and q_seed is not None \
-                and np.abs(np.asarray(q_seed, float) - self._last).max() <= 1e-9:
-            extra = (np.asarray(q_seed, float) + self._move)[None]
+        # ``last`` is the previous answer's read-only q: the caller passing it back
+        # (the usual loop) is the same seed without a comparison
+        if move is not None and q_seed is not None and (q_seed is last or np.abs(
+                np.asarray(q_seed, float) - last).max() <= 1e-9):
+            extra = (np.asarray(q_seed, float) + move)[None]
         result = self.solver.solve(T_base_target, q_seed, extra_seeds=extra)
         if result.success:
-            base = self._last if self._last is not None else result.q
-            self._move = result.q - base if self._last is not None else None
-            self._last = result.q.copy()
+            self._move = None if last is None else result.q - last
+            self._last = result.q  # read-only (SearchResult.q), so no copy is needed
         else:
             self.reset()
         return result
