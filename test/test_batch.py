@@ -92,9 +92,28 @@ def test_threads_must_be_positive():
 def test_the_compiled_kernels_release_the_gil():
     """nogil on every numba kernel, so batch threads can overlap inside them."""
     pytest.importorskip("numba")
-    from blind_search_ik.core.search import fast_kernels
+    from blind_search_ik.core.search import fast_kernels, fast_solve
 
-    kernels = [getattr(fast_kernels, name) for name in dir(fast_kernels)]
-    kernels = [k for k in kernels if hasattr(k, "targetoptions")]
-    assert len(kernels) == 13
-    assert all(k.targetoptions.get("nogil") is True for k in kernels)
+    for module, count in ((fast_kernels, 13), (fast_solve, 16)):
+        kernels = [getattr(module, name) for name in dir(module)]
+        kernels = [k for k in kernels if hasattr(k, "targetoptions")
+                   and k.__module__ == module.__name__]
+        assert len(kernels) == count
+        assert all(k.targetoptions.get("nogil") is True for k in kernels)
+
+
+def test_the_batch_solves_its_rows_in_one_compiled_call(monkeypatch):
+    """With the compiled solve, rows met on the first attempt never go through ``solve``
+    (one nogil call per chunk); the rows are still those of ``solve``."""
+    pytest.importorskip("numba")
+    chain = robot("panda")
+    solver = BlindSearchSolver(chain, CONFIG)
+    qs = sample_q(chain, np.random.default_rng(8), 6)
+    T, seeds = chain.fk_batch(qs), qs + 0.01
+    expected = [solver.solve(T[i], seeds[i]) for i in range(len(T))]
+    assert all(r.success and r.restarts == 0 for r in expected)
+    monkeypatch.setattr(BlindSearchSolver, "solve", lambda *a, **k: 1 / 0)
+    batch = solver.solve_batch(T, seeds, threads=2)
+    for i, r in enumerate(expected):
+        np.testing.assert_array_equal(batch.q[i], r.q)
+        assert (batch.iterations[i], batch.reason[i]) == (r.iterations, r.reason)

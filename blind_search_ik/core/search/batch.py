@@ -12,6 +12,7 @@ turns.
 from __future__ import annotations
 
 import os
+import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -104,11 +105,14 @@ def solve_batch(solver, targets, seeds=None, threads=None) -> BatchResult:
         bad = np.flatnonzero(~np.all(np.isfinite(S), axis=1))
         if len(bad):
             raise ValueError(f"seeds: row {int(bad[0])} contains NaN or inf")
-    results = [None] * k
+    out = _Rows(k, n)
 
     def run(worker, rows):
+        if worker.compiled_solve is not None and worker.compiled_descent is not None:
+            _run_compiled(worker, T, S, rows, out)
+            return
         for i in rows:
-            results[i] = worker.solve(T[i], None if S is None else S[i])
+            out.put(i, worker.solve(T[i], None if S is None else S[i]))
 
     chunks = np.array_split(np.arange(k), threads)
     if threads == 1:
@@ -119,13 +123,61 @@ def solve_batch(solver, targets, seeds=None, threads=None) -> BatchResult:
         with ThreadPoolExecutor(max_workers=threads) as pool:
             for f in [pool.submit(run, w, c) for w, c in zip(workers, chunks)]:
                 f.result()
-    return BatchResult(
-        q=np.array([r.q for r in results]).reshape(k, n),
-        success=np.array([r.success for r in results], dtype=bool),
-        position_error=np.array([r.position_error for r in results], dtype=float),
-        orientation_error=np.array([r.orientation_error for r in results], dtype=float),
-        iterations=np.array([r.iterations for r in results], dtype=np.int64),
-        reason=np.array([r.reason for r in results], dtype=str),
-        restarts=np.array([r.restarts for r in results], dtype=np.int64),
-        seed_clamped=np.array([r.seed_clamped for r in results], dtype=bool),
-        solve_time=np.array([r.solve_time for r in results], dtype=float))
+    return out.result()
+
+
+class _Rows:
+    """The arrays of a :class:`BatchResult`, filled row by row (by any thread)."""
+
+    def __init__(self, k: int, n: int):
+        self.q = np.empty((k, n))
+        self.success, self.clamped = np.zeros(k, bool), np.zeros(k, bool)
+        self.p, self.o, self.time = np.empty(k), np.empty(k), np.empty(k)
+        self.iterations, self.restarts = np.zeros(k, np.int64), np.zeros(k, np.int64)
+        self.reason = [""] * k
+
+    def put(self, i: int, r) -> None:
+        """Row ``i`` from a ``SearchResult``."""
+        self.q[i], self.success[i], self.p[i], self.o[i] = r.q, r.success, r.position_error, \
+            r.orientation_error
+        self.iterations[i], self.reason[i], self.restarts[i] = r.iterations, r.reason, r.restarts
+        self.clamped[i], self.time[i] = r.seed_clamped, r.solve_time
+
+    def result(self) -> BatchResult:
+        return BatchResult(q=self.q, success=self.success, position_error=self.p,
+                           orientation_error=self.o, iterations=self.iterations,
+                           reason=np.array(self.reason, dtype=str), restarts=self.restarts,
+                           seed_clamped=self.clamped, solve_time=self.time)
+
+
+def _run_compiled(worker, T, S, rows, out: _Rows) -> None:
+    """Rows ``rows`` in one compiled call (``fast_solve.solve_many``, without the GIL);
+    the rows that need restarts (or a failure reason) continue as ``solve`` would.
+
+    A row solved inside that call gets the call's mean time per row as ``solve_time``;
+    a continued row's time budget runs from the moment it continues.
+    """
+    from ..result import CONVERGED
+    from .compiled import fast_c64, resume
+    fast, fb, ib = worker.compiled_solve
+    rows = np.asarray(rows)
+    if not len(rows):
+        return
+    Ts = np.ascontiguousarray(T[rows], dtype=np.float64)
+    Q = np.ascontiguousarray(np.broadcast_to(worker._mid, (len(rows), worker.chain.n))
+                             if S is None else S[rows], dtype=np.float64)
+    t0 = time.perf_counter()
+    res = fast.solve_many(fb, ib, Q, Ts, worker.config.max_iterations)
+    dt = (time.perf_counter() - t0) / len(rows)
+    codes, _, _, used, _, clamped, q_out, p, o, met = res
+    done = (codes == fast.MET_BY_SEED) | (met & (codes == fast.SEARCHED))
+    i_done = rows[done]
+    out.q[i_done], out.success[i_done] = q_out[done], True
+    out.p[i_done], out.o[i_done], out.iterations[i_done] = p[done], o[done], used[done]
+    out.clamped[i_done], out.time[i_done] = clamped[done], dt
+    for i in i_done:
+        out.reason[i] = CONVERGED
+    for j in np.flatnonzero(~done):
+        row = tuple(x[j].copy() if isinstance(x[j], np.ndarray) else x[j] for x in res)
+        out.put(rows[j], resume(worker, fast, fb, ib, fast_c64(Ts[j].copy()), Q[j], row,
+                                time.perf_counter()))

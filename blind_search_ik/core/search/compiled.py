@@ -60,11 +60,17 @@ def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
         T: ``(4, 4)``; ``q_in``: ``(n,)``; ``extra``: ``(k, n)`` or None.
         t0: the solve's start [s] (``time.perf_counter``).
     """
-    cfg = solver.config
     T = fast_c64(T)
     ex = solver._no_extra if extra is None else fast_c64(extra)
-    code, q, err, used, seed, clamped, q_out, p, o, met = fast.solve_start(
-        fb, ib, fast_c64(q_in), ex, T, cfg.max_iterations)
+    out = fast.solve_start(fb, ib, fast_c64(q_in), ex, T, solver.config.max_iterations)
+    return resume(solver, fast, fb, ib, T, q_in, out, t0)
+
+
+def resume(solver, fast, fb, ib, T, q_in, out, t0: float) -> SearchResult:
+    """The result of a solve from :func:`~.fast_solve.solve_start`'s outcome ``out``:
+    at once on the common path, else after the restarts (or with the failure reason)."""
+    cfg = solver.config
+    code, q, err, used, seed, clamped, q_out, p, o, met = out
     if code == fast.MET_BY_SEED or (met and code == fast.SEARCHED):
         q_out.setflags(write=False)
         return SearchResult(q_out, True, p, o, used, CONVERGED, time.perf_counter() - t0, 0,

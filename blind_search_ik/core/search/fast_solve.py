@@ -257,7 +257,34 @@ def solve_start(fb, ib, q_in, extra, T, left):
         does, the seed unchanged), ``p, o`` its errors and ``met`` whether it
         meets the target (NaN, False on a bad seed or target).
     """
+    return _solve_start(_unpack(fb, ib), q_in, extra, T, left)
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_many(fb, ib, Q, Ts, left):
+    """:func:`solve_start` for each row: seeds ``Q (k, n)``, targets ``Ts (k, 4, 4)``, no
+    extra seeds, one call (no GIL) for a whole chunk of a batch.
+
+    Returns:
+        ``(codes, q, err, iterations, seed, clamped, q_out, p, o, met)``: the
+        fields of :func:`solve_start` as arrays, row ``i`` for target ``i``.
+    """
     ss = _unpack(fb, ib)
+    k, n = Q.shape
+    codes, used = np.empty(k, np.int64), np.empty(k, np.int64)
+    q, seed, q_out = np.empty((k, n)), np.empty((k, n)), np.empty((k, n))
+    err, p, o = np.empty(k), np.empty(k), np.empty(k)
+    clamped, met = np.empty(k, np.bool_), np.empty(k, np.bool_)
+    extra = np.empty((0, n))
+    for i in range(k):
+        out = _solve_start(ss, Q[i].copy(), extra, Ts[i].copy(), left)
+        codes[i], q[i], err[i], used[i], seed[i] = out[0], out[1], out[2], out[3], out[4]
+        clamped[i], q_out[i], p[i], o[i], met[i] = out[5], out[6], out[7], out[8], out[9]
+    return codes, q, err, used, seed, clamped, q_out, p, o, met
+
+
+@numba.njit(cache=True, nogil=True)
+def _solve_start(ss, q_in, extra, T, left):
     st, f = ss.st, ss.f
     q0, finite, clamped, rigid, p, o = seed_check(st.G, st.ew, st.src, st.T_tail, ss.lo, ss.hi,
                                                   q_in, T)
