@@ -25,6 +25,15 @@ ERD_ROBOTS = (
      "j2s6s200_end_effector"),  # 3 continuous joints
     ("erd_pr2_arm", "pr2_description/urdf/pr2.urdf", "torso_lift_link", "r_wrist_roll_link"),
     ("erd_baxter_arm", "baxter_description/urdf/baxter.urdf", "torso", "right_hand_link"),
+    ("erd_ur10", "ur_description/urdf/ur10_robot.urdf", "base_link", "tool0"),
+    ("erd_ur3", "ur_description/urdf/ur3_robot.urdf", "base_link", "tool0"),
+    ("erd_tiago_arm", "tiago_description/robots/tiago_no_hand.urdf", "torso_lift_link",
+     "arm_7_link"),
+    ("erd_tiago_pro_arm", "tiago_pro_description/robots/tiago_pro.urdf", "torso_lift_link",
+     "arm_left_7_link"),
+    ("erd_talos_arm", "talos_data/robots/talos_full_v2.urdf", "torso_2_link",
+     "arm_left_7_link"),
+    ("erd_centauro_arm", "centauro_description/urdf/centauro.urdf", "torso_2", "arm1_6"),
 )
 BUNDLED = ("paper_leg", "ur5", "panda", "gantry", "snake12")
 SNAKE_LINK, SNAKE_LIMIT = 0.08, 1.5

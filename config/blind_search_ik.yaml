@@ -33,8 +33,8 @@
     max_iterations: 20000
     # time budget of one solve (MoveIt: kinematics_solver_timeout) [s]; range [0.0001, 3600]
     timeout: 2.0
-    # largest position increment toward a far target [m]; range [1e-06, 100]
-    max_step: 0.2
+    # largest position increment toward a far target (each increment is also at most half the chain's length scale) [m]; range [1e-06, 100]
+    max_step: 1.0
     # largest orientation increment toward a far target [rad]; range [1e-06, 3.2]
     max_rotation_step: 0.8
     # position tolerance of the intermediate increments toward a far target [m]; range [1e-09, 1]

@@ -30,7 +30,8 @@ SPEC = {
                        "and restarts"),
     "timeout": (1e-4, 3600.0, "s", "time budget of one solve (MoveIt: "
                 "kinematics_solver_timeout)"),
-    "max_step": (1e-6, 100.0, "m", "largest position increment toward a far target"),
+    "max_step": (1e-6, 100.0, "m", "largest position increment toward a far target (each "
+                 "increment is also at most half the chain's length scale)"),
     "max_rotation_step": (1e-6, 3.2, "rad", "largest orientation increment toward a far target"),
     "waypoint_tolerance": (1e-9, 1.0, "m", "position tolerance of the intermediate increments "
                            "toward a far target"),
@@ -78,7 +79,7 @@ class SearchConfig:
     cmax: int = 150
     max_iterations: int = 20000
     timeout: float = 2.0
-    max_step: float = 0.2
+    max_step: float = 1.0
     max_rotation_step: float = 0.8
     waypoint_tolerance: float = 1e-2
     restarts: int = 40

@@ -38,7 +38,7 @@ def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int
     from .solver import PATTERN_CAP  # the solver defines it next to the Python loop
     f = np.array([cfg.etol, cfg.orientation_tolerance, cfg.waypoint_tolerance,
                   waypoint_orientation_tolerance(cfg.waypoint_tolerance, solver.length),
-                  cfg.max_step, cfg.max_rotation_step, solver.reach, cfg.step_reduction,
+                  solver.approach_step, cfg.max_rotation_step, solver.reach, cfg.step_reduction,
                   MAX_MODEL_STEPS, MODEL_DAMPING, PATTERN_CAP, resume_band,
                   cfg.Kp if cfg.metric == "paper" else cfg.Kp / solver.length ** 2,
                   0.0 if cfg.position_only else cfg.Ka], dtype=np.float64)
