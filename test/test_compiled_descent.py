@@ -137,14 +137,17 @@ def test_seed_outcomes_equal_the_python_loop():
     bad[3, 0] = 0.5
     far = T_ok.copy()
     far[:3, 3] = [10.0, 0.0, 0.0]
+    huge = T_ok.copy()
+    huge[:3, 3] = [1e308, 0.0, 0.0]  # rigid, but its errors overflow to inf
     outside = chain.mid.copy()
     outside[1] = chain.upper[1] + 1.0
     for T, q, extra in ((T_ok, chain.mid, None), (bad, chain.mid, None),
-                        (T_ok, outside, None), (far, chain.mid, None),
+                        (T_ok, outside, None), (far, chain.mid, None), (huge, chain.mid, None),
                         (T_ok, chain.mid + 0.3, (chain.mid + 0.3)[None]),
                         (T_ok, chain.mid + 0.3, chain.mid[None])):
         a, c = fast.solve(T, q, extra), loop.solve(T, q, extra)
         assert_same(a, c)
+    assert fast.solve(huge, chain.mid).reason.startswith("out of reach")
     nan = chain.mid.copy()
     nan[0] = np.nan
     for s in (fast, loop):

@@ -24,7 +24,8 @@ from .waypoints import waypoint_orientation_tolerance
 RESTART_CHUNK = 4
 
 
-def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int):
+def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int,
+                    pattern_cap: float):
     """The packed :class:`~.fast_solve.SolveStructure` of a solver: ``(floats, ints)``.
 
     Args:
@@ -32,14 +33,14 @@ def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int
         fast: the :mod:`.fast_solve` module.
         descent_args: the solver's ``compiled_descent`` tuple.
         resume_band, resumes: the solver's resume rule.
+        pattern_cap: the largest pattern extrapolation per joint [steps].
     """
     cfg, ch = solver.config, solver.chain
     _, st, lo, hi, sliding, rule, lags, gains = descent_args
-    from .solver import PATTERN_CAP  # the solver defines it next to the Python loop
     f = np.array([cfg.etol, cfg.orientation_tolerance, cfg.waypoint_tolerance,
                   waypoint_orientation_tolerance(cfg.waypoint_tolerance, solver.length),
                   solver.approach_step, cfg.max_rotation_step, solver.reach, cfg.step_reduction,
-                  MAX_MODEL_STEPS, MODEL_DAMPING, PATTERN_CAP, resume_band,
+                  MAX_MODEL_STEPS, MODEL_DAMPING, pattern_cap, resume_band,
                   cfg.Kp if cfg.metric == "paper" else cfg.Kp / solver.length ** 2,
                   0.0 if cfg.position_only else cfg.Ka], dtype=np.float64)
     return fast.pack(fast.SolveStructure(

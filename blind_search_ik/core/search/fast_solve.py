@@ -286,11 +286,11 @@ def solve_many(fb, ib, Q, Ts, left):
 @numba.njit(cache=True, nogil=True)
 def _solve_start(ss, q_in, extra, T, left):
     st, f = ss.st, ss.f
-    q0, finite, clamped, rigid, p, o = seed_check(st.G, st.ew, st.src, st.T_tail, ss.lo, ss.hi,
-                                                  q_in, T)
+    q0, finite, clamped, _, p, o = seed_check(st.G, st.ew, st.src, st.T_tail, ss.lo, ss.hi,
+                                              q_in, T)
     if not finite:
         return BAD_SEED, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False
-    if not rigid:
+    if math.isnan(p):  # not rigid (a rigid target far enough away overflows to p = inf)
         return BAD_TARGET, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False
     _, q_hit, p_hit, o_hit, hit = _first_meeting(ss, q0, p, o, extra, T)
     if hit:

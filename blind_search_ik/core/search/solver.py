@@ -324,7 +324,7 @@ class BlindSearchSolver:
             return None
         from . import fast_solve
         return (fast_solve, *compiled.solve_structure(self, fast_solve, self.compiled_descent,
-                                                     _RESUME_BAND, _RESUMES))
+                                                     _RESUME_BAND, _RESUMES, PATTERN_CAP))
 
     def _descend_compiled(self, prob: Problem, q, pos_tol, ori_tol, budget: Budget, err):
         """``_descend`` in one call of ``fast_kernels.descend``; the time budget is checked
