@@ -63,8 +63,15 @@ def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
     """
     T = fast_c64(T)
     ex = solver._no_extra if extra is None else fast_c64(extra)
-    out = fast.solve_start(fb, ib, fast_c64(q_in), ex, T, solver.config.max_iterations)
-    return resume(solver, fast, fb, ib, T, q_in, out, t0)
+    code, Q, err, used, clamped, p, o, met = fast.solve_start(fb, ib, fast_c64(q_in), ex, T,
+                                                            solver.config.max_iterations)
+    if code == fast.MET_BY_SEED or (met and code == fast.SEARCHED):  # the common path
+        q_out = Q[2]
+        q_out.setflags(write=False)
+        return SearchResult(q_out, True, p, o, used, CONVERGED, time.perf_counter() - t0, 0,
+                            clamped)
+    return resume(solver, fast, fb, ib, T, q_in,
+                  (code, Q[0], err, used, Q[1], clamped, Q[2], p, o, met), t0)
 
 
 def resume(solver, fast, fb, ib, T, q_in, out, t0: float) -> SearchResult:

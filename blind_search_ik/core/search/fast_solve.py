@@ -249,15 +249,20 @@ def solve_start(fb, ib, q_in, extra, T, left):
         T: ``(4, 4)`` the target; ``left``: iterations allowed.
 
     Returns:
-        ``(code, q (n,), err, iterations, seed (n,), clamped, q_out (n,), p, o,
-        met)``: ``code`` one of this module's outcome codes; ``q`` the best
-        point (met by a seed: that seed; out of reach: one descent; searched:
-        the first attempt's best) and ``err`` its total error; ``seed`` the
-        clamped seed; ``q_out`` the answer (``q`` turned as :func:`finish`
-        does, the seed unchanged), ``p, o`` its errors and ``met`` whether it
-        meets the target (NaN, False on a bad seed or target).
+        ``(code, Q (3, n), err, iterations, clamped, p, o, met)``: ``code`` one
+        of this module's outcome codes; ``Q`` rows ``q, seed, q_out`` (one
+        array: each array returned costs a boxing); ``q`` the best point (met
+        by a seed: that seed; out of reach: one descent; searched: the first
+        attempt's best) and ``err`` its total error; ``seed`` the clamped
+        seed; ``q_out`` the answer (``q`` turned as :func:`finish` does, the
+        seed unchanged), ``p, o`` its errors and ``met`` whether it meets the
+        target (NaN, False on a bad seed or target).
     """
-    return _solve_start(_unpack(fb, ib), q_in, extra, T, left)
+    code, q, err, used, seed, clamped, q_out, p, o, met = _solve_start(
+        _unpack(fb, ib), q_in, extra, T, left)
+    Q = np.empty((3, q.shape[0]))
+    Q[0], Q[1], Q[2] = q, seed, q_out
+    return code, Q, err, used, clamped, p, o, met
 
 
 @numba.njit(cache=True, nogil=True)
