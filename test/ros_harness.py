@@ -9,8 +9,8 @@ controller's outcome sink, in process: the node publishes no per-target
 diagnostics.
 
 A rig's node is spun by the module's SingleThreadedExecutor (deterministic), or
-with ``threaded=True`` by its own MultiThreadedExecutor in a background thread,
-as ``blind_search_ik_node`` runs it.
+with ``threaded=True`` by its own executor in a background thread, as
+``blind_search_ik_node`` runs it (``ros.node.make_executor``: solves on worker threads).
 """
 
 import itertools
@@ -25,7 +25,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -37,7 +37,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from blind_search_ik.ros.conversions import diagnostic_values, pose_stamped, stamp_text
-from blind_search_ik.ros.node import EXECUTOR_THREADS, BlindSearchIkNode
+from blind_search_ik.ros.node import BlindSearchIkNode, make_executor
 from blind_search_ik.ros.service import load_interfaces
 from setpoint_checks import bundled_chains, command_problems
 
@@ -201,9 +201,7 @@ class Rig:
         self.stop_client = self.client.create_client(Trigger, "blind_search_ik/stop")
         self.node_executor = self.node_thread = None
         if threaded:
-            self.node_executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS,
-                                                       context=harness.context)
-            self.node_executor.add_node(self.node)
+            self.node_executor = make_executor(self.node, context=harness.context)
             self.node_thread = threading.Thread(target=self.node_executor.spin, daemon=True)
             self.node_thread.start()
         else:
@@ -375,6 +373,7 @@ class Rig:
         if self.node_executor is not None:
             self.node_executor.shutdown()
             self.node_thread.join(timeout=TIMEOUT)
+            self.node_executor.join_workers()
         else:
             self.h.executor.remove_node(self.node)
         self.h.executor.remove_node(self.client)

@@ -3,6 +3,7 @@ ik_result out, the ``compute_ik`` and ``~/stop`` services."""
 
 from __future__ import annotations
 
+import gc
 import sys
 import threading
 
@@ -12,7 +13,7 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import InvalidHandle, ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -31,6 +32,7 @@ from . import params
 from . import service
 from .commands import MESSAGE_TYPES, command_message
 from .diagnostics import DiagnosticsTask
+from .executor import GroupExecutor
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
@@ -40,9 +42,6 @@ TARGET_DEPTH = 10
 # Best effort accepts both best-effort and reliable publishers (teleop often uses best effort).
 TARGET_QOS = QoSProfile(depth=TARGET_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)
 TOPIC_SOURCES = ("robot", "robot_description", "urdf_path")
-# One thread per callback group (parameters, robot_description and the status;
-# inputs and ~/stop; motion; compute_ik): more could not run at once.
-EXECUTOR_THREADS = 4
 
 
 class BlindSearchIkNode(Node):
@@ -153,6 +152,12 @@ class BlindSearchIkNode(Node):
         self.add_post_set_parameters_callback(self._post_set)
         if aliased:
             self.set_parameters([Parameter(k, value=v) for k, v in aliased.items()])
+
+    @property
+    def worker_groups(self) -> tuple:
+        """The callback groups that must run off the thread serving parameters and inputs:
+        solves and control ticks, and compute_ik (:class:`executor.GroupExecutor`)."""
+        return (self._motion, self._questions)
 
     # ------------------------------------------------------------ parameters
     @staticmethod
@@ -269,14 +274,23 @@ class BlindSearchIkNode(Node):
                                       throttle_duration_sec=2.0)
 
     def _on_target(self, msg: PoseStamped) -> None:
-        """Take a target and every one queued behind it (a burst in one go: the newest is
-        left pending, the others are superseded at once)."""
-        while msg is not None:  # the controller wakes _work when it queues one
-            T, problem = conv.target_matrix(msg)
-            info = {"frame_id": cut(msg.header.frame_id),  # a long one is cut in logs
-                    "target_stamp": conv.stamp_text(msg.header.stamp)}
-            self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
+        """Take a target and those queued behind it, at most a queue's worth (a burst in one
+        go: the newest is left pending, the others are superseded at once). The bound hands
+        the thread back to the executor: targets that keep coming as fast as they are taken
+        would otherwise hold up the parameter services and ``~/stop`` for as long as they
+        come."""
+        self._submit_target(msg)
+        for _ in range(TARGET_DEPTH - 1):  # the controller wakes _work when it queues one
             msg = self._take_queued(self._target_sub)
+            if msg is None:
+                return
+            self._submit_target(msg)
+
+    def _submit_target(self, msg: PoseStamped) -> None:
+        T, problem = conv.target_matrix(msg)
+        info = {"frame_id": cut(msg.header.frame_id),  # a long one is cut in logs
+                "target_stamp": conv.stamp_text(msg.header.stamp)}
+        self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
 
     @staticmethod
     def _take_queued(sub):
@@ -373,9 +387,32 @@ class BlindSearchIkNode(Node):
             logger.info(text)
 
 
+# [s] how long a Python thread keeps the GIL while another waits (CPython's default: 5 ms).
+# A worker thread that has an answer ready would otherwise wait up to that long per hand-over
+# behind the thread taking 1,000 targets per second.
+SWITCH_INTERVAL = 0.0005
+
+
+def tune_interpreter() -> None:
+    """Shorter GIL hand-overs (:data:`SWITCH_INTERVAL`), and the objects made at start-up
+    (modules, the robot, compiled kernels) moved out of the garbage collector's reach, so that
+    its full collections stay short (they scan every tracked object)."""
+    sys.setswitchinterval(SWITCH_INTERVAL)
+    gc.collect()
+    gc.freeze()
+
+
+def make_executor(node: BlindSearchIkNode, context=None) -> GroupExecutor:
+    """The node's executor: parameters, inputs, ``~/stop`` and the status on the spinning
+    thread; solves and control ticks on one worker thread, compute_ik on another."""
+    executor = GroupExecutor(node.worker_groups, context=context)
+    executor.add_node(node)
+    return executor
+
+
 def main(args=None) -> int:
-    """Run the node on a multi-threaded executor until Ctrl-C (console script
-    ``blind_search_ik_node``).
+    """Run the node until Ctrl-C or SIGTERM (console script ``blind_search_ik_node``), solves
+    on worker threads (:func:`make_executor`).
 
     Returns:
         0, or 1 for a configuration error (printed to stderr).
@@ -384,8 +421,8 @@ def main(args=None) -> int:
     node = executor = None
     try:
         node = BlindSearchIkNode()
-        executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
-        executor.add_node(node)
+        executor = make_executor(node)
+        tune_interpreter()
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -397,12 +434,9 @@ def main(args=None) -> int:
             raise
     finally:
         # The executor's threads first (rclpy 7.1.6's Executor.shutdown does not wait for
-        # callbacks still running on a MultiThreadedExecutor's pool: wait for the pool, see
-        # ros.spinning), then the node, then the context.
+        # callbacks still running on worker threads), then the node, then the context.
         if executor is not None:
-            pool = getattr(executor, "_executor", None)
-            if pool is not None and hasattr(pool, "shutdown"):
-                pool.shutdown(wait=True)
+            executor.join_workers()
             executor.shutdown()
         if node is not None:
             node.destroy_node()

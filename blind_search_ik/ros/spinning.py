@@ -7,7 +7,7 @@ interpreter is unwound through rclpy's C++ frames, and the process aborts with
 done (seen with the demo on a loaded machine). :class:`SpinThread` therefore
 spins in short ``spin_once`` slices on a non-daemon thread, and :meth:`stop`
 ends the loop, joins the thread, waits for callbacks still running on a
-MultiThreadedExecutor's pool and only then shuts the executor down. After that
+MultiThreadedExecutor's pool (or a GroupExecutor's workers) and only then shuts the executor down. After that
 the caller destroys its nodes and shuts the context down, in that order
 (:func:`close`).
 """
@@ -52,10 +52,12 @@ class SpinThread:
             self._thread.join(timeout)
         ended = not self._thread.is_alive()
         # rclpy 7.1.6's Executor.shutdown does not wait for callbacks that are still running
-        # on a MultiThreadedExecutor's pool: wait for that pool first.
+        # on a MultiThreadedExecutor's pool or a GroupExecutor's workers: wait for them first.
         pool = getattr(self.executor, "_executor", None)
         if ended and pool is not None and hasattr(pool, "shutdown"):
             pool.shutdown(wait=True)
+        if ended and hasattr(self.executor, "join_workers"):
+            self.executor.join_workers()
         self.executor.shutdown()
         return ended
 

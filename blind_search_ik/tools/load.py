@@ -1,206 +1,269 @@
-"""``blind-search-ik load``: stream targets at a node at a high rate and report how it copes.
+"""``blind-search-ik load``: mixed load across processes at a node, with pass marks.
 
-A client in this process publishes PoseStamped targets at ``--rate`` Hz for
-``--duration`` seconds at a node started as a separate process (the
-``blind_search_ik_node`` console script with ``robot:=ur5`` and
-``velocity_limit_scale:=0.0``, own ROS domain: the load measures the IK, so
-every answer goes out as one command instead of capped steps). Every
-target lies on a circle, so FK of each setpoint tells which target it
-answers. Reported: targets sent, setpoints and flags received, latency from
-a target to the setpoint that answers it (percentiles), how many targets
-behind the newest the answered one was (newest-wins), the node's RSS over
-time (after a warm-up) and its CPU use, and with ``--ik-result`` the
-``ik_result`` messages by code (one per target the node took). Nothing here
-is asserted: it is a measurement.
+The node (``blind_search_ik_node``, ``robot:=ur5``, direct mode,
+``velocity_limit_scale:=0.0``: each answer is one command, so the load
+measures the IK) runs as a separate process on a domain of its own. Around it,
+each in a process of its own (:mod:`.load_roles`): a publisher of targets at
+``--rate`` Hz, a listener of ``ik_result`` and ``ik_error``, and a
+``compute_ik`` caller at ``--call-rate`` Hz; this process changes a harmless
+search parameter (``cmax``, 150 <-> 151) with ``set_parameters`` every
+``--param-period`` s, reads the node's RSS every second, and ``--kills`` times
+SIGKILLs the caller while one of its calls is in flight and starts a new one.
+
+Latency of a target: from its own header stamp (the wall clock when it was
+sent) to the receipt of its ``ik_result`` (same clock). Of a call: from
+sending it to its answer. Pass marks (issue 12; the exit status is 1 if one
+fails): the node never dies and ends cleanly on SIGTERM, its RSS at the end is
+within 10 % of the start, p99 of targets and of calls below 20 ms, every 10 s
+window has target answers and call answers, and every parameter change is
+accepted.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
+import signal
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 
-import numpy as np
+from .load_report import (WINDOW, format_report, pass_marks, rss_kib, summarise)
+
+PARAM, PARAM_VALUES = "cmax", (150, 151)
 
 
-def _rss_kib(pid: int) -> int:
-    with open(f"/proc/{pid}/status", encoding="ascii") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    return -1
-
-
-def _circle(count: int, radius: float):
-    """``count`` tool-down poses on the demo's circle in front of the ur5."""
-    from ..core.kinematics import make_transform
-    from ..core.robots import TOOL_DOWN
-
-    phases = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
-    pts = np.array([0.45, 0.1, 0.35]) + radius * np.stack(
-        [np.cos(phases), np.sin(phases), np.zeros_like(phases)], 1)
-    return [make_transform(TOOL_DOWN, p) for p in pts], pts
-
-
-def _start_node(domain: int):
-    exe = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
+def _env(domain: int) -> dict:
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    env.setdefault("ROS_LOG_DIR", "/tmp/blind_search_ik_logs")
+    env.setdefault("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "blind_search_ik_logs"))
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    return env
+
+
+# For comparison only: the node on one of rclpy's executors instead of its own.
+OTHER_EXECUTOR = """
+import sys, rclpy
+from rclpy import executors
+from blind_search_ik.ros.node import BlindSearchIkNode
+rclpy.init(args=sys.argv)
+node = BlindSearchIkNode()
+ex = (executors.MultiThreadedExecutor(num_threads=4) if sys.argv[1] == "multi"
+      else executors.SingleThreadedExecutor())
+ex.add_node(node)
+try:
+    ex.spin()
+except (KeyboardInterrupt, executors.ExternalShutdownException):
+    pass
+finally:
+    pool = getattr(ex, "_executor", None)
+    if pool is not None:
+        pool.shutdown(wait=True)
+    ex.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown()
+"""
+
+
+def _start_node(env: dict, executor: str = "node"):
     from .demo import HOME
 
-    # Caps off: each answer is one command, so FK of a setpoint tells its target. Never on
-    # hardware: with the caps off a far solution is one unbounded jump.
-    cmd = [exe, "--ros-args", "-p", "robot:=ur5", "-p", "mode:=direct", "-p",
-           "velocity_limit_scale:=0.0", "-p", f"initial_positions:={list(HOME)}"]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    exe = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
+    cmd = [exe] if executor == "node" else [sys.executable, "-c", OTHER_EXECUTOR, executor]
+    # Caps off: each answer is one command. Never on hardware: a far solution is one jump.
+    cmd += ["--ros-args", "-p", "robot:=ur5", "-p", "mode:=direct", "-p",
+            "velocity_limit_scale:=0.0", "-p", f"initial_positions:={list(HOME)}"]
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True)
 
 
-def _cpu_s(pid: int) -> float:
-    """CPU time [s] (user + system, all threads) of a process so far."""
-    with open(f"/proc/{pid}/stat", encoding="ascii") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+def _role(env: dict, *args, stdout=subprocess.DEVNULL):
+    return subprocess.Popen([sys.executable, "-m", "blind_search_ik.tools.load_roles", *args],
+                            env=env, stdout=stdout, text=True, bufsize=1)
 
 
-def run(rate: float, duration: float, domain: int, radius: float,
-        ik_result: bool = False) -> dict:
-    """Run the load and return the measured figures (with ``ik_result``, also subscribe
-    to the node's ik_result and count its messages by code)."""
+class Caller:
+    """The compute_ik caller process, its lines read on a thread (sent and answered calls)."""
+
+    def __init__(self, env: dict, rate: float, first: int = 0):
+        self.sent, self.done, self.in_flight = {}, {}, None
+        self.proc = _role(env, "calls", "--rate", str(rate), "--first", str(first),
+                          stdout=subprocess.PIPE)
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            parts = line.split()
+            if len(parts) >= 3 and parts[0] == "S":
+                self.sent[int(parts[1])] = int(parts[2])
+                self.in_flight = int(parts[1])
+            elif len(parts) == 5 and parts[0] == "D":
+                self.done[int(parts[1])] = (int(parts[2]), int(parts[3]), float(parts[4]))
+                self.in_flight = None
+
+    def kill_mid_call(self, limit: float = 10.0):
+        """SIGKILL while a call is in flight; returns ``(call number, time [ns])`` or None."""
+        end = time.monotonic() + limit
+        while time.monotonic() < end:
+            k = self.in_flight
+            if k is not None and k not in self.done:
+                self.proc.send_signal(signal.SIGKILL)
+                t = time.time_ns()
+                self.proc.wait()
+                self._reader.join(2.0)
+                return (k, t) if k not in self.done else None
+            time.sleep(0.0002)
+        return None
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._reader.join(2.0)
+
+
+def _parameter_changer(domain: int, node_name: str = "/blind_search_ik"):
+    """``(change(value) -> (accepted, seconds), close())`` on a client node of this process."""
     import rclpy
-    from geometry_msgs.msg import PoseStamped
+    from rcl_interfaces.srv import SetParameters
     from rclpy.executors import SingleThreadedExecutor
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Bool
+    from rclpy.parameter import Parameter
 
-    from ..ros import conversions as conv
-    from ..ros.spinning import close
-    from ..core.robots import load_robot
+    from ..ros.spinning import close as close_ros
 
-    chain, _ = load_robot("ur5")
-    poses, pts = _circle(4000, radius)
-    proc = _start_node(domain)
     ctx = rclpy.context.Context()
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node("blind_search_ik_load", context=ctx)
+    client = node.create_client(SetParameters, f"{node_name}/set_parameters")
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
-    sent_at, sent_ns, answers, flags, rss = [], [], [], [0, 0], []
-    clock = node.get_clock()
 
-    def on_setpoint(msg):  # as little work as possible: the client must keep up
-        answers.append((time.perf_counter(), msg.header.stamp.sec * 10 ** 9
-                        + msg.header.stamp.nanosec, tuple(msg.position), len(sent_at)))
+    def change(value, limit: float = 10.0):
+        t0 = time.perf_counter()
+        request = SetParameters.Request(parameters=[Parameter(PARAM, value=value).to_parameter_msg()])
+        future = client.call_async(request)
+        while not future.done() and time.perf_counter() - t0 < limit:
+            ex.spin_once(timeout_sec=0.05)
+        ok = future.done() and all(r.successful for r in future.result().results)
+        return ok, time.perf_counter() - t0
 
-    def on_flag(msg):
-        flags[int(msg.data)] += 1
-
-    pub = node.create_publisher(PoseStamped, "target_pose", 10)
-    node.create_subscription(JointState, "joint_setpoints", on_setpoint, 100)
-    node.create_subscription(Bool, "ik_error", on_flag, 100)
-    results = None
-    if ik_result:
-        from ..app.outcomes import CODE_NAMES
-        from ..ros.service import load_interfaces
-
-        result_type, why = load_interfaces()
-        if result_type is None:
-            raise RuntimeError(f"--ik-result: the interface package does not import ({why})")
-        results = {}
-
-        def on_result(msg):
-            name = CODE_NAMES.get(msg.error_code, str(msg.error_code))
-            results[name] = results.get(name, 0) + 1
-
-        node.create_subscription(result_type, "ik_result", on_result, 1000)
-    try:
-        deadline = time.perf_counter() + 20.0  # discovery: wait for the node to answer
-        while not answers and time.perf_counter() < deadline:
-            pub.publish(conv.pose_stamped(poses[0], "", node.get_clock().now().to_msg()))
+    def wait_ready(limit: float = 20.0) -> bool:
+        end = time.perf_counter() + limit
+        while not client.service_is_ready() and time.perf_counter() < end:
             ex.spin_once(timeout_sec=0.1)
-        if not answers:
-            raise RuntimeError("the node did not answer within 20 s")
-        answers.clear()
-        if results is not None:
-            ex.spin_once(timeout_sec=0.5)
-            results.clear()
-        cpu0, start = _cpu_s(proc.pid), time.perf_counter()
-        period, k, next_rss = 1.0 / rate, 0, start
-        while (now := time.perf_counter()) < start + duration:
-            while start + k * period <= now:
-                stamp = clock.now()
-                pub.publish(conv.pose_stamped(poses[k % len(poses)], "", stamp.to_msg()))
-                sent_at.append(time.perf_counter())
-                sent_ns.append(stamp.nanoseconds)
-                k += 1
+        return client.service_is_ready()
+
+    return change, wait_ready, lambda: close_ros([node], ctx, executor=ex)
+
+
+def run(args) -> dict:
+    """Run the mixed load and return the raw measurements (see :func:`load_report.summarise`)."""
+    env, tmp = _env(args.domain), tempfile.mkdtemp(prefix="bsik_load_")
+    info = {"host": f"{platform.node()} {platform.machine()}, {os.cpu_count()} cores, "
+                    f"Python {platform.python_version()}",
+            "started_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+            "loadavg_start": os.getloadavg(), "duration_s": args.duration,
+            "rate_hz": args.rate, "call_rate_hz": args.call_rate,
+            "node_executor": args.node_executor}
+    node = _start_node(env, args.node_executor)
+    change, wait_ready, close_ros = _parameter_changer(args.domain)
+    listener = _role(env, "results", os.path.join(tmp, "results.npz"))
+    callers, kills, params, rss = [], [], [], []
+    publisher = None
+    try:
+        if not wait_ready():
+            raise RuntimeError("the node's parameter service did not appear within 20 s")
+        publisher = _role(env, "targets", os.path.join(tmp, "targets.npy"), "--rate",
+                          str(args.rate))
+        callers.append(Caller(env, args.call_rate))
+        time.sleep(args.warmup)  # discovery, the first solves (numba), under the same load
+        rss.append((0.0, rss_kib(node.pid)))
+        start = time.monotonic()
+        info["start_ns"] = time.time_ns()
+        kill_at = [start + args.duration * (i + 1) / (args.kills + 1) for i in range(args.kills)]
+        next_param, next_rss, i = start + args.param_period, start + 1.0, 0
+        while (now := time.monotonic()) < start + args.duration and node.poll() is None:
+            if kill_at and now >= kill_at[0]:
+                kill_at.pop(0)
+                kills.append(callers[-1].kill_mid_call())
+                first = max(callers[-1].sent, default=-1) + 1
+                callers.append(Caller(env, args.call_rate, first=first))
+            if now >= next_param:
+                i += 1
+                params.append((time.time_ns(), *change(PARAM_VALUES[i % 2])))
+                next_param += args.param_period
             if now >= next_rss:
-                rss.append((now - start, _rss_kib(proc.pid)))
+                rss.append((now - start, rss_kib(node.pid)))
                 next_rss += 1.0
-            ex.spin_once(timeout_sec=0.0005)
-        node_cpu = 100.0 * (_cpu_s(proc.pid) - cpu0) / (time.perf_counter() - start)
-        end = time.perf_counter() + 2.0
-        while time.perf_counter() < end:
-            ex.spin_once(timeout_sec=0.01)
+            time.sleep(0.01)
+        info["end_ns"] = time.time_ns()
+        info["node_alive_at_end"] = node.poll() is None
+        rss.append((time.monotonic() - start, rss_kib(node.pid)))
     finally:
-        close([node], ctx, executor=ex)
-        proc.terminate()
-        proc.wait(timeout=10)
-    figures = _figures(chain, pts, sent_at, sent_ns, answers, flags, rss, duration, rate)
-    figures["node_cpu_pct_of_one_core"] = node_cpu
-    if results is not None:
-        figures["ik_results"] = dict(results, total=sum(results.values()))
-    return figures
-
-
-def _figures(chain, pts, sent_at, sent_ns, answers, flags, rss, duration, rate) -> dict:
-    """Latency from the node's own setpoint stamp (when it published; no delay of this
-    client's in it) and, for comparison, from this client's receipt of the setpoint."""
-    lat, lat_recv, behind, behind_recv = [], [], [], []
-    sent_ns = np.asarray(sent_ns)
-    for t_recv, sp_ns, q, n_recv in answers:
-        n_pub = int(np.searchsorted(sent_ns, sp_ns, side="right"))  # sent before it was published
-        p = chain.fk(np.array(q))[:3, 3]
-        candidates = np.arange(max(0, n_pub - 3000), n_pub)
-        if not len(candidates):
-            continue
-        idx = candidates[np.argmin(np.linalg.norm(pts[candidates % len(pts)] - p, axis=1))]
-        lat.append((sp_ns - sent_ns[idx]) * 1e-9)
-        lat_recv.append(t_recv - sent_at[idx])
-        behind.append(n_pub - 1 - idx)
-        behind_recv.append(n_recv - 1 - idx)
-    warm = [r for t, r in rss if t >= min(10.0, duration / 3)]
-    pct = (lambda a, q: float(np.percentile(a, q)) if len(a) else float("nan"))
-    return {
-        "rate_hz": rate, "duration_s": duration, "targets_sent": len(sent_at),
-        "setpoints": len(answers), "flags_false": flags[0], "flags_true": flags[1],
-        "latency_ms": {q: 1e3 * pct(lat, q) for q in (50, 90, 99, 100)},
-        "latency_at_client_ms": {q: 1e3 * pct(lat_recv, q) for q in (50, 90, 99, 100)},
-        "targets_behind_newest": {q: pct(behind, q) for q in (50, 99, 100)},
-        "targets_behind_newest_at_client": {q: pct(behind_recv, q) for q in (50, 99, 100)},
-        "rss_kib_after_warmup": (min(warm), max(warm)) if warm else None,
-        "rss_growth_pct": 100.0 * (max(warm) - min(warm)) / min(warm) if warm else None,
-        "machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cores, "
-                   f"Python {platform.python_version()}",
-    }
+        for proc in ([publisher] if publisher else []):
+            proc.send_signal(signal.SIGINT)
+        for caller in callers:
+            caller.stop()
+        if publisher is not None:
+            publisher.wait(10)
+        time.sleep(1.0)  # the last answers on their way
+        listener.send_signal(signal.SIGINT)
+        listener.wait(10)
+        close_ros()
+        if node.poll() is None:
+            node.send_signal(signal.SIGTERM)
+        try:
+            _, node_err = node.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            node.kill()
+            _, node_err = node.communicate()
+        info["node_exit_code"] = node.returncode
+        info["node_stderr_tracebacks"] = node_err.count("Traceback")
+        info["loadavg_end"] = os.getloadavg()
+    return {"info": info, "tmp": tmp, "callers": [(c.sent, c.done) for c in callers],
+            "kills": kills, "params": params, "rss": rss}
 
 
 def main(argv=None) -> int:
-    """Entry point of ``blind-search-ik load``."""
+    """Entry point of ``blind-search-ik load``; exit status 1 when a pass mark fails."""
     parser = argparse.ArgumentParser(prog="blind-search-ik load",
                                      description=__doc__.split("\n")[0])
     parser.add_argument("--rate", type=float, default=1000.0, help="targets per second [Hz]")
+    parser.add_argument("--call-rate", type=float, default=100.0,
+                        help="compute_ik calls per second [Hz]")
+    parser.add_argument("--param-period", type=float, default=1.0,
+                        help="seconds between parameter changes [s]")
     parser.add_argument("--duration", type=float, default=60.0, help="length of the run [s]")
-    parser.add_argument("--radius", type=float, default=0.1, help="circle radius [m]")
+    parser.add_argument("--kills", type=int, default=1,
+                        help="how many times the caller is SIGKILLed mid-call and restarted "
+                        "(evenly spread over the run)")
+    parser.add_argument("--warmup", type=float, default=10.0,
+                        help="seconds of load before the measurement starts [s] (discovery, "
+                        "the first solves; not counted)")
     parser.add_argument("--domain", type=int, default=(os.getpid() % 100) + 100,
                         help="ROS domain id for this run")
-    parser.add_argument("--ik-result", action="store_true",
-                        help="also subscribe to ik_result and count its messages by code "
-                        "(the node builds them only while someone listens)")
+    parser.add_argument("--node-executor", choices=("node", "multi", "single"), default="node",
+                        help="node: blind_search_ik_node as shipped (its GroupExecutor); for "
+                        "comparison, the node on rclpy's MultiThreadedExecutor (4 threads) or "
+                        "SingleThreadedExecutor (solves then hold up everything else)")
     args = parser.parse_args(argv)
-    figures = run(args.rate, args.duration, args.domain, args.radius, args.ik_result)
-    for key, value in figures.items():
-        print(f"{key}: {value}")
-    return 0
+    raw = run(args)
+    with open(os.path.join(raw["tmp"], "raw.json"), "w", encoding="utf-8") as f:
+        json.dump({k: v for k, v in raw.items() if k != "callers"} | {"callers": [
+            (list(s.items()), list(d.items())) for s, d in raw["callers"]]}, f)
+    figures = summarise(raw)
+    figures["raw_data"] = raw["tmp"]
+    failed = pass_marks(figures)
+    print(format_report(figures, failed))
+    return 1 if failed else 0
+
+
+__all__ = ["main", "run", "WINDOW"]
