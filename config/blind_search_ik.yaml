@@ -79,6 +79,8 @@
     servo_linear_speed: 0.25
     # servo: tip rotation speed [rad/s]; range [0.0001, 50]
     servo_angular_speed: 1.0
+    # servo: a run that has not reached its target after this long (counted in control periods; periods paused by stale joint_states do not count) ends with the flag raised (TIMED_OUT), the last command holding; 0: no bound [s]; range [0, 3600]
+    servo_timeout: 60.0
     # seed solves, frame transforms and the start of every motion from the joint_states topic (matched by joint name); targets before the first complete message are refused. With real hardware, always turn this on [-]
     use_joint_states: false
     # with use_joint_states: joint states older than this pause the motion (the last command holds) and raise the flag; fresh ones resume it. 0: never stale [s]; range [0, 60]

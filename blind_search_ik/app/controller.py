@@ -347,7 +347,8 @@ class IkController(CommandOutputs):
                                v.servo_angular_speed * dt, self.caps(),
                                cfg.waypoint_tolerance, cfg.position_only,
                                max_overruns=max(0, math.ceil(cfg.timeout / dt) - 1),
-                               acc=self._acc(), dq_start=dq_start)
+                               acc=self._acc(), dq_start=dq_start,
+                               max_periods=math.ceil(v.servo_timeout / dt - 1e-9))
         self._motion_job = job
         return True
 
@@ -382,7 +383,8 @@ class IkController(CommandOutputs):
         if step.failed or problem:
             self.motion = None
             reason = step.reason if step.failed else f"setpoint failed the checks: {problem}"
-            self._end(job, "failed", reason, run.solves)
+            held = step.failed and step.result is None  # servo_timeout: report where it holds
+            self._end(job, "failed", reason, run.solves, q=run.q if held else None)
         elif step.done:
             self.motion = None
             self._end(job, "solved", run.solves[-1].reason, run.solves, q=step.q)

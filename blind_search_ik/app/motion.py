@@ -20,6 +20,7 @@ from ..core import kinematics as kin
 from ..core.chain import Chain
 from ..core.pose_error import orientation_error
 from ..core.result import SearchResult
+from ..core.result import NOT_CONVERGED
 from ..core.search.problem import TIME_SPENT
 from ..core.search.waypoints import segment_count, waypoint_orientation_tolerance
 from .ramp import cap_step, ramp_step
@@ -110,7 +111,8 @@ class ServoRun:
     def __init__(self, chain: Chain, solve: Callable[[np.ndarray, np.ndarray], SearchResult],
                  T_goal: np.ndarray, q_start, linear_step: float, angular_step: float,
                  caps: np.ndarray | None, waypoint_tolerance: float, position_only: bool,
-                 max_overruns: int = 0, acc: np.ndarray | None = None, dq_start=None):
+                 max_overruns: int = 0, acc: np.ndarray | None = None, dq_start=None,
+                 max_periods: int = 0):
         """Plan the line from the tip's pose at ``q_start`` to ``T_goal``.
 
         Args:
@@ -130,6 +132,8 @@ class ServoRun:
                 (:func:`ramp.ramp_step`).
             dq_start: ``(n,)`` the step of the command before the run (a run
                 that replaces another starts at its speed); None: from rest.
+            max_periods: the run fails (TIMED_OUT) at the step after this many
+                (:func:`timeout_reason`); 0: no bound.
         """
         self.chain, self._solve, self.caps = chain, solve, caps
         self.q = np.array(q_start, dtype=float)
@@ -146,10 +150,14 @@ class ServoRun:
         self.max_overruns, self._overruns, self._seed = max_overruns, 0, None
         self.acc, self._wp_prev = acc, self.q.copy()
         self.dq = np.zeros(chain.n) if dq_start is None else np.array(dq_start, dtype=float)
+        self.max_periods, self.periods = max_periods, 0
 
     def step(self) -> ServoStep:
         """Advance one control period; solve the next waypoint once the last is reached."""
         result = None
+        if self.max_periods and self.periods >= self.max_periods:
+            return ServoStep(None, False, True, None, timeout_reason(self.periods))
+        self.periods += 1
         if self.q_waypoint is None:
             self.index += 1
             final = self.index >= self.pieces
@@ -179,6 +187,13 @@ class ServoRun:
         if reached:
             self._wp_prev, self.q_waypoint = self.q_waypoint, None
         return ServoStep(self.q.copy(), reached and self.index >= self.pieces, False, result)
+
+
+def timeout_reason(periods: int) -> str:
+    """Why a servo run ended after ``periods`` control periods without reaching its target
+    (TIMED_OUT on ``ik_result``, :func:`outcomes.outcome_code`)."""
+    return (f"{NOT_CONVERGED}: {TIME_SPENT}: the servo run did not reach the target within "
+            f"servo_timeout ({periods} control periods); holding the last command")
 
 
 def outcome_values(ok: bool, rejected: bool, reason: str, info: dict, solves: list,

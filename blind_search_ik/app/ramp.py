@@ -47,9 +47,14 @@ def stop_speed(remaining: np.ndarray, acc: np.ndarray) -> np.ndarray:
     """Largest step from which a joint still stops within ``remaining`` [rad or m].
 
     Steps that shrink by ``acc`` every period cover ``v + (v - acc) + ... =
-    v**2 / (2 acc) + v / 2``; this is that distance's inverse.
+    v**2 / (2 acc) + v / 2``; this is that distance's inverse, written as
+    ``2 r / (sqrt(1/4 + 2 r / acc) + 1/2)``: the textbook form ``acc (sqrt(1/4 + 2 r /
+    acc) - 1/2)`` cancels to exactly 0 for ``r`` below about ``1e-17 acc``, and a joint
+    left that close to its goal then never moved again (a servo run that streamed the
+    same setpoint for ever).
     """
-    return acc * (np.sqrt(0.25 + 2.0 * np.abs(remaining) / acc) - 0.5)
+    r = np.abs(remaining)
+    return 2.0 * r / (np.sqrt(0.25 + 2.0 * r / acc) + 0.5)
 
 
 def ramp_step(q, target, dq_prev, caps, acc, final: bool, beyond=None):

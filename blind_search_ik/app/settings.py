@@ -47,6 +47,10 @@ NODE_SPEC = {
                           "limits); 0 turns the ramp off"),
     "servo_linear_speed": (0.25, 1e-4, 10.0, "m/s", "servo: tip speed along the line"),
     "servo_angular_speed": (1.0, 1e-4, 50.0, "rad/s", "servo: tip rotation speed"),
+    "servo_timeout": (60.0, 0.0, 3600.0, "s", "servo: a run that has not reached its target "
+                      "after this long (counted in control periods; periods paused by stale "
+                      "joint_states do not count) ends with the flag raised (TIMED_OUT), the "
+                      "last command holding; 0: no bound"),
     "use_joint_states": (False, None, None, "-", "seed solves, frame transforms and the start "
                          "of every motion from the joint_states topic (matched by joint "
                          "name); targets before the first complete message are refused. "
@@ -82,6 +86,7 @@ class NodeSettings:
         acceleration_time: time to reach the velocity cap from rest [s]; 0: no ramp.
         servo_linear_speed: tip speed along the servo line [m/s].
         servo_angular_speed: tip rotation speed [rad/s].
+        servo_timeout: longest servo run [s], in control periods; 0: no bound.
         use_joint_states: seed from the measured joints.
         joint_states_timeout: joint states older than this are stale [s]; 0: never.
         initial_positions: ``n`` joints before the first setpoint [rad or m];
@@ -96,6 +101,7 @@ class NodeSettings:
     acceleration_time: float = 0.2
     servo_linear_speed: float = 0.25
     servo_angular_speed: float = 1.0
+    servo_timeout: float = 60.0
     use_joint_states: bool = False
     joint_states_timeout: float = 1.0
     initial_positions: tuple = ()
