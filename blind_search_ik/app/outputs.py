@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import outcomes as oc
 from .commands import command_order, make_command, velocity_caps
+from .jobs import Job
 from .motion import outcome_values, step_caps
 from .outcomes import kind_code
 
@@ -156,6 +158,35 @@ class CommandOutputs:
         held = not self._publish(q_hold, duration=hold_time, start=(q_now, v_now))
         self._trajectory = None  # the hold is not a move from rest: nothing to cut short
         return held
+
+
+    # ------------------------------------------------------------ outcomes
+    def _preempt(self, job: Job, why: str, q=None, solves=()) -> None:
+        """A superseded target: its outcome (PREEMPTED) only, no flag."""
+        self._result(job, oc.PREEMPTED, why, list(solves), q)
+
+    def _result(self, job: Job, code: int, message: str, solves: list, q=None) -> None:
+        """Emit a target's outcome: the joints are ``q``, else the last solve's, else the
+        current ones, with their errors against the target (NaN for a rejected one)."""
+        if self._emit_result is None or not self.results_wanted():
+            return
+        if job.setup is None:
+            self._emit_result(job.tag, oc.no_robot_outcome(code, message))
+            return
+        chain = job.setup.chain
+        if q is None:
+            q = solves[-1].q if solves else (self.current_q() if job.setup is self.setup
+                                              else chain.mid)
+        T_tip = None
+        if job.T is not None:  # a burst reports the same joints many times: FK them once
+            cached = self._fk_cache
+            if cached is not None and cached[0] is chain and np.array_equal(cached[1], q):
+                T_tip = cached[2]
+            else:
+                T_tip = chain.fk(chain.clamp(np.asarray(q, dtype=float)))
+                self._fk_cache = (chain, np.array(q, dtype=float), T_tip)
+        self._emit_result(job.tag, oc.make_outcome(chain, code, message, q, job.T, solves,
+                                                   T_tip))
 
 
 __all__ = ["CommandOutputs"]

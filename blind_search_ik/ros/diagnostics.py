@@ -48,7 +48,7 @@ class DiagnosticsTask:
         status.values = [KeyValue(key=k, value=v) for k, v in values]
         out = DiagnosticArray(status=[status])
         out.header.stamp = self.node.get_clock().now().to_msg()
-        self.node._send(self.publisher, out)  # dropped quietly once the context is gone
+        self.node.publish_if_live(self.publisher, out)  # dropped quietly once the context is gone
 
 
 __all__ = ["PERIOD", "DiagnosticsTask"]

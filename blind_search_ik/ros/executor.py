@@ -15,6 +15,8 @@ release the group), so a mutually exclusive group runs one callback at a time.
 
 from __future__ import annotations
 
+import gc
+import sys
 from concurrent.futures import ThreadPoolExecutor
 
 from rclpy.executors import (ConditionReachedException, Executor, ExternalShutdownException,
@@ -68,4 +70,27 @@ class GroupExecutor(Executor):
             pool.shutdown(wait=True)
 
 
-__all__ = ["GroupExecutor"]
+# [s] how long a Python thread keeps the GIL while another waits (CPython's default: 5 ms).
+# A worker thread that has an answer ready would otherwise wait up to that long per hand-over
+# behind the thread taking 1,000 targets per second.
+SWITCH_INTERVAL = 0.0005
+
+
+def tune_interpreter() -> None:
+    """Shorter GIL hand-overs (:data:`SWITCH_INTERVAL`), and the objects made at start-up
+    (modules, the robot, compiled kernels) moved out of the garbage collector's reach, so that
+    its full collections stay short (they scan every tracked object)."""
+    sys.setswitchinterval(SWITCH_INTERVAL)
+    gc.collect()
+    gc.freeze()
+
+
+def make_executor(node, context=None) -> GroupExecutor:
+    """The node's executor: parameters, inputs, ``~/stop`` and the status on the spinning
+    thread; solves and control ticks on one worker thread, compute_ik on another."""
+    executor = GroupExecutor(node.worker_groups, context=context)
+    executor.add_node(node)
+    return executor
+
+
+__all__ = ["GroupExecutor", "SWITCH_INTERVAL", "tune_interpreter", "make_executor"]

@@ -1,0 +1,130 @@
+"""The node's inputs: robot_description, joint_states, targets, ``~/stop``, and the wake-ups
+of the motion group (solves and control ticks). A mixin of :class:`~.node.BlindSearchIkNode`."""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import PoseStamped
+from rclpy.exceptions import InvalidHandle
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from ..app.controller import NO_MODEL
+from ..app.robot_setup import load_robot_setup
+from ..core.text import cut
+from ..core.urdf import MAX_URDF_CHARS
+from . import conversions as conv
+
+# target_pose queue: deep enough that a burst is received whole, so that every
+# message gets its ik_result (the newest still wins: older ones are superseded).
+TARGET_DEPTH = 10
+# Best effort accepts both best-effort and reliable publishers (teleop often uses best effort).
+TARGET_QOS = QoSProfile(depth=TARGET_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+class NodeInputs:
+    """Input callbacks of the node (which sets ``ik``, ``_values``, ``_topic_xml``,
+    ``_target_sub``, ``_timer``, ``_timer_lock`` and has ``_model_args``)."""
+
+    def _on_description_bytes(self, data: bytes) -> None:
+        """A serialized robot_description: refuse a text too long to be a URDF before it is
+        turned into a Python string (that alone takes most of a second for 50 MB)."""
+        if len(data) > 4 * MAX_URDF_CHARS:  # UTF-8: at most 4 bytes per character
+            keeping = self.ik.setup.label if self.ik.setup is not None else "none"
+            self.get_logger().error(
+                f"robot_description message ignored, keeping robot {keeping}: URDF is at "
+                f"least {len(data) // 4} characters long ({len(data)} bytes); at most "
+                f"{MAX_URDF_CHARS} are accepted")
+            return
+        self._on_description(deserialize_message(data, String))
+
+    def _on_description(self, msg: String) -> None:
+        if msg.data == self._topic_xml:
+            return
+        try:
+            setup = load_robot_setup(**self._model_args(self._values), topic_xml=msg.data)
+        except ValueError as exc:
+            keeping = self.ik.setup.label if self.ik.setup is not None else "none"
+            self.get_logger().error(f"robot_description message ignored, keeping robot "
+                                    f"{keeping}: {exc}")
+            return
+        self._topic_xml = msg.data
+        self.ik.install(setup)
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        with self.ik.lock:  # the robot must not change between the check and the update
+            if self.ik.setup is None:
+                return
+            positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names,
+                                                      self.ik.setup.model.joints)
+            if not problem:
+                self.ik.set_measured(positions)
+        if problem:
+            self.get_logger().warning(f"joint_states message ignored: {problem}",
+                                      throttle_duration_sec=2.0)
+
+    def _on_target(self, msg: PoseStamped) -> None:
+        """Take a target and those queued behind it, at most a queue's worth (a burst in one
+        go: the newest is left pending, the others are superseded at once). The bound hands
+        the thread back to the executor: targets that keep coming as fast as they are taken
+        would otherwise hold up the parameter services and ``~/stop`` for as long as they
+        come."""
+        self._submit_target(msg)
+        for _ in range(TARGET_DEPTH - 1):  # the controller wakes _work when it queues one
+            msg = self._take_queued(self._target_sub)
+            if msg is None:
+                return
+            self._submit_target(msg)
+
+    def _submit_target(self, msg: PoseStamped) -> None:
+        T, problem = conv.target_matrix(msg)
+        info = {"frame_id": cut(msg.header.frame_id),  # a long one is cut in logs
+                "target_stamp": conv.stamp_text(msg.header.stamp)}
+        self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
+
+    @staticmethod
+    def _take_queued(sub):
+        """The next message already waiting on ``sub``, or None (never blocks)."""
+        try:
+            with sub.handle:
+                got = sub.handle.take_message(sub.msg_type, sub.raw)
+        except InvalidHandle:
+            return None
+        return None if got is None else got[0]
+
+    def _work(self) -> None:
+        if self.ik.work():
+            with self._timer_lock:
+                self._timer.reset()
+
+    def _tick(self) -> None:
+        if not self.ik.tick():
+            self._cancel_timer_if_idle()
+
+    def _cancel_timer_if_idle(self) -> None:
+        with self._timer_lock, self.ik.lock:
+            if self.ik.motion is None:
+                self._timer.cancel()
+
+    def _on_stop(self, request, response):
+        """``~/stop``: end the motion (the last command holds), drop the pending target and
+        a direct solve in progress (its answer is not published)."""
+        response.message = self.ik.stop()
+        response.success = True
+        self._cancel_timer_if_idle()
+        self.get_logger().info(f"~/stop: {response.message}")
+        return response
+
+    def _problem(self) -> str:
+        """Why the node cannot work now (for the periodic status), or ``""``."""
+        with self.ik.lock:
+            if self.ik.setup is None:
+                return f"{NO_MODEL}: waiting for robot_description"
+            if self.ik.settings.use_joint_states and self.ik.measured is None:
+                return ("no joint_states yet: targets are refused until a complete message "
+                        "arrives")
+            return self.ik.joint_states_problem()
+
+
+__all__ = ["TARGET_DEPTH", "TARGET_QOS", "NodeInputs"]
