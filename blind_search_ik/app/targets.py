@@ -49,8 +49,25 @@ def pose_problem(position, quat_xyzw, tolerance: float = QUAT_NORM_TOLERANCE) ->
 
 
 def pose_matrix(position, quat_xyzw) -> np.ndarray:
-    """``(4, 4)`` transform of a position [m] and a quaternion (normalised here)."""
-    return kin.make_transform(kin.quat_xyzw_to_matrix(quat_xyzw), np.asarray(position, float))
+    """``(4, 4)`` transform of a position ``(3,)`` [m] and a quaternion ``(4,)`` (x y z w,
+    normalised here).
+
+    Plain floats and one array at the end: this runs for every target message (1,000 a
+    second under load), where numpy's small-array calls cost about ten times as much.
+
+    Raises:
+        ValueError: for a quaternion that is not finite or has zero length.
+    """
+    x, y, z, w = (float(v) for v in quat_xyzw)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if not (math.isfinite(norm) and norm >= 1e-12):
+        kin.quat_xyzw_to_matrix(quat_xyzw)  # raises with its reason
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    px, py, pz = (float(v) for v in position)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w), px],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w), py],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y), pz],
+                     [0.0, 0.0, 0.0, 1.0]])
 
 
 def frame_transform(model: RobotModel, base_link: str, frame_id: str,

@@ -27,7 +27,8 @@ def target_matrix(msg: PoseStamped):
         ``(T_frame_target (4, 4) or None, problem)``; ``problem`` is ``""`` when
         the pose is valid, else why it is not (NaN, zero or non-unit quaternion).
     """
-    position, quat = pose_arrays(msg.pose)
+    p, o = msg.pose.position, msg.pose.orientation
+    position, quat = (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)  # plain floats: no arrays here
     problem = pose_problem(position, quat)
     return (None, problem) if problem else (pose_matrix(position, quat), "")
 

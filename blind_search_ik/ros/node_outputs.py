@@ -55,7 +55,11 @@ class NodeOutputs:
 
     def _emit_result(self, header, outcome) -> None:
         """Publish a finished target's IkResult (its header verbatim)."""
-        self.publish_if_live(self._results, service.ik_result(self._result_type, header, outcome))
+        # One message object, filled again each time: the controller calls its sinks with its
+        # lock held, one at a time, and publishing serializes the message at once.
+        self._result_msg = service.ik_result(self._result_type, header, outcome,
+                                             getattr(self, "_result_msg", None))
+        self.publish_if_live(self._results, self._result_msg)
 
     def _log(self, level: str, text: str) -> None:
         if not self._live():

@@ -39,9 +39,17 @@ def fill(msg, outcome: oc.IkOutcome):
     return msg
 
 
-def ik_result(result_type, header, outcome: oc.IkOutcome):
-    """An IkResult for a topic target: its header verbatim, then the outcome."""
-    msg = result_type()
+def ik_result(result_type, header, outcome: oc.IkOutcome, msg=None):
+    """An IkResult for a topic target: its header verbatim, then the outcome.
+
+    Args:
+        result_type: the IkResult class.
+        header: the target's std_msgs/Header.
+        outcome: its outcome.
+        msg: an IkResult to fill again instead of a new one (every field is set; rclpy
+            serializes a message when it is published, so one object can carry them all).
+    """
+    msg = result_type() if msg is None else msg
     msg.header = header
     return fill(msg, outcome)
 
