@@ -61,17 +61,19 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
 
     Threads: four mutually exclusive callback groups (parameters,
     robot_description and the 1 Hz status; targets, joint_states and
-    ``~/stop``; solves and control ticks; compute_ik), so a long solve in one
-    never holds up the others on a multi-threaded executor (:func:`main`).
-    Every callback that touches the controller takes its lock
+    ``~/stop``; solves and control ticks; compute_ik). :func:`main` spins the
+    first two on its thread and the last two on a worker thread each
+    (:func:`executor.make_executor`), so a long solve never holds up the
+    others. Every callback that touches the controller takes its lock
     (``IkController.lock``) only for short sections: the solves run outside
     it, and compute_ik only takes a snapshot.
 
     Targets: the newest wins. A target waiting for the solver, or being
     approached, is dropped without a flag when a newer valid one arrives
-    (``targets_dropped``; PREEMPTED on ``ik_result``). An invalid target (NaN, a zero quaternion, ``|norm
-    - 1| > 1e-3``, an unknown frame) is rejected at once (flag True,
-    throttled warning) and does not disturb the target in progress. A frame
+    (``targets_dropped``; PREEMPTED on ``ik_result``). An invalid target (NaN,
+    a zero quaternion, ``|norm - 1| > 1e-3``, an unknown frame) is rejected at
+    once (flag True, throttled warning) and does not disturb the target in
+    progress. A frame
     other than "" or the base link is resolved through the URDF at the
     current joints when the target arrives. No command asks a joint to move
     faster than ``velocity_limit_scale`` x its URDF limit (``app.commands``);

@@ -7,9 +7,9 @@ interpreter is unwound through rclpy's C++ frames, and the process aborts with
 done (seen with the demo on a loaded machine). :class:`SpinThread` therefore
 spins in short ``spin_once`` slices on a non-daemon thread, and :meth:`stop`
 ends the loop, joins the thread, waits for callbacks still running on a
-MultiThreadedExecutor's pool (or a GroupExecutor's workers) and only then shuts the executor down. After that
-the caller destroys its nodes and shuts the context down, in that order
-(:func:`close`).
+MultiThreadedExecutor's pool (or a GroupExecutor's workers) and only then
+shuts the executor down. After that the caller destroys its nodes and shuts
+the context down, in that order (:func:`close`).
 """
 
 from __future__ import annotations

@@ -148,7 +148,8 @@ def _parameter_changer(domain: int, node_name: str = "/blind_search_ik"):
 
     def change(value, limit: float = 10.0):
         t0 = time.perf_counter()
-        request = SetParameters.Request(parameters=[Parameter(PARAM, value=value).to_parameter_msg()])
+        param = Parameter(PARAM, value=value).to_parameter_msg()
+        request = SetParameters.Request(parameters=[param])
         future = client.call_async(request)
         while not future.done() and time.perf_counter() - t0 < limit:
             ex.spin_once(timeout_sec=0.05)

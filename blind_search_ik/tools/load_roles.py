@@ -11,9 +11,9 @@ domain in ``ROS_DOMAIN_ID``:
   time) [ns]`` and the code of every result, and the flag counts, to ``OUT``.
 * ``calls``: calls ``compute_ik`` at ``--rate`` Hz with targets on the same
   circle (97 points; each call seeded with the last answer, as a client
-  tracking the circle would) and prints ``S k t_ns`` when call ``k`` is sent and
-  ``D k t_ns code solve_time`` when it is answered (line-buffered: the parent reads them, and can SIGKILL
-  this process while a call is in flight).
+  tracking the circle would) and prints ``S k t_ns`` when call ``k`` is sent
+  and ``D k t_ns code solve_time`` when it is answered (line-buffered: the
+  parent reads them, and can SIGKILL this process while a call is in flight).
 
 Every time is the wall clock (``time.time_ns``) of one machine, as the stamps are.
 """
