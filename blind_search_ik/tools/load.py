@@ -44,35 +44,12 @@ def _env(domain: int) -> dict:
     return env
 
 
-# For comparison only: the node on one of rclpy's executors instead of its own.
-OTHER_EXECUTOR = """
-import sys, rclpy
-from rclpy import executors
-from blind_search_ik.ros.node import BlindSearchIkNode
-rclpy.init(args=sys.argv)
-node = BlindSearchIkNode()
-ex = (executors.MultiThreadedExecutor(num_threads=4) if sys.argv[1] == "multi"
-      else executors.SingleThreadedExecutor())
-ex.add_node(node)
-try:
-    ex.spin()
-except (KeyboardInterrupt, executors.ExternalShutdownException):
-    pass
-finally:
-    pool = getattr(ex, "_executor", None)
-    if pool is not None:
-        pool.shutdown(wait=True)
-    ex.shutdown()
-    node.destroy_node()
-    rclpy.try_shutdown()
-"""
-
-
 def _start_node(env: dict, executor: str = "node"):
     from .demo import HOME
 
     exe = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
-    cmd = [exe] if executor == "node" else [sys.executable, "-c", OTHER_EXECUTOR, executor]
+    cmd = [exe] if executor == "node" else [  # for comparison: one of rclpy's executors
+        sys.executable, "-m", "blind_search_ik.tools.load_roles", "node", executor]
     # Caps off: each answer is one command. Never on hardware: a far solution is one jump.
     cmd += ["--ros-args", "-p", "robot:=ur5", "-p", "mode:=direct", "-p",
             "velocity_limit_scale:=0.0", "-p", f"initial_positions:={list(HOME)}"]

@@ -15,6 +15,9 @@ domain in ``ROS_DOMAIN_ID``:
   and ``D k t_ns code solve_time`` when it is answered (line-buffered: the
   parent reads them, and can SIGKILL this process while a call is in flight).
 
+* ``node multi|single --ros-args ...``: the node itself on rclpy's
+  MultiThreadedExecutor or SingleThreadedExecutor (``load --node-executor``).
+
 Every time is the wall clock (``time.time_ns``) of one machine, as the stamps are.
 """
 
@@ -191,8 +194,39 @@ def run_calls(rate: float, first: int) -> None:
         rclpy.try_shutdown()
 
 
+def run_node(executor: str, ros_args: list) -> None:
+    """The node on rclpy's ``multi`` (4 threads) or ``single`` executor instead of its own
+    (for comparison only), with ``ros_args`` (``--ros-args ...``)."""
+    import rclpy
+    from rclpy import executors
+
+    from ..ros.node import BlindSearchIkNode
+
+    rclpy.init(args=["load_roles", *ros_args])
+    node = BlindSearchIkNode()
+    ex = (executors.MultiThreadedExecutor(num_threads=4) if executor == "multi"
+          else executors.SingleThreadedExecutor())
+    ex.add_node(node)
+    try:
+        ex.spin()
+    except (KeyboardInterrupt, executors.ExternalShutdownException):
+        pass
+    finally:
+        pool = getattr(ex, "_executor", None)
+        if pool is not None:
+            pool.shutdown(wait=True)
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
 def main(argv=None) -> int:
-    """Entry point: ``python -m blind_search_ik.tools.load_roles ROLE ...``."""
+    """Entry point: ``python -m blind_search_ik.tools.load_roles ROLE ...`` (``node multi|single
+    --ros-args ...``: the node on one of rclpy's executors)."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["node"]:
+        run_node(argv[1], argv[2:])
+        return 0
     p = argparse.ArgumentParser(prog="load_roles")
     p.add_argument("role", choices=("targets", "results", "calls"))
     p.add_argument("out", nargs="?", default="", help="output file (targets, results)")
