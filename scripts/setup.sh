@@ -54,5 +54,6 @@ for exe in blind_search_ik_node blind-search-ik; do
 done
 # Compile the numba kernels once now (cached next to the installed package), so
 # that the node's first solve does not wait for the compiler.
-(cd / && "$OLDPWD/.venv/bin/python" -c "from blind_search_ik.core.search.backend import compiled_kernels as c; c('numba')")
+# The warm-up solves (tracking, far, restarts, batch), so every signature a solve uses is cached.
+(cd / && "$OLDPWD/.venv/bin/python" -m blind_search_ik.core.search.warm)
 echo "setup.sh: ready. Environment for ROS tools: AMENT_PREFIX_PATH=$PWD/.venv (set by the tools themselves)."
