@@ -25,6 +25,19 @@ ERD_ROBOTS = (
      "j2s6s200_end_effector"),  # 3 continuous joints
     ("erd_pr2_arm", "pr2_description/urdf/pr2.urdf", "torso_lift_link", "r_wrist_roll_link"),
     ("erd_baxter_arm", "baxter_description/urdf/baxter.urdf", "torso", "right_hand_link"),
+    ("erd_ur3", "ur_description/urdf/ur3_robot.urdf", "base_link", "tool0"),
+    ("erd_ur10", "ur_description/urdf/ur10_robot.urdf", "base_link", "tool0"),
+    ("erd_tiago_arm", "tiago_description/robots/tiago_no_hand.urdf", "torso_lift_link",
+     "arm_7_link"),
+    ("erd_tiago_pro_arm", "tiago_pro_description/robots/tiago_pro.urdf", "torso_lift_link",
+     "arm_left_7_link"),
+    ("erd_talos_arm", "talos_data/robots/talos_reduced.urdf", "torso_2_link",
+     "arm_left_7_link"),
+    ("erd_g1_arm", "g1_description/urdf/g1_29dof_rev_1_0.urdf", "torso_link",
+     "left_wrist_yaw_link"),
+    ("erd_icub_arm", "icub_description/robots/icub.urdf", "chest", "l_hand"),
+    ("erd_romeo_arm", "romeo_description/urdf/romeo_small.urdf", "torso", "l_wrist"),
+    ("erd_centauro_arm", "centauro_description/urdf/centauro.urdf", "torso_2", "arm1_6"),
 )
 BUNDLED = ("paper_leg", "ur5", "panda", "gantry", "snake12")
 SNAKE_LINK, SNAKE_LIMIT = 0.08, 1.5
@@ -157,8 +170,11 @@ def benchmark_robots(urdf_dir: str, names=None):
         erd = erd_robot_dir()
         version = importlib.metadata.version("example-robot-data")
         for name, rel, base, tip in ERD_ROBOTS:
-            cases.append(make_case(name, f"example-robot-data {version}: {rel}",
-                                   os.path.join(erd, rel), base, tip))
+            try:
+                cases.append(make_case(name, f"example-robot-data {version}: {rel}",
+                                       os.path.join(erd, rel), base, tip))
+            except (OSError, ValueError) as exc:  # URDFError is a ValueError
+                notes.append(f"{name} not loaded: {type(exc).__name__}: {exc}")
     except LookupError as exc:
         notes.append(f"example-robot-data robots skipped: {exc}")
     for name in BUNDLED:

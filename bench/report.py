@@ -55,23 +55,34 @@ def _fmt(v, digits=0):
 def main_table(cells) -> str:
     """One row per workload, robot and peer."""
     head = ("| workload | robot | dof | peer | solves | success % | median µs | p95 µs "
-            "| median CPU µs | max jump rad | median iters | note |")
-    rows = [head, "|" + "---|" * 12]
+            "| median CPU µs | slowest path median µs | max jump rad | iters median / mean "
+            "| note |")
+    rows = [head, "|" + "---|" * 13]
     for c in cells:
+        worst = max(c["path_median_us"]) if c.get("path_median_us") else None
         rows.append(
             f"| {c['workload']} | {c['robot']} | {c['dof']} | {c['peer']} | {c.get('n', 0)} "
             f"| {_fmt(c.get('success_pct'), 1)} | {_fmt(c.get('median_us'))} "
-            f"| {_fmt(c.get('p95_us'))} | {_fmt(c.get('median_cpu_us'))} "
+            f"| {_fmt(c.get('p95_us'))} | {_fmt(c.get('median_cpu_us'))} | {_fmt(worst)} "
             f"| {_fmt(c.get('max_joint_jump'), 4)} "
-            f"| {_fmt(c.get('median_iterations'))} | {c.get('note', '')} |")
+            f"| {_fmt(c.get('median_iterations'))} / {_fmt(c.get('mean_iterations'), 2)} "
+            f"| {c.get('note', '')} |")
     return "\n".join(rows)
 
 
+def _ratio(a, b, key):
+    return a[key] / b[key] if a.get(key) and b.get(key) else None
+
+
 def ratios(cells) -> dict:
-    """Ours / TRAC-IK medians (wall and CPU) per workload and robot, with geometric means.
+    """Ours / TRAC-IK per workload and robot, with geometric means.
+
+    The ratios are of the medians (wall, CPU) and p95s over all solves, and,
+    for path workloads, of each path's median: ``worst_path`` is the largest
+    of those (the issue's stateless bar holds on every path).
 
     Returns:
-        ``{workload: {robot or "geomean": {"wall": ratio, "cpu": ratio}}}``.
+        ``{workload: {robot or "geomean": {"wall", "cpu", "p95", "worst_path"}}}``.
     """
     out = {}
     for wl in dict.fromkeys(c["workload"] for c in cells):
@@ -79,12 +90,18 @@ def ratios(cells) -> dict:
         per = {}
         for robot in dict.fromkeys(c["robot"] for c in cells if c["workload"] == wl):
             a, b = by.get((robot, "ours"), {}), by.get((robot, "tracik"), {})
-            if a.get("median_us") and b.get("median_us"):
-                cpu = b.get("median_cpu_us")
-                per[robot] = {"wall": a["median_us"] / b["median_us"],
-                              "cpu": a["median_cpu_us"] / cpu if cpu else None}
+            if not (a.get("median_us") and b.get("median_us")):
+                continue
+            per[robot] = {"wall": _ratio(a, b, "median_us"), "cpu": _ratio(a, b, "median_cpu_us"),
+                          "p95": _ratio(a, b, "p95_us"), "worst_path": None}
+            pa, pb = a.get("path_median_us") or [], b.get("path_median_us") or []
+            if pa and pb:
+                per[robot]["worst_path"] = max(x / y for x, y in zip(pa, pb))
         if per:
-            per["geomean"] = {k: _geomean([r[k] for r in per.values()]) for k in ("wall", "cpu")}
+            per["geomean"] = {k: _geomean([r[k] for r in per.values()])
+                              for k in ("wall", "cpu", "p95", "worst_path")}
+            per["geomean"]["worst_path"] = max((r["worst_path"] for r in per.values()
+                                                if r["worst_path"]), default=None)
         out[wl] = per
     return out
 
@@ -95,11 +112,40 @@ def _geomean(values):
 
 
 def ratio_table(rat) -> str:
-    rows = ["| workload | robot | ours / tracik, median wall time | median CPU time |",
-            "|---|---|---|---|"]
+    rows = ["| workload | robot | ours / tracik: median wall | median CPU | p95 wall "
+            "| slowest path (path medians) |", "|---|---|---|---|---|---|"]
     for wl, per in rat.items():
-        rows += [f"| {wl} | {robot} | {_fmt(r['wall'], 1)}x | {_fmt(r['cpu'], 1)}x |"
+        rows += [f"| {wl} | {robot if robot != 'geomean' else 'geomean (worst path: max)'} "
+                 f"| {_fmt(r['wall'], 2)}x | {_fmt(r['cpu'], 2)}x | {_fmt(r['p95'], 2)}x "
+                 f"| {_fmt(r['worst_path'], 2)}{'x' if r['worst_path'] else ''} |"
                  for robot, r in per.items()]
+    return "\n".join(rows)
+
+
+def bars_table(cells, rat) -> str:
+    """One row per robot against issue 11's bars: ratios to TRAC-IK, success, jumps, iterations."""
+    by = {(c["workload"], c["robot"], c["peer"]): c for c in cells}
+    robots = list(dict.fromkeys(c["robot"] for c in cells))
+    rows = ["| robot (dof, continuous) | tracking x | stateless x (slowest path) "
+            "| stateless iters median | far x | far ok % ours / tracik | overhead µs ours / tracik "
+            "| max jump rad tracking / stateless |", "|" + "---|" * 8]
+
+    def r(wl, robot, key="wall"):
+        return _fmt((rat.get(wl, {}).get(robot) or {}).get(key), 2)
+
+    for robot in robots:
+        o = {wl: by.get((wl, robot, "ours"), {}) for wl in ("tracking", "stateless", "far",
+                                                             "overhead")}
+        t = {wl: by.get((wl, robot, "tracik"), {}) for wl in ("far", "overhead")}
+        any_c = next(c for c in cells if c["robot"] == robot)
+        rows.append(
+            f"| {robot} ({any_c['dof']}, {any_c.get('continuous', 0)}) | {r('tracking', robot)} "
+            f"| {r('stateless', robot)} ({r('stateless', robot, 'worst_path')}) "
+            f"| {_fmt(o['stateless'].get('median_iterations'))} | {r('far', robot)} "
+            f"| {_fmt(o['far'].get('success_pct'), 1)} / {_fmt(t['far'].get('success_pct'), 1)} "
+            f"| {_fmt(o['overhead'].get('median_us'))} / {_fmt(t['overhead'].get('median_us'))} "
+            f"| {_fmt(o['tracking'].get('max_joint_jump'), 4)} / "
+            f"{_fmt(o['stateless'].get('max_joint_jump'), 4)} |")
     return "\n".join(rows)
 
 
@@ -143,6 +189,11 @@ def write(out_dir, info, cells, scal, rat) -> str:
         "one FK check (ours) for every peer: 2e-5 m, 1e-4 rad, inside the limits. "
         "Max jump: largest joint change between consecutive successful tracking answers.",
         main_table(cells), "## Ratio to TRAC-IK", ratio_table(rat),
+        "## Per robot, against issue 11's bars",
+        "x: ours / TRAC-IK, medians of wall time in the same run; slowest path: the largest "
+        "ratio of per-path medians. Continuous joints count as solved only within pi of the "
+        "seed. Overhead: a target the seed already meets (the fixed cost of a call).",
+        bars_table(cells, rat),
         "## Scaling (snake chains, tracking workload)", scaling_table(scal)]) + "\n"
     os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(out_dir, "results.md"), "w", encoding="utf-8") as f:
@@ -159,8 +210,10 @@ def plot(out_dir, cells, scal) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(20, 6))
-    for ax, wl in zip(axes[:2], ("tracking", "far")):
+    robots_n = len({c["robot"] for c in cells}) or 1
+    fig, axes = plt.subplots(2, 2, figsize=(max(16, 0.9 * robots_n + 6), 12))
+    axes = axes.ravel()
+    for ax, wl in zip(axes[:3], ("tracking", "stateless", "far")):
         sub = [c for c in cells if c["workload"] == wl and c.get("times_us")]
         robots = list(dict.fromkeys(c["robot"] for c in sub))
         peers = [p for p in PEER_ORDER if any(c["peer"] == p for c in sub)]
@@ -175,12 +228,14 @@ def plot(out_dir, cells, scal) -> str:
             for box in bp["boxes"]:
                 box.set_facecolor(COLORS[p])
             ax.plot([], [], color=COLORS[p], lw=8, label=p)
-        ax.set_xticks(range(len(robots)), robots, rotation=30)
+        ax.set_xticks(range(len(robots)), robots, rotation=45, ha="right", fontsize="small")
         ax.set_yscale("log")
         ax.set_ylabel("time per solve [µs] (box 25-75 %, whiskers 5-95 %)")
-        ax.set_title(f"{wl} workload")
+        ax.set_title({"tracking": "tracking, 1 mm paths (ours: Tracker)",
+                      "stateless": "stateless tracking (ours: solve(T, q_previous))",
+                      "far": "far targets from mid-limits"}[wl])
         ax.legend(loc="upper left", fontsize="small")
-    ax = axes[2]
+    ax = axes[3]
     for p in PEER_ORDER:
         pts = sorted((s["n_joints"], s["median_us"]) for s in scal
                      if s["peer"] == p and s.get("median_us"))

@@ -45,12 +45,16 @@ import report  # noqa: E402
 import workloads as wl  # noqa: E402
 
 FK_TOL = 1e-9
-QUICK = dict(tracking_paths=5, path_length=25, far_targets=20, scaling_n="3,6,9,12,16,20",
+QUICK = dict(tracking_paths=4, path_length=25, far_targets=20, overhead_targets=20,
+             others_paths=2, others_far=10, scaling_n="3,6,9,12,16,20",
              scaling_paths=1, scaling_length=25, cell_budget=4.0, scaling_budget=2.0)
-DEFAULT = dict(tracking_paths=10, path_length=50, far_targets=100,
+DEFAULT = dict(tracking_paths=8, path_length=100, far_targets=1000, overhead_targets=200,
+               others_paths=4, others_far=100,
                scaling_n=",".join(str(n) for n in range(3, 21)), scaling_paths=2,
                scaling_length=40, cell_budget=25.0, scaling_budget=8.0)
-WORKLOADS = ("tracking", "far", "scaling")
+WORKLOADS = ("tracking", "stateless", "far", "overhead", "scaling")
+PATH_WORKLOADS = ("tracking", "stateless")
+MAIN_PEERS = ("ours", "tracik")  # the others solve --others-paths / --others-far items only
 
 
 class FKMismatch(RuntimeError):
@@ -114,36 +118,50 @@ def build_peers(case, available, state, rng):
     return built
 
 
-def interleave(built, items, run_item, budget):
+def interleave(built, items, run_item, budget, others=None):
     """Run every item on every peer, peers in rotating order, each within ``budget`` s.
 
+    Args:
+        others: the peers outside :data:`MAIN_PEERS` run only the first
+            ``others`` items (None: all), to keep a full run short.
+
     Returns:
-        ``{peer: (records, largest joint jump, stopped early)}``.
+        ``{peer: (records per item, largest joint jump, stopped early)}``.
     """
     recs = {n: [] for n in built}
     jump, spent, cut = dict.fromkeys(built, 0.0), dict.fromkeys(built, 0.0), set()
     names = list(built)
     for k, item in enumerate(items):
         for name in names[k % len(names):] + names[: k % len(names)]:
+            if others is not None and name not in MAIN_PEERS and k >= others:
+                continue
             if spent[name] > budget:
                 cut.add(name)
                 continue
             t0 = time.perf_counter()
             r, j = run_item(built[name], item)
             spent[name] += time.perf_counter() - t0
-            recs[name] += r
+            recs[name].append(r)
             jump[name] = max(jump[name], j)
     return {n: (recs[n], jump[n], n in cut) for n in built}
 
 
 def cells_of(case, workload, results, total):
     out = []
-    for name, (recs, jump, cut) in results.items():
+    paths = workload in PATH_WORKLOADS
+    for name, (per_item, jump, cut) in results.items():
+        recs = [r for item in per_item for r in item]
         cell = {"robot": case.name, "dof": case.chain.n, "workload": workload, "peer": name,
-                **wl.summarize(recs, jump if workload == "tracking" else None),
+                "continuous": int(wl.continuous_mask(case.chain).sum()),
+                **wl.summarize(recs, jump if paths else None),
                 "times_us": [round(r[0] * 1e6, 1) for r in recs]}
+        if paths:  # one median per path: the issue's bar holds on every path
+            cell["path_median_us"] = [float(np.median([r[0] for r in item])) * 1e6
+                                      for item in per_item if item]
         if cut:
             cell["note"] = f"cell budget spent: {len(recs)} of {total} solves"
+        elif len(recs) < total:
+            cell["note"] = f"first {len(recs)} of {total} solves (--others-*)"
         out.append(cell)
         print(f"  {workload:8s} {case.name:10s} {name:10s} n={cell['n']:4d} "
               f"ok={cell.get('success_pct', 0):5.1f}% median={cell.get('median_us', 0):9.0f} µs "
@@ -159,23 +177,34 @@ def tracking_items(chain, rng, paths, length):
 
 
 def run_case(case, available, state, args, k, workloads, scaling=False):
-    """Build the peers on ``case`` and run the chosen workloads, interleaved."""
+    """Build the peers on ``case`` and run the chosen workloads, interleaved.
+
+    Tracking and stateless follow the same paths (ours: ``Tracker`` and
+    ``solve(T, q_previous)``; every other peer is stateless in both).
+    """
     rng = np.random.default_rng([args.seed, k])  # the targets: the same whatever the peers
     built = build_peers(case, available, state, np.random.default_rng([args.seed, k, 1]))
     cells = []
-    if "tracking" in workloads:
-        paths, length = ((args.scaling_paths, args.scaling_length) if scaling
-                         else (args.tracking_paths, args.path_length))
-        items = tracking_items(case.chain, rng, paths, length)
-        res = interleave(built, items, lambda p, it: wl.follow_path(p, *it),
-                         args.scaling_budget if scaling else args.cell_budget)
-        cells += cells_of(case, "tracking", res, paths * length)
+    paths, length = ((args.scaling_paths, args.scaling_length) if scaling
+                     else (args.tracking_paths, args.path_length))
+    items = tracking_items(case.chain, rng, paths, length)
+    others = None if scaling else args.others_paths
+    for mode in ("tracking", "stateless"):
+        if mode in workloads:
+            res = interleave(built, items, lambda p, it, m=mode: wl.follow_path(p, *it, m),
+                             args.scaling_budget if scaling else args.cell_budget, others)
+            cells += cells_of(case, mode, res, paths * length)
     if "far" in workloads:
         items = wl.far_targets(case.chain, rng, args.far_targets)
         mid = case.chain.mid
         res = interleave(built, items, lambda p, T: ([wl.solve_far(p, T, mid)], 0.0),
-                         args.cell_budget)
+                         args.cell_budget, args.others_far)
         cells += cells_of(case, "far", res, len(items))
+    if "overhead" in workloads:  # the fixed cost of a call: a target the seed already meets
+        items = wl.met_targets(case.chain, rng, args.overhead_targets)
+        res = interleave(built, items, lambda p, it: ([wl.solve_far(p, *it, "overhead")], 0.0),
+                         args.cell_budget, args.others_far)
+        cells += cells_of(case, "overhead", res, len(items))
     return cells
 
 
@@ -223,7 +252,7 @@ def main(argv=None) -> int:
     cases, notes = models.benchmark_robots(urdf_dir, [r for r in args.robots.split(",") if r])
     state["notes"] += notes
     cells, scal = [], []
-    main_wl = [w for w in chosen if w in ("tracking", "far")]
+    main_wl = [w for w in chosen if w in WORKLOADS[:4]]
     for k, case in enumerate(cases if main_wl else []):
         cells += run_case(case, available, state, args, k, main_wl)
     for n in (int(x) for x in args.scaling_n.split(",") if x and "scaling" in chosen):

@@ -31,19 +31,38 @@ def rotation_angle(Ra, Rb) -> float:
     return math.atan2(s, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0))
 
 
-def judge(chain, T, q):
+def continuous_mask(chain) -> np.ndarray:
+    """``(n,)`` True for the joints with no limits (URDF ``continuous``)."""
+    return ~np.isfinite(chain.lower) & ~np.isfinite(chain.upper)
+
+
+def judge(chain, T, q, seed=None):
     """The one FK check for every peer.
+
+    Args:
+        chain: our chain, whose FK judges.
+        T: ``(4, 4)`` target pose in the base frame.
+        q: ``(n,)`` the answer, or None.
+        seed: ``(n,)`` the seed the answer was solved from; when given, a
+            continuous joint counts only within pi of it (issue 11: an answer
+            whole turns away from its seed would spin a real robot).
 
     Returns:
         ``(ok, position error [m], orientation error [rad])``; ``ok`` is False
-        for ``q is None``, a non-finite ``q`` or one outside the limits.
+        for ``q is None``, a non-finite ``q``, one outside the limits, or a
+        continuous joint more than pi from ``seed``.
     """
     if q is None or not np.all(np.isfinite(q)):
         return False, math.inf, math.inf
+    q = np.asarray(q, float)
     Tq = chain.fk(q)
     p_err = float(np.linalg.norm(Tq[:3, 3] - T[:3, 3]))
     o_err = rotation_angle(Tq[:3, :3], T[:3, :3])
     inside = bool(np.all(q >= chain.lower - LIMIT_SLACK) and np.all(q <= chain.upper + LIMIT_SLACK))
+    if seed is not None:
+        cont = continuous_mask(chain)
+        inside = inside and bool(np.all(np.abs(q[cont] - np.asarray(seed, float)[cont])
+                                        <= math.pi + LIMIT_SLACK))
     return (p_err <= POS_TOL and o_err <= ORI_TOL and inside), p_err, o_err
 
 
@@ -104,8 +123,14 @@ def check_steps(targets, T_start):
     return worst_p, worst_a
 
 
-def solve_far(peer, T, seed):
-    """One timed far solve from ``seed``.
+def met_targets(chain, rng, count):
+    """``count`` pairs ``(T, q)``: ``T`` is the FK of ``q``, so the seed ``q`` already meets it."""
+    lo, hi = finite_limits(chain)
+    return [(chain.fk(q), q) for q in rng.uniform(lo, hi, (count, chain.n))]
+
+
+def solve_far(peer, T, seed, mode="far"):
+    """One timed solve from ``seed`` (``mode`` as the peer takes it: ``"far"``, ``"overhead"``).
 
     Returns:
         the record ``(wall time [s], ok, p_err, o_err, iterations, CPU time [s])``;
@@ -113,13 +138,16 @@ def solve_far(peer, T, seed):
         on the machine disturb far less than the wall time.
     """
     c0, t0 = time.process_time(), time.perf_counter()
-    q, iters = peer.solve(T, seed, "far")
+    q, iters = peer.solve(T, seed, mode)
     dt, cpu = time.perf_counter() - t0, time.process_time() - c0
-    return (dt, *judge(peer.chain, T, q), iters, cpu)
+    return (dt, *judge(peer.chain, T, q, seed), iters, cpu)
 
 
-def follow_path(peer, q0, targets):
+def follow_path(peer, q0, targets, mode="tracking"):
     """Follow one path from ``q0``, seeding each solve from the peer's own previous answer.
+
+    ``mode`` is passed to the peer: ``"tracking"`` (ours: ``Tracker``) or
+    ``"stateless"`` (ours: ``solve(T, q_previous)``); the other peers have one way.
 
     A peer that returns no answer (TRAC-IK on failure) keeps its last seed.
 
@@ -131,9 +159,9 @@ def follow_path(peer, q0, targets):
     records, jump, seed, prev_ok = [], 0.0, q0, True
     for T in targets:
         c0, t0 = time.process_time(), time.perf_counter()
-        q, iters = peer.solve(T, seed, "tracking")
+        q, iters = peer.solve(T, seed, mode)
         dt, cpu = time.perf_counter() - t0, time.process_time() - c0
-        ok, p_err, o_err = judge(peer.chain, T, q)
+        ok, p_err, o_err = judge(peer.chain, T, q, seed)
         records.append((dt, ok, p_err, o_err, iters, cpu))
         if ok and prev_ok:
             jump = max(jump, float(np.max(np.abs(np.asarray(q) - seed))))
@@ -157,6 +185,7 @@ def summarize(records, jump=None):
            "max_pos_err_success": float(max(r[2] for r in records if r[1])) if ok.any() else None}
     if its:
         out["median_iterations"] = float(np.median(its))
+        out["mean_iterations"] = float(np.mean(its))
         out["p95_iterations"] = float(np.percentile(its, 95))
         per_it = t[[r[4] is not None and r[4] > 0 for r in records]]
         cnt = np.array([r[4] for r in records if r[4] is not None and r[4] > 0], float)
