@@ -41,6 +41,8 @@ sys.path.insert(0, os.path.dirname(HERE))  # the repository root: blind_search_i
 import models  # noqa: E402
 from blind_search_ik import SearchConfig  # noqa: E402
 import peers as peerlib  # noqa: E402
+from pinning import pin_cpu  # noqa: E402
+import plot  # noqa: E402
 import report  # noqa: E402
 import workloads as wl  # noqa: E402
 
@@ -122,6 +124,9 @@ def interleave(built, items, run_item, budget, others=None):
     """Run every item on every peer, peers in rotating order, each within ``budget`` s.
 
     Args:
+        run_item: ``(peer, item, deadline) -> (records, jump)``; a path stops
+            at ``deadline`` (``time.perf_counter()``), so one slow peer's path
+            cannot overrun the budget by a whole path.
         others: the peers outside :data:`MAIN_PEERS` run only the first
             ``others`` items (None: all), to keep a full run short.
 
@@ -139,7 +144,7 @@ def interleave(built, items, run_item, budget, others=None):
                 cut.add(name)
                 continue
             t0 = time.perf_counter()
-            r, j = run_item(built[name], item)
+            r, j = run_item(built[name], item, t0 + budget - spent[name])
             spent[name] += time.perf_counter() - t0
             recs[name].append(r)
             jump[name] = max(jump[name], j)
@@ -191,45 +196,23 @@ def run_case(case, available, state, args, k, workloads, scaling=False):
     others = None if scaling else args.others_paths
     for mode in ("tracking", "stateless"):
         if mode in workloads:
-            res = interleave(built, items, lambda p, it, m=mode: wl.follow_path(p, *it, m),
+            res = interleave(built, items,
+                             lambda p, it, dl, m=mode: wl.follow_path(p, *it, m, dl),
                              args.scaling_budget if scaling else args.cell_budget, others)
             cells += cells_of(case, mode, res, paths * length)
     if "far" in workloads:
         items = wl.far_targets(case.chain, rng, args.far_targets)
         mid = case.chain.mid
-        res = interleave(built, items, lambda p, T: ([wl.solve_far(p, T, mid)], 0.0),
+        res = interleave(built, items, lambda p, T, _: ([wl.solve_far(p, T, mid)], 0.0),
                          args.cell_budget, args.others_far)
         cells += cells_of(case, "far", res, len(items))
     if "overhead" in workloads:  # the fixed cost of a call: a target the seed already meets
         items = wl.met_targets(case.chain, rng, args.overhead_targets)
-        res = interleave(built, items, lambda p, it: ([wl.solve_far(p, *it, "overhead")], 0.0),
+        res = interleave(built, items,
+                         lambda p, it, _: ([wl.solve_far(p, *it, "overhead")], 0.0),
                          args.cell_budget, args.others_far)
         cells += cells_of(case, "overhead", res, len(items))
     return cells
-
-
-def idlest_cpu(allowed) -> int:
-    """The allowed core with the most idle time over 0.3 s (from /proc/stat)."""
-    def idle():
-        with open("/proc/stat", encoding="utf-8") as f:
-            rows = [ln.split() for ln in f if ln.startswith("cpu") and ln[3].isdigit()]
-        return {int(r[0][3:]): int(r[4]) + int(r[5]) for r in rows}
-    try:
-        a = idle()
-        time.sleep(0.3)
-        b = idle()
-        return max(allowed, key=lambda c: b.get(c, 0) - a.get(c, 0))
-    except (OSError, ValueError, IndexError):
-        return max(allowed)
-
-
-def pin_cpu(cpu):
-    """Pin this process (and the threads it starts) to one core; return the core or None."""
-    if cpu == -1 or not hasattr(os, "sched_setaffinity"):
-        return None
-    cpu = idlest_cpu(os.sched_getaffinity(0)) if cpu is None else cpu
-    os.sched_setaffinity(0, {cpu})
-    return cpu
 
 
 def main(argv=None) -> int:
@@ -266,7 +249,7 @@ def main(argv=None) -> int:
     md = report.write(args.out, info, cells, scal, rat)
     if not args.no_plot:
         try:
-            print("plot:", report.plot(args.out, cells, scal), file=sys.stderr)
+            print("plot:", plot.plot(args.out, cells, scal), file=sys.stderr)
         except ImportError as exc:
             print(f"plot skipped: {exc}", file=sys.stderr)
     print(md)

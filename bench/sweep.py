@@ -36,10 +36,11 @@ sys.path.insert(0, HERE)
 import arms  # noqa: E402
 import models  # noqa: E402
 import peers as peerlib  # noqa: E402
+from pinning import pin_cpu  # noqa: E402
 import report  # noqa: E402
 import run as bench  # noqa: E402
 
-COUNTS = dict(tracking_paths=2, path_length=50, far_targets=50)
+COUNTS = dict(tracking_paths=2, path_length=50, far_targets=100)
 QUICK = dict(tracking_paths=1, path_length=20, far_targets=10)
 
 
@@ -127,7 +128,7 @@ def main(argv=None) -> int:
     state = {"notes": [f"peer {n} unavailable: {why}" for n, why in missing.items()],
              "fk_check": {}, "fk_mismatch": False}
     info = {"machine": report.machine(), "counts": {**{k: getattr(args, k) for k in COUNTS},
-                                                   "pinned_cpu": bench.pin_cpu(args.cpu)}}
+                                                   "pinned_cpu": pin_cpu(args.cpu)}}
     try:
         erd = models.erd_robot_dir()
     except LookupError as exc:

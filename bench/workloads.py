@@ -143,11 +143,12 @@ def solve_far(peer, T, seed, mode="far"):
     return (dt, *judge(peer.chain, T, q, seed), iters, cpu)
 
 
-def follow_path(peer, q0, targets, mode="tracking"):
+def follow_path(peer, q0, targets, mode="tracking", deadline=math.inf):
     """Follow one path from ``q0``, seeding each solve from the peer's own previous answer.
 
     ``mode`` is passed to the peer: ``"tracking"`` (ours: ``Tracker``) or
     ``"stateless"`` (ours: ``solve(T, q_previous)``); the other peers have one way.
+    The path stops early once ``time.perf_counter()`` passes ``deadline``.
 
     A peer that returns no answer (TRAC-IK on failure) keeps its last seed.
 
@@ -159,6 +160,8 @@ def follow_path(peer, q0, targets, mode="tracking"):
     records, jump, seed, prev_ok = [], 0.0, q0, True
     for T in targets:
         c0, t0 = time.process_time(), time.perf_counter()
+        if t0 > deadline:
+            break
         q, iters = peer.solve(T, seed, mode)
         dt, cpu = time.perf_counter() - t0, time.process_time() - c0
         ok, p_err, o_err = judge(peer.chain, T, q, seed)
