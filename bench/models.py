@@ -40,6 +40,7 @@ ERD_ROBOTS = (
     ("erd_centauro_arm", "centauro_description/urdf/centauro.urdf", "torso_2", "arm1_6"),
 )
 BUNDLED = ("paper_leg", "ur5", "panda", "gantry", "snake12")
+CASE_ORDER = tuple(r[0] for r in ERD_ROBOTS) + BUNDLED + ("snake20",)  # seeds the targets
 SNAKE_LINK, SNAKE_LIMIT = 0.08, 1.5
 
 

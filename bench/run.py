@@ -49,11 +49,12 @@ import workloads as wl  # noqa: E402
 FK_TOL = 1e-9
 QUICK = dict(tracking_paths=4, path_length=25, far_targets=20, overhead_targets=20,
              others_paths=2, others_far=10, scaling_n="3,6,9,12,16,20",
-             scaling_paths=1, scaling_length=25, cell_budget=4.0, scaling_budget=2.0)
+             scaling_paths=1, scaling_length=25, cell_budget=4.0, main_budget=8.0,
+             scaling_budget=2.0)
 DEFAULT = dict(tracking_paths=8, path_length=100, far_targets=1000, overhead_targets=200,
                others_paths=4, others_far=100,
                scaling_n=",".join(str(n) for n in range(3, 21)), scaling_paths=2,
-               scaling_length=40, cell_budget=25.0, scaling_budget=8.0)
+               scaling_length=40, cell_budget=25.0, main_budget=60.0, scaling_budget=8.0)
 WORKLOADS = ("tracking", "stateless", "far", "overhead", "scaling")
 PATH_WORKLOADS = ("tracking", "stateless")
 MAIN_PEERS = ("ours", "tracik")  # the others solve --others-paths / --others-far items only
@@ -120,8 +121,9 @@ def build_peers(case, available, state, rng):
     return built
 
 
-def interleave(built, items, run_item, budget, others=None):
-    """Run every item on every peer, peers in rotating order, each within ``budget`` s.
+def interleave(built, items, run_item, budget, others=None, main_budget=None):
+    """Run every item on every peer, peers in rotating order, each within ``budget`` s
+    (the peers of :data:`MAIN_PEERS` within ``main_budget`` s when given).
 
     Args:
         run_item: ``(peer, item, deadline) -> (records, jump)``; a path stops
@@ -136,15 +138,16 @@ def interleave(built, items, run_item, budget, others=None):
     recs = {n: [] for n in built}
     jump, spent, cut = dict.fromkeys(built, 0.0), dict.fromkeys(built, 0.0), set()
     names = list(built)
+    limit = {n: main_budget if main_budget and n in MAIN_PEERS else budget for n in built}
     for k, item in enumerate(items):
         for name in names[k % len(names):] + names[: k % len(names)]:
             if others is not None and name not in MAIN_PEERS and k >= others:
                 continue
-            if spent[name] > budget:
+            if spent[name] > limit[name]:
                 cut.add(name)
                 continue
             t0 = time.perf_counter()
-            r, j = run_item(built[name], item, t0 + budget - spent[name])
+            r, j = run_item(built[name], item, t0 + limit[name] - spent[name])
             spent[name] += time.perf_counter() - t0
             recs[name].append(r)
             jump[name] = max(jump[name], j)
@@ -198,19 +201,20 @@ def run_case(case, available, state, args, k, workloads, scaling=False):
         if mode in workloads:
             res = interleave(built, items,
                              lambda p, it, dl, m=mode: wl.follow_path(p, *it, m, dl),
-                             args.scaling_budget if scaling else args.cell_budget, others)
+                             args.scaling_budget if scaling else args.cell_budget, others,
+                             None if scaling else args.main_budget)
             cells += cells_of(case, mode, res, paths * length)
     if "far" in workloads:
         items = wl.far_targets(case.chain, rng, args.far_targets)
         mid = case.chain.mid
         res = interleave(built, items, lambda p, T, _: ([wl.solve_far(p, T, mid)], 0.0),
-                         args.cell_budget, args.others_far)
+                         args.cell_budget, args.others_far, args.main_budget)
         cells += cells_of(case, "far", res, len(items))
     if "overhead" in workloads:  # the fixed cost of a call: a target the seed already meets
         items = wl.met_targets(case.chain, rng, args.overhead_targets)
         res = interleave(built, items,
                          lambda p, it, _: ([wl.solve_far(p, *it, "overhead")], 0.0),
-                         args.cell_budget, args.others_far)
+                         args.cell_budget, args.others_far, args.main_budget)
         cells += cells_of(case, "overhead", res, len(items))
     return cells
 
@@ -236,7 +240,8 @@ def main(argv=None) -> int:
     state["notes"] += notes
     cells, scal = [], []
     main_wl = [w for w in chosen if w in WORKLOADS[:4]]
-    for k, case in enumerate(cases if main_wl else []):
+    for case in cases if main_wl else []:  # k: the robot's place in the full list, so
+        k = models.CASE_ORDER.index(case.name)  # --robots X gives X the same targets
         cells += run_case(case, available, state, args, k, main_wl)
     for n in (int(x) for x in args.scaling_n.split(",") if x and "scaling" in chosen):
         case = models.snake_case(n, urdf_dir)

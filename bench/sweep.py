@@ -63,6 +63,7 @@ def parse_args(argv=None):
     # run.run_case reads these too; every peer solves every item here.
     args.others_paths = args.others_far = None
     args.overhead_targets = 0
+    args.main_budget = None  # every peer gets --cell-budget
     args.tracik_timeout = bench.SearchConfig().timeout
     return args
 
