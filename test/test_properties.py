@@ -34,6 +34,23 @@ def yourdfpy_model(xml):
                               load_meshes=False)
 
 
+def yourdfpy_fk(model, base, tip):
+    """yourdfpy's FK from ``base`` to ``tip`` at the model's current configuration.
+
+    The product of yourdfpy's own joint matrices along the path. ``get_transform``
+    is not used: its trimesh scene graph keeps an edge unchanged when the new
+    matrix is within about 1e-8 of the old one, so a joint moved by 5e-9 rad
+    from its start value was read as not moved (found by this test).
+    """
+    by_child = {j.child: j for j in model.robot.joints}
+    T, link = np.eye(4), tip
+    while link != base:
+        joint = by_child[link]
+        T = model._forward_kinematics_joint(joint)[0] @ T
+        link = joint.parent
+    return T
+
+
 def q_in_limits(chain, rng, margin=0.0):
     """Random joints within the limits; with ``margin == 0`` some sit exactly on a limit."""
     q = sample_q(chain, rng, margin=margin)
@@ -82,7 +99,7 @@ def test_fk_equals_yourdfpy_on_random_chains(rc, seed):
     for _ in range(3):
         q = q_in_limits(chain, rng)
         model.update_cfg(dict(zip(chain.joint_names, q)))  # actuated joints only
-        np.testing.assert_allclose(chain.fk(q), model.get_transform(rc.tip, rc.base),
+        np.testing.assert_allclose(chain.fk(q), yourdfpy_fk(model, rc.base, rc.tip),
                                    rtol=0, atol=1e-9)
 
 
