@@ -1,8 +1,9 @@
 """The Python side of the compiled solve (:mod:`.fast_solve`): its fixed arguments, and
 ``solve`` in one compiled call on the common path.
 
-Used by ``BlindSearchSolver.solve`` with the numba kernels on chains of at
-most ``block_size`` joints without posture terms. Python does the shape
+Used by ``BlindSearchSolver.solve`` with the numba kernels without posture
+terms (on chains longer than ``block_size``, with the block sweeps packed by
+:func:`pack_sweeps`). Python does the shape
 checks, builds the result and, when the first attempt fails, draws the
 restarts' random starts (the same generator and order as the Python path)
 and checks the time budget between chunks of restarts.
@@ -36,7 +37,7 @@ def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int
         pattern_cap: the largest pattern extrapolation per joint [steps].
     """
     cfg, ch = solver.config, solver.chain
-    _, st, lo, hi, sliding, rule, lags, gains = descent_args
+    _, st, lo, hi, sliding, rule, lags, gains, sweeps = descent_args
     f = np.array([cfg.etol, cfg.orientation_tolerance, cfg.waypoint_tolerance,
                   waypoint_orientation_tolerance(cfg.waypoint_tolerance, solver.length),
                   solver.approach_step, cfg.max_rotation_step, solver.reach, cfg.step_reduction,
@@ -48,7 +49,44 @@ def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int
         np.array(ch.first_joint_origin(), dtype=np.float64), f,
         np.array([cfg.cmax, resumes], dtype=np.int64),
         np.array([cfg.position_only, cfg.model_steps, cfg.pattern_moves,
-                  cfg.metric == "paper"], dtype=np.bool_)))
+                  cfg.metric == "paper"], dtype=np.bool_), sweeps))
+
+
+def pack_sweeps(backend, sweeps):
+    """The ``sweeps`` argument of ``fast_kernels.descend`` for a long chain's partitions.
+
+    Args:
+        backend: the solver's ``NumbaBackend``.
+        sweeps: the solver's ``_sweeps``: partitions, each a list of ``BlockGrid``.
+
+    Returns:
+        ``(meta (b, SWEEP_COLS) int64, ints (N,) int64, bounds (2, K))``: one row per
+        block, partition by partition in sweep order, its arrays at offsets into
+        ``ints`` (joints, plans, slots, model index) and ``bounds`` (limits).
+    """
+    fk = backend._fk
+    rows, ints, lo, hi = [], [], [], []
+    at, b_at = 0, 0
+    for part, grids in enumerate(sweeps):
+        for grid in grids:
+            st = backend.block_structure(grid)
+            row = np.zeros(fk.SWEEP_COLS, np.int64)
+            row[fk.SW_PART], row[fk.SW_K], row[fk.SW_BOUNDS] = part, len(st.blk), b_at
+            row[fk.SW_NPRE_ROWS], row[fk.SW_NSUF_ROWS] = len(st.pre_plan), len(st.suf_plan)
+            row[fk.SW_NVARS], row[fk.SW_NINDEX] = len(st.var_slots), len(st.index)
+            row[fk.SW_NPRE], row[fk.SW_FIRST], row[fk.SW_LAST] = st.n_pre, st.first, st.last
+            for col, a in ((fk.SW_BLK, st.blk), (fk.SW_PRE, st.pre_plan),
+                           (fk.SW_SUF, st.suf_plan), (fk.SW_SLOTS, st.var_slots),
+                           (fk.SW_INDEX, st.index)):
+                flat = np.asarray(a, np.int64).ravel()
+                row[col], at = at, at + len(flat)
+                ints.append(flat)
+            lo.append(st.lo)
+            hi.append(st.hi)
+            b_at += len(st.blk)
+            rows.append(row)
+    return (np.array(rows, np.int64), np.concatenate(ints),
+            np.array([np.concatenate(lo), np.concatenate(hi)], np.float64))
 
 
 

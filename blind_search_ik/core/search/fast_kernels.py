@@ -363,20 +363,69 @@ def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_step
     return q_best, E[best], q_model, ok
 
 
+# Columns of a block's row in the packed sweeps (``compiled.pack_sweeps``).
+(SW_PART, SW_BLK, SW_K, SW_PRE, SW_NPRE_ROWS, SW_SUF, SW_NSUF_ROWS, SW_SLOTS, SW_NVARS,
+ SW_NPRE, SW_FIRST, SW_LAST, SW_INDEX, SW_NINDEX, SW_BOUNDS) = range(15)
+SWEEP_COLS = 15
+
+
+@numba.njit(cache=True, nogil=True)
+def _block(st, sweeps, b):
+    """The :class:`BlockStructure` of packed block ``b`` (views, no copies)."""
+    meta, ints, bounds = sweeps
+    r = meta[b]
+    k, blk0, b0 = r[SW_K], r[SW_BLK], r[SW_BOUNDS]
+    pre = ints[r[SW_PRE]:r[SW_PRE] + 4 * r[SW_NPRE_ROWS]].reshape((r[SW_NPRE_ROWS], 4))
+    suf = ints[r[SW_SUF]:r[SW_SUF] + 4 * r[SW_NSUF_ROWS]].reshape((r[SW_NSUF_ROWS], 4))
+    return BlockStructure(st.G, st.ew, st.src, st.T_tail, ints[blk0:blk0 + k],
+                          bounds[0, b0:b0 + k], bounds[1, b0:b0 + k], pre, suf,
+                          ints[r[SW_SLOTS]:r[SW_SLOTS] + r[SW_NVARS]], r[SW_NPRE],
+                          r[SW_FIRST], r[SW_LAST],
+                          ints[r[SW_INDEX]:r[SW_INDEX] + r[SW_NINDEX]])
+
+
+@numba.njit(cache=True, nogil=True)
+def _sweep(st, sweeps, part, q, step, T_target, w_pos, w_ang, paper, model, max_steps,
+           damping):
+    """``solver._sweep`` over the blocks of partition ``part``: each block's best
+    combination (or its model step, when that has the lower error) starts the next."""
+    meta = sweeps[0]
+    for b in range(meta.shape[0]):
+        if meta[b, SW_PART] != part:
+            continue
+        bst = _block(st, sweeps, b)
+        reg = np.zeros((meta[b, SW_K], 3))
+        q_best, _, q_model, ok = grid_search(bst, q, step, T_target, w_pos, w_ang, paper,
+                                             reg, model, max_steps, damping)
+        q = q_best
+        if model and ok:
+            pair = np.empty((2, q.shape[0]))
+            pair[0], pair[1] = q_best, q_model
+            errs = evaluate(st.G, st.ew, st.src, st.T_tail, pair, T_target, w_pos, w_ang,
+                            paper)[1]
+            q = q_model if errs[1] < errs[0] else q_best
+    return q
+
+
 @numba.njit(cache=True, nogil=True)
 def descend(st, lo, hi, sliding, q, err, p_err, o_err, T_target, w_pos, w_ang, paper,
             pos_tol, ori_tol, position_only, rule, max_it, model, pattern, max_steps, damping,
-            pattern_cap, gains, lags, step_reduction):
-    """Steps 4-7 of Algorithm 1 in one call, as ``BlindSearchSolver._descend`` for one
-    block and no posture terms (``solver._descend`` is the reference).
+            pattern_cap, gains, lags, step_reduction, sweeps):
+    """Steps 4-7 of Algorithm 1 in one call, as ``BlindSearchSolver._descend`` without
+    posture terms (``solver._descend`` is the reference).
 
     Args:
-        st: the block's :class:`BlockStructure` (the whole chain).
+        st: the :class:`BlockStructure` of the whole chain (one block), or of any
+            block when ``sweeps`` has blocks (then only its chain arrays are used).
         lo, hi, sliding: ``(n,)`` limits and the sliding-joint mask.
         q, err, p_err, o_err: the start, its total error and its pose errors.
         rule: ``(auto (1.0 or 0.0), step_gain, k, rotary_step, sliding_step, length)``.
         max_it: iterations allowed (``min(cmax, budget left)``).
         gains, lags: the pattern gains and lags.
+        sweeps: ``(meta (b, SWEEP_COLS), ints, bounds (2, K))``: the blocks of the
+            alternating partitions of a long chain, packed by ``compiled.pack_sweeps``
+            (no rows: one block, ``st``); iteration ``c`` sweeps partition
+            ``c % partitions``, as ``solver._sweep``.
 
     Returns:
         ``(q, err, p_err, o_err, iterations)``.
@@ -390,6 +439,9 @@ def descend(st, lo, hi, sliding, q, err, p_err, o_err, T_target, w_pos, w_ang, p
     n_lags, n_gains = lags.shape[0], gains.shape[0]
     cand = np.empty((2 + n_lags * n_gains, n))
     reg = np.zeros((st.blk.shape[0], 3))
+    n_blocks = sweeps[0].shape[0]
+    n_parts = 1 if n_blocks == 0 else sweeps[0][n_blocks - 1, 0] + 1
+    q_model = q
     for c in range(max_it):
         if p_err <= pos_tol and (position_only or o_err <= ori_tol):
             break
@@ -408,8 +460,13 @@ def descend(st, lo, hi, sliding, q, err, p_err, o_err, T_target, w_pos, w_ang, p
         if smax < 1e-14:
             break
         used += 1
-        q_try, _, q_model, has_model = grid_search(st, q, step, T_target, w_pos, w_ang, paper,
-                                                   reg, model, max_steps, damping)
+        if n_blocks == 0:
+            q_try, _, q_model, has_model = grid_search(st, q, step, T_target, w_pos, w_ang,
+                                                       paper, reg, model, max_steps, damping)
+        else:
+            q_try = _sweep(st, sweeps, c % n_parts, q, step, T_target, w_pos, w_ang, paper,
+                           model, max_steps, damping)
+            has_model = False
         m = 1
         cand[0] = q_try
         if pattern:
@@ -479,4 +536,17 @@ def warm_up() -> None:
     rule = np.array([1.0, 0.5, 3.49, 0.3, 0.1, 1.0])
     descend(s, q - 1.0, q + 1.0, np.zeros(1, np.bool_), q.copy(), 1.0, 1.0, 1.0, eye, 1.0, 1.0,
             False, 1e-5, 1e-4, False, rule, 2, True, True, 8.0, 2e-3, 64.0,
-            np.array([1.0, 2.0]), np.array([1, 2], dtype=np.int64), 0.35)
+            np.array([1.0, 2.0]), np.array([1, 2], dtype=np.int64), 0.35, no_sweeps())
+    meta = np.zeros((1, SWEEP_COLS), np.int64)
+    meta[0, SW_K], meta[0, SW_NSUF_ROWS], meta[0, SW_SLOTS], meta[0, SW_NVARS] = 1, 1, 5, 1
+    meta[0, SW_SUF], meta[0, SW_INDEX], meta[0, SW_NINDEX] = 1, 6, 3
+    ints = np.array([0, PLAN_BRANCH, 0, 0, 0, 0, 1, 2, 0], np.int64)
+    descend(s, q - 1.0, q + 1.0, np.zeros(1, np.bool_), q.copy(), 1.0, 1.0, 1.0, eye, 1.0, 1.0,
+            False, 1e-5, 1e-4, False, rule, 2, True, True, 8.0, 2e-3, 64.0,
+            np.array([1.0, 2.0]), np.array([1, 2], dtype=np.int64), 0.35,
+            (meta, ints, np.array([[-1.0], [1.0]])))
+
+
+def no_sweeps():
+    """The ``sweeps`` argument of :func:`descend` for one block: no rows."""
+    return (np.zeros((0, SWEEP_COLS), np.int64), np.zeros(0, np.int64), np.zeros((2, 0)))

@@ -1,5 +1,6 @@
 """The common path of one solve in compiled calls (numba): ``BlindSearchSolver.solve``
-for one block and no posture terms, as the solver's Python methods do it.
+without posture terms (one block, or the block sweeps of a long chain), as the solver's Python
+methods do it.
 
 :func:`solve_start` does the seed clamp and check, the extra seeds, the start
 choice, the reach check and the first attempt (approach in increments,
@@ -22,7 +23,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .fast_kernels import BlockStructure, descend, evaluate, fk_batch, pose_errors, seed_check
+from .fast_kernels import (SWEEP_COLS, BlockStructure, descend, evaluate, fk_batch, pose_errors,
+                           seed_check)
 
 # Indices into SolveStructure.f (floats), .i (ints) and .b (flags).
 ETOL, OTOL, WP_TOL, WP_OTOL, MAX_STEP, MAX_ROT, REACH, REDUCTION = 0, 1, 2, 3, 4, 5, 6, 7
@@ -40,7 +42,8 @@ class SolveStructure(NamedTuple):
     hi, sliding, turns (n,)``: limits, sliding joints, continuous joints;
     ``rule``: as ``fast_kernels.descend``; ``lags, gains``: pattern moves;
     ``origin (3,)``: the first joint's origin [m]; ``f, i, b``: the settings
-    at the indices named in this module.
+    at the indices named in this module; ``sweeps``: as ``fast_kernels.descend``
+    (no rows: one block, ``st``).
     """
 
     st: BlockStructure
@@ -55,12 +58,14 @@ class SolveStructure(NamedTuple):
     f: np.ndarray
     i: np.ndarray
     b: np.ndarray
+    sweeps: tuple
 
 
 # Header of the packed int buffer: the sizes, then the int settings and flags.
 _H_M, _H_N, _H_K, _H_PRE, _H_SUF, _H_VARS, _H_IDX, _H_LAGS, _H_GAINS = range(9)
 _H_NPRE, _H_FIRST, _H_LAST, _H_I, _H_B = 9, 10, 11, 12, 14
-_HEADER = 18
+_H_BLOCKS, _H_SW_INTS, _H_SW_K = 18, 19, 20
+_HEADER = 21
 
 
 def pack(ss: SolveStructure):
@@ -70,12 +75,15 @@ def pack(ss: SolveStructure):
     m, n, k = st.G.shape[0], ss.lo.shape[0], st.blk.shape[0]
     head = [m, n, k, len(st.pre_plan), len(st.suf_plan), len(st.var_slots), len(st.index),
             len(ss.lags), len(ss.gains), st.n_pre, st.first, st.last, *ss.i, *ss.b]
+    meta, sw_ints, bounds = ss.sweeps
+    head += [meta.shape[0], len(sw_ints), bounds.shape[1]]
     assert len(head) == _HEADER
     ints = np.concatenate([np.array(head, np.int64)] + [np.asarray(a, np.int64).ravel() for a in (
         st.src, st.blk, st.pre_plan, st.suf_plan, st.var_slots, st.index, ss.lags, ss.sliding,
-        ss.turns)])
+        ss.turns, meta, sw_ints)])
     floats = np.concatenate([np.asarray(a, np.float64).ravel() for a in (
-        st.G, st.ew, st.T_tail, st.lo, st.hi, ss.lo, ss.hi, ss.rule, ss.gains, ss.origin, ss.f)])
+        st.G, st.ew, st.T_tail, st.lo, st.hi, ss.lo, ss.hi, ss.rule, ss.gains, ss.origin, bounds,
+        ss.f)])
     return floats, ints
 
 
@@ -97,6 +105,9 @@ def _unpack(fb, ib):
     lags, a = _take(ib, a, ib[_H_LAGS])
     sliding, a = _take(ib, a, n)
     turns, a = _take(ib, a, n)
+    n_blocks, n_sw, n_k = ib[_H_BLOCKS], ib[_H_SW_INTS], ib[_H_SW_K]
+    meta, a = _take(ib, a, n_blocks * SWEEP_COLS)
+    sw_ints, a = _take(ib, a, n_sw)
     G, b = _take(fb, 0, 64 * m)
     ew, b = _take(fb, b, 4 * m)
     tail, b = _take(fb, b, 16)
@@ -107,11 +118,13 @@ def _unpack(fb, ib):
     rule, b = _take(fb, b, 6)
     gains, b = _take(fb, b, ib[_H_GAINS])
     origin, b = _take(fb, b, 3)
+    bounds, b = _take(fb, b, 2 * n_k)
+    sweeps = (meta.reshape((n_blocks, SWEEP_COLS)), sw_ints, bounds.reshape((2, n_k)))
     st = BlockStructure(G.reshape((m, 4, 16)), ew.reshape((m, 4)), src, tail.reshape((4, 4)),
                         blk, blo, bhi, pre.reshape((r_pre, 4)), suf.reshape((r_suf, 4)), slots,
                         ib[_H_NPRE], ib[_H_FIRST], ib[_H_LAST], index)
     return SolveStructure(st, lo, hi, sliding != 0, turns != 0, rule, lags, gains, origin,
-                          fb[b:], ib[_H_I:_H_I + 2], ib[_H_B:_H_B + 4] != 0)
+                          fb[b:], ib[_H_I:_H_I + 2], ib[_H_B:_H_B + 4] != 0, sweeps)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -146,7 +159,7 @@ def _descend(ss, q, err, T, pos_tol, ori_tol, left):
     q, err, _, _, used = descend(
         ss.st, ss.lo, ss.hi, ss.sliding, q, err, p, o, T, f[W_POS], f[W_ANG], b[PAPER], pos_tol,
         ori_tol, b[POSITION_ONLY], ss.rule, max_it, b[MODEL], b[PATTERN], f[MODEL_MAX],
-        f[DAMPING], f[PATTERN_CAP], ss.gains, ss.lags, f[REDUCTION])
+        f[DAMPING], f[PATTERN_CAP], ss.gains, ss.lags, f[REDUCTION], ss.sweeps)
     return q, err, used
 
 

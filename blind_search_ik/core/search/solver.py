@@ -78,8 +78,8 @@ class BlindSearchSolver:
         self._mid = chain.mid
         cfg = self.config
         self._tols = (cfg.etol, math.inf if cfg.position_only else cfg.orientation_tolerance)
-        # The whole descent in one compiled call: numba kernels, one block, no posture
-        # terms (the Python loop in _descend is the reference; tests compare them).
+        # The whole descent in one compiled call: numba kernels (every block sweep of a
+        # long chain in it too), no posture terms (the Python loop in _descend is the reference; tests compare them).
         self.compiled_descent = self._compiled_descent_args()
         # ... and the whole solve on its common path (seed checks, attempts, restarts)
         self.compiled_solve = self._compiled_solve_args()
@@ -305,15 +305,17 @@ class BlindSearchSolver:
     def _compiled_descent_args(self):
         """The fixed arguments of ``fast_kernels.descend``, or None where it does not apply."""
         fast = getattr(self.backend, "_fk", None)
-        if fast is None or len(self._sweeps) != 1 or len(self._sweeps[0]) != 1:
+        if fast is None:
             return None
         cfg, ch = self.config, self.chain
         rule = np.array([1.0 if cfg.step_mode == "auto" else 0.0, cfg.step_gain, cfg.k,
                          cfg.rotary_step, cfg.sliding_step, self.length])
+        one = len(self._sweeps) == 1 and len(self._sweeps[0]) == 1
+        sweeps = fast.no_sweeps() if one else compiled.pack_sweeps(self.backend, self._sweeps)
         return (fast, self.backend.block_structure(self._sweeps[0][0]),
                 np.array(ch.lower, dtype=float), np.array(ch.upper, dtype=float),
                 np.array(self._sliding, dtype=np.bool_), rule,
-                np.array(_PATTERN_LAGS, dtype=np.int64), _PATTERN_GAINS.copy())
+                np.array(_PATTERN_LAGS, dtype=np.int64), _PATTERN_GAINS.copy(), sweeps)
 
     def _compiled_solve_args(self):
         """``(fast_solve module, SolveStructure)`` for ``compiled.solve``, or None where
@@ -330,7 +332,7 @@ class BlindSearchSolver:
         """``_descend`` in one call of ``fast_kernels.descend``; the time budget is checked
         before it (so it can overrun by one descent, at most ``cmax`` iterations)."""
         cfg = self.config
-        fast, st, lo, hi, sliding, rule, lags, gains = self.compiled_descent
+        fast, st, lo, hi, sliding, rule, lags, gains, sweeps = self.compiled_descent
         if err is None:
             err = prob.evaluate(q[None])[0][0]
         p_err, o_err = prob.measure(q)
@@ -340,7 +342,7 @@ class BlindSearchSolver:
             fast.c64(prob.T), prob.w_pos, prob.w_ang, prob.paper, float(pos_tol),
             float(ori_tol), cfg.position_only, rule, int(max_it), cfg.model_steps,
             cfg.pattern_moves, MAX_MODEL_STEPS, MODEL_DAMPING, PATTERN_CAP, gains, lags,
-            cfg.step_reduction)
+            cfg.step_reduction, sweeps)
         budget.left -= used
         budget.used += used
         return q, err
