@@ -159,11 +159,9 @@ def test_seed_outcomes_equal_the_python_loop():
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(serial_chains(1, 7, 12), st.integers(0, 2 ** 32 - 1))
 def test_random_chains_give_the_python_loops_outcome(rc, seed):
-    """On random chains (continuous, prismatic, mimic joints) far targets from a random
-    seed: the compiled solve gives the loop's answer."""
+    """On random chains of 1-7 joints (continuous, prismatic, mimic joints) far targets
+    from a random seed: the compiled solve gives the loop's answer."""
     chain = load_chain(rc.xml, rc.base, rc.tip)
-    if chain.n > 7:
-        return
     fast, _, loop = trio(chain, max_iterations=3000, restarts=8,
                          position_only=chain.n < 6)
     rng = np.random.default_rng(seed)
@@ -175,11 +173,12 @@ def test_random_chains_give_the_python_loops_outcome(rc, seed):
 
 
 def test_it_is_used_only_where_it_applies():
-    """Long chains and the numpy kernels use neither; posture terms use the compiled
+    """The numpy kernels use neither (long chains use both); posture terms use the compiled
     descent's Python loop, with the loop's answer."""
-    for s in (BlindSearchSolver(snake(12), SearchConfig(kernel="numba")),
-              BlindSearchSolver(robot("ur5"), SearchConfig(kernel="numpy"))):
-        assert s.compiled_descent is None and s.compiled_solve is None
+    s = BlindSearchSolver(robot("ur5"), SearchConfig(kernel="numpy"))
+    assert s.compiled_descent is None and s.compiled_solve is None
+    s = BlindSearchSolver(snake(12), SearchConfig(kernel="numba"))
+    assert s.compiled_descent is not None and s.compiled_solve is not None
     panda = robot("panda")
     fast, _, loop = trio(panda)
     for extra in ({"posture_weight": 0.2}, {"displacement_weight": 0.1}):
