@@ -83,8 +83,8 @@ def test_tracking_on_long_chains_equals_the_python_loop(name):
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(serial_chains(8, 16, 20), st.integers(0, 2 ** 32 - 1))
 def test_random_long_chains_give_the_python_loops_outcome(rc, seed):
-    """On random chains of 8-16 joints (continuous, prismatic, mimic joints) far targets
-    from a random seed: the compiled solve gives the loop's answer."""
+    """On random chains of 8-16 independent joints (continuous, prismatic, mimic joints),
+    far targets from a random seed: the compiled solve gives the loop's answer."""
     chain = load_chain(rc.xml, rc.base, rc.tip)
     fast, _, loop = trio(chain, max_iterations=600, restarts=2)
     rng = np.random.default_rng(seed)
