@@ -32,7 +32,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "blind_search_ik_node = blind_search_ik.ros.node:main",
+            "blind_search_ik_node = blind_search_ik.ros.node:run",
             "blind-search-ik = blind_search_ik.tools.cli:main",
         ],
     },

@@ -79,9 +79,11 @@ def test_console_script_solves_a_target_from_another_process(ros, node_process):
     client.destroy_node()
 
 
-# On a loaded 2-core machine the interpreter's own exit takes most of a second; the node
-# itself stops spinning within one callback. Measured: see README (SIGTERM and SIGINT).
-EXIT_BOUND = 10.0  # [s]
+# Issue 12: SIGTERM and SIGINT end the node within 1 s. The console script skips the
+# interpreter's finalisation once the node is shut down (``ros.node.run``): measured
+# 0.10-0.11 s under a stream of targets with two busy loops on both cores (README).
+EXIT_BOUND = 1.0  # [s]
+HANG_BOUND = 10.0  # [s] after which a node still running is taken for hung (stacks dumped)
 
 
 @pytest.mark.parametrize("mode, sig", [("direct", signal.SIGTERM), ("servo", signal.SIGTERM),
@@ -89,8 +91,8 @@ EXIT_BOUND = 10.0  # [s]
                          ids=["direct-SIGTERM", "servo-SIGTERM", "servo-SIGINT"])
 def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
     """SIGTERM or SIGINT while targets stream in (direct: a flood, so a solve is always running;
-    servo: a run is always publishing) ends the process within EXIT_BOUND, with exit code 0 and
-    no traceback (nothing is published on the dead context); every setpoint sent was safe."""
+    servo: a run is always publishing) ends the process within EXIT_BOUND (1 s), with exit code
+    0 and no traceback (nothing is published on the dead context); every setpoint sent was safe."""
     ns = f"/sig_{mode}_{sig.name.lower()}_{os.getpid()}"
     proc = start_node(ros, "-r", f"__ns:={ns}", "-p", "robot:=ur5", "-p", f"mode:={mode}",
                       "-p", "initial_positions:=[0.0, -1.57, 1.57, -1.57, -1.57, 0.0]")
@@ -118,14 +120,14 @@ def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
         assert len(setpoints) >= 20, "the node did not stream setpoints within 30 s"
         proc.send_signal(sig)
         sent = time.monotonic()
-        while proc.poll() is None and time.monotonic() < sent + EXIT_BOUND:
+        while proc.poll() is None and time.monotonic() < sent + HANG_BOUND:
             stream()
         took = time.monotonic() - sent
         if proc.poll() is None:
             proc.send_signal(signal.SIGQUIT)  # faulthandler is on: the stacks go to stderr
             time.sleep(1.0)
             proc.kill()
-            raise AssertionError(f"still running {EXIT_BOUND} s after {sig.name}:\n"
+            raise AssertionError(f"still running {HANG_BOUND} s after {sig.name}:\n"
                                  + proc.communicate(timeout=10)[1][-6000:])
         out, err = proc.communicate(timeout=10)
         assert proc.returncode == 0, err
@@ -138,6 +140,7 @@ def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
             else:
                 assert setpoint_problems(chain, msg.position) == []
         print(f"{sig.name}: exited {took:.2f} s after the signal")
+        assert took <= EXIT_BOUND, f"exited {took:.2f} s after {sig.name}, bound {EXIT_BOUND} s"
         client.destroy_node()
     finally:
         if proc.poll() is None:

@@ -3,6 +3,7 @@ ik_result out, the ``compute_ik`` and ``~/stop`` services."""
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
 
@@ -184,5 +185,21 @@ def main(args=None) -> int:
     return 0
 
 
+def run() -> None:
+    """The console script ``blind_search_ik_node``: :func:`main`, then a quick exit.
+
+    Once :func:`main` has returned, the executor is stopped, the node destroyed and the
+    context shut down; what is left is the interpreter's own finalisation, which unloads
+    numba's compiled code: 0.3 s on an idle machine here, more than a second on a loaded
+    one. ``os._exit`` skips it (stdout and stderr flushed first), so SIGTERM and SIGINT
+    end the process within the 1 s a launch system expects. An exception from
+    :func:`main` still propagates with its traceback and the normal exit.
+    """
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()
