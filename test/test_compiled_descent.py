@@ -51,6 +51,27 @@ def assert_same(a, b):
     assert [getattr(a, f) for f in FIELDS] == [getattr(b, f) for f in FIELDS]
 
 
+def solve_three(solvers, T, seed):
+    """``solve(T, seed)`` on each of ``(fast, descent, loop)``; asserts the first two give the
+    loop's answer exactly, and returns the fast and the loop answers."""
+    a, b, c = (s.solve(T, seed) for s in solvers)
+    assert_same(a, c)
+    assert_same(b, c)
+    return a, c
+
+
+def track_three(solvers, q0, Ts) -> int:
+    """``Tracker`` on each of ``(fast, descent, loop)`` along ``Ts`` from ``q0``; asserts
+    identical answers at every pose, and returns how many the fast one solved."""
+    trackers, solved = [Tracker(s) for s in solvers], 0
+    for T in Ts:
+        a, b, c = (t.solve(T, q0 if T is Ts[0] else None) for t in trackers)
+        assert_same(a, c)
+        assert_same(b, c)
+        solved += a.success
+    return solved
+
+
 def assert_same_outcome(chain, cfg, seed, T, a, b):
     """Both succeed or both fail; a success meets the tolerances; every answer is within
     the limits and turns each continuous joint to within pi of the seed."""
@@ -82,9 +103,7 @@ def test_far_targets_equal_the_python_loop(name, extra):
     rng = np.random.default_rng(21)
     for _ in range(4):
         T = chain.fk(sample_q(chain, rng))
-        a, b, c = (s.solve(T, chain.mid) for s in (fast, descent, loop))
-        assert_same(a, c)
-        assert_same(b, c)
+        a, c = solve_three((fast, descent, loop), T, chain.mid)
         assert_same_outcome(chain, fast.config, chain.mid, T, a, c)
 
 
@@ -92,15 +111,8 @@ def test_far_targets_equal_the_python_loop(name, extra):
 def test_tracking_equals_the_python_loop(name):
     """Along a smooth path (no waypoints) Tracker gives identical answers on all three."""
     chain = CHAINS[name]()
-    solvers = trio(chain)
     q0, Ts = smooth_path(chain, np.random.default_rng(22), 40)
-    trackers, solved = [Tracker(s) for s in solvers], 0
-    for T in Ts:
-        a, b, c = (t.solve(T, q0 if T is Ts[0] else None) for t in trackers)
-        assert_same(a, c)
-        assert_same(b, c)
-        solved += a.success
-    assert solved == len(Ts)
+    assert track_three(trio(chain), q0, Ts) == len(Ts)
 
 
 def test_stateless_tracking_equals_the_python_loop():
@@ -121,9 +133,7 @@ def test_iteration_budget_and_failure_equal_the_python_loop():
     for extra in ({"max_iterations": 7}, {"cmax": 3, "restarts": 2}):
         fast, descent, loop = trio(chain, **extra)
         T = chain.fk(sample_q(chain, np.random.default_rng(23)))
-        a, b, c = (s.solve(T, chain.mid) for s in (fast, descent, loop))
-        assert_same(a, c)
-        assert_same(b, c)
+        a, _ = solve_three((fast, descent, loop), T, chain.mid)
         assert not a.success
 
 

@@ -13,9 +13,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from blind_search_ik import Tracker, load_chain
+from blind_search_ik import load_chain
 from core_helpers import robot, sample_q, smooth_path, snake
-from test_compiled_descent import assert_same, assert_same_outcome, trio
+from test_compiled_descent import assert_same, assert_same_outcome, solve_three, track_three, trio
 from urdf_strategies import serial_chains
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("numba") is None,
@@ -43,9 +43,7 @@ def test_far_targets_on_long_chains_equal_the_python_loop(name, extra):
     rng = np.random.default_rng(31)
     for _ in range(3):
         T = chain.fk(sample_q(chain, rng))
-        a, b, c = (s.solve(T, chain.mid) for s in (fast, descent, loop))
-        assert_same(a, c)
-        assert_same(b, c)
+        a, c = solve_three((fast, descent, loop), T, chain.mid)
         assert_same_outcome(chain, fast.config, chain.mid, T, a, c)
 
 
@@ -59,24 +57,15 @@ def test_small_blocks_on_a_7_dof_arm_equal_the_python_loop(size):
     rng = np.random.default_rng(32)
     for _ in range(3):
         T = chain.fk(sample_q(chain, rng))
-        a, b, c = (s.solve(T, chain.mid) for s in (fast, descent, loop))
-        assert_same(a, c)
-        assert_same(b, c)
+        solve_three((fast, descent, loop), T, chain.mid)
 
 
 @pytest.mark.parametrize("name", sorted(LONG))
 def test_tracking_on_long_chains_equals_the_python_loop(name):
     """Tracker along a 1 mm path on 12 and 20 joints: identical answers, all solved."""
     chain = LONG[name]()
-    solvers = trio(chain)
     q0, Ts = smooth_path(chain, np.random.default_rng(33), 30)
-    trackers, solved = [Tracker(s) for s in solvers], 0
-    for T in Ts:
-        a, b, c = (t.solve(T, q0 if T is Ts[0] else None) for t in trackers)
-        assert_same(a, c)
-        assert_same(b, c)
-        solved += a.success
-    assert solved == len(Ts)
+    assert track_three(trio(chain), q0, Ts) == len(Ts)
 
 
 @settings(max_examples=15, deadline=None, derandomize=True, database=None,
