@@ -12,6 +12,7 @@ import pytest
 from blind_search_ik import BlindSearchSolver, SearchConfig, Tracker, load_chain
 from blind_search_ik.core.pose_error import orientation_error
 from blind_search_ik.core.search import solver as solver_module
+from blind_search_ik.core.search.tracker import EXTRAPOLATION
 from core_helpers import ORI_TOL, POS_TOL, assert_within_limits, sample_q
 
 TWO_PI = 2 * np.pi
@@ -192,3 +193,37 @@ def test_a_redundant_arm_with_collinear_axes_keeps_its_branch(stateless):
             worst = max(worst, np.abs(r.q - prev).max())
             prev = r.q
     assert worst <= 0.05
+
+
+def test_tracker_lets_a_drift_along_the_self_motion_die_out():
+    """A history carrying a pure self-motion (q1 +0.02, q3 -0.02 at q2 = 0, collinear)
+    adds at most 10 times that drift in all, and the drift has stopped 100 poses later
+    (an undamped extrapolation repeats it at every pose: 2.02 rad after 100 poses)."""
+    chain = collinear_arm()
+    tracker = Tracker(BlindSearchSolver(chain, CONFIG))
+    q_true, step = np.array([0.3, 0.0, -0.2, 0.6, 0.4, -0.5, 0.2]), np.zeros(7)
+    step[3] = 1e-3  # the pose moves: joint 4 alone, along a straight joint-space line
+    null = np.zeros(7)
+    null[[0, 2]] = 0.02, -0.02
+    tracker.solve(chain.fk(q_true), q_true)
+    q_true = q_true + step
+    T = chain.fk(q_true)
+    assert_solved(chain, tracker.solve(T, q_true + null), T)  # the drift enters the history
+    q_prev = q_true + null
+    for _ in range(100):
+        q_true = q_true + step
+        T = chain.fk(q_true)
+        r = tracker.solve(T)
+        assert_solved(chain, r, T)
+        last_change, q_prev = np.abs(r.q - q_prev), r.q
+    assert abs(r.q[0] - q_true[0]) <= 0.02 / (1 - EXTRAPOLATION) + 1e-3
+    assert last_change[[0, 2]].max() <= 1e-4
+
+
+@pytest.mark.parametrize("share", [1.0, -0.1, float("nan")])
+def test_tracker_refuses_an_extrapolation_outside_zero_to_one(share):
+    """An extrapolation share of 1 (the drift never dies out), a negative one or NaN
+    is refused, saying what is accepted."""
+    chain = collinear_arm()
+    with pytest.raises(ValueError, match=r"expected a share in \[0, 1\)"):
+        Tracker(BlindSearchSolver(chain, CONFIG), share)

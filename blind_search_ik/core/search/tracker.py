@@ -7,16 +7,41 @@ import numpy as np
 from .solver import BlindSearchSolver, SearchResult
 
 
+# Share of the last joint change carried into the next seed. Below 1, a change the
+# pose does not need (a drift along the self-motion of a redundant arm) dies out
+# geometrically instead of repeating forever: its sum is at most 1 / (1 - 0.9) = 10
+# times the one drift step a search put in. At 1 the Unitree G1 arm drifted 0.03 rad
+# per pose along its self-motion until a wrist joint met its limit, then jumped 1.81 rad
+# (measured on the 22 bench robots: largest jump 0.024 rad at 0.9, mean iterations
+# per pose within 0.05 of the undamped extrapolation's).
+EXTRAPOLATION = 0.9
+
+
 class Tracker:
-    """Seeds each solve from the previous solution plus its last joint change.
+    """Seeds each solve from the previous solution plus most of its last joint change.
 
     Along a smooth path the next solution is close to ``q_last + (q_last -
-    q_before)``; that extrapolation is offered to the solver as an extra seed,
-    and the solver starts from whichever of the two has the lower error.
+    q_before)``; ``q_last + extrapolation * (q_last - q_before)`` is offered to
+    the solver as an extra seed, and the solver starts from whichever of the two
+    has the lower error.
     """
 
-    def __init__(self, solver: BlindSearchSolver):
+    def __init__(self, solver: BlindSearchSolver, extrapolation: float = EXTRAPOLATION):
+        """Keep the solver; no history yet.
+
+        Args:
+            solver: the solver of every pose.
+            extrapolation: share of the last joint change added to the extra seed,
+                in [0, 1); 0 seeds from the last answer alone (stateless).
+
+        Raises:
+            ValueError: for an extrapolation outside [0, 1).
+        """
+        if not 0.0 <= extrapolation < 1.0:
+            raise ValueError(f"extrapolation: expected a share in [0, 1), got {extrapolation!r}; "
+                             "1 repeats a drift along the self-motion forever")
         self.solver = solver
+        self.extrapolation = float(extrapolation)
         self._last: np.ndarray | None = None
         self._move: np.ndarray | None = None
 
@@ -38,9 +63,9 @@ class Tracker:
         extra = None
         # ``last`` is the previous answer's read-only q: the caller passing it back
         # (the usual loop) is the same seed without a comparison
-        if move is not None and q_seed is not None and (q_seed is last or np.abs(
-                np.asarray(q_seed, float) - last).max() <= 1e-9):
-            extra = (np.asarray(q_seed, float) + move)[None]
+        if move is not None and self.extrapolation > 0.0 and q_seed is not None and (
+                q_seed is last or np.abs(np.asarray(q_seed, float) - last).max() <= 1e-9):
+            extra = (np.asarray(q_seed, float) + self.extrapolation * move)[None]
         result = self.solver.solve(T_base_target, q_seed, extra_seeds=extra)
         if result.success:
             self._move = None if last is None else result.q - last
