@@ -1,10 +1,13 @@
 """solve_batch: every row equals solve on the same target and seed, on one thread or several."""
 
+import threading
+
 import numpy as np
 import pytest
 
 from blind_search_ik import BlindSearchSolver, SearchConfig
 from blind_search_ik.core.kinematics import make_transform
+from blind_search_ik.core.search import batch as batch_module
 from blind_search_ik.core.search.batch import BatchResult
 from core_helpers import robot, sample_q
 
@@ -117,3 +120,30 @@ def test_the_batch_solves_its_rows_in_one_compiled_call(monkeypatch):
     for i, r in enumerate(expected):
         np.testing.assert_array_equal(batch.q[i], r.q)
         assert (batch.iterations[i], batch.reason[i]) == (r.iterations, r.reason)
+
+
+def test_a_free_thread_takes_the_next_chunk(monkeypatch):
+    """While one thread is held on the chunk of row 0, the other thread solves every
+    other row: the batch hands out small chunks to whichever thread is free, so one
+    costly chunk (a far target with restarts) does not leave a core idle."""
+    pytest.importorskip("numba")
+    chain = robot("ur5")
+    solver = BlindSearchSolver(chain, CONFIG)
+    qs = sample_q(chain, np.random.default_rng(9), 16)
+    T, seeds = chain.fk_batch(qs), qs + 0.01
+    real, solved, rest_done, held = batch_module._run_compiled, [], threading.Event(), []
+
+    def run(worker, T_, S_, rows, out):
+        if rows[0] == 0:
+            held.append(rest_done.wait(10.0))  # released once rows 1-15 are solved
+        real(worker, T_, S_, rows, out)
+        if rows[0] != 0:
+            solved.extend(rows.tolist())
+            if sorted(solved) == list(range(1, 16)):
+                rest_done.set()
+
+    monkeypatch.setattr(batch_module, "_run_compiled", run)
+    batch = solver.solve_batch(T, seeds, threads=2)
+    assert held == [True]
+    assert sorted(solved) == list(range(1, 16))
+    assert_rows_equal_solve(solver, batch, T, seeds)

@@ -1,7 +1,8 @@
 """Many targets at once: ``BlindSearchSolver.solve_batch``, over a pool of threads.
 
 Each thread owns a copy of the solver (its backend keeps per-block caches)
-and solves a contiguous chunk of the targets with the very same ``solve``, so
+and solves contiguous chunks of the targets, taking the next chunk when it is
+free, with the very same ``solve``, so
 every row equals what ``solve(targets[i], seeds[i])`` returns alone (with the
 iteration budget; a time budget that runs out depends on the machine's load).
 The numba kernels release the GIL (``nogil=True``), so the threads overlap
@@ -12,11 +13,14 @@ turns.
 from __future__ import annotations
 
 import os
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+
+CHUNKS_PER_THREAD = 8  # work items per thread of a batch (a free thread takes the next)
 
 
 @dataclass(frozen=True)
@@ -114,15 +118,27 @@ def solve_batch(solver, targets, seeds=None, threads=None) -> BatchResult:
         for i in rows:
             out.put(i, worker.solve(T[i], None if S is None else S[i]))
 
-    chunks = np.array_split(np.arange(k), threads)
     if threads == 1:
-        run(solver, chunks[0])
-    else:
-        workers = [solver] + [type(solver)(solver.chain, solver.config, solver.q_preferred)
-                              for _ in range(threads - 1)]
-        with ThreadPoolExecutor(max_workers=threads) as pool:
-            for f in [pool.submit(run, w, c) for w, c in zip(workers, chunks)]:
-                f.result()
+        run(solver, np.arange(k))
+        return out.result()
+    # Many small chunks, taken in turn by whichever thread is free: far targets differ
+    # in cost by 100x (restarts), so one fixed chunk per thread leaves a core idle.
+    chunks = iter(np.array_split(np.arange(k), min(k, threads * CHUNKS_PER_THREAD)))
+    lock = threading.Lock()
+
+    def drain(worker):
+        while True:
+            with lock:
+                rows = next(chunks, None)
+            if rows is None:
+                return
+            run(worker, rows)
+
+    workers = [solver] + [type(solver)(solver.chain, solver.config, solver.q_preferred)
+                          for _ in range(threads - 1)]
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for f in [pool.submit(drain, w) for w in workers]:
+            f.result()
     return out.result()
 
 
