@@ -7,15 +7,13 @@ import numpy as np
 import pytest
 
 from blind_search_ik import SearchConfig, chain_from_dh, load_robot
+from blind_search_ik.core.config import UNTIMED  # noqa: F401 (the tests import it from here)
 from blind_search_ik.core.kinematics import make_transform
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
 MIMIC_ARM = os.path.join(HERE, "urdf", "mimic_arm.urdf")
 POS_TOL, ORI_TOL = 2e-5, 1e-4
-# A time budget no solve of the suite comes near: results are then bounded by iterations only
-# and do not depend on the machine's load. Only the tests of the timeout itself use the clock.
-UNTIMED = 1e3  # [s]
 
 
 def untimed(**fields) -> SearchConfig:

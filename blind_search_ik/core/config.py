@@ -57,6 +57,11 @@ CHOICES = {"metric": ("squared", "paper"), "step_mode": ("auto", "paper"),
            "kernel": ("numpy", "numba", "auto")}
 
 
+# A time budget [s] no solve comes near: a solve under it is bounded by its iterations
+# alone, so its result does not depend on the machine's load (the warm-up, the tests).
+UNTIMED = 1e3
+
+
 @dataclass(frozen=True)
 class SearchConfig:
     """Tuning values of the blind search; the paper's names where it has them.

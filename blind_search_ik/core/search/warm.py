@@ -16,13 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config import SearchConfig
+from ..config import UNTIMED, SearchConfig
 from ..robots import load_robot
 from .backend import compiled_kernels
 from .solver import BlindSearchSolver
 from .tracker import Tracker
-
-UNTIMED = 1e3  # [s] a time budget that the iteration budget always reaches first
 
 
 def _solves(solver: BlindSearchSolver) -> None:
