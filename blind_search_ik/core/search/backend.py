@@ -57,6 +57,7 @@ class NumpyBackend:
     """The reference implementation: numpy calls on the chain model."""
 
     name = "numpy"
+    kernels = None  # no compiled kernels: the solver keeps its Python loops
 
     def __init__(self, chain: Chain):
         self.chain = chain
@@ -124,43 +125,44 @@ class NumbaBackend:
     name = "numba"
 
     def __init__(self, chain: Chain, fast):
-        self.chain, self._fk = chain, fast
+        self.chain = chain
+        self.kernels = fast  # the fast_kernels module, for the compiled descent and solve
         self._arrays = fast.chain_arrays(chain)
         self._lo, self._hi = (np.array(a, dtype=np.float64) for a in (chain.lower, chain.upper))
         self._structures: dict = {}  # id(grid) -> (structure, zero posture table, grid)
 
     def fk_batch(self, qs: np.ndarray) -> np.ndarray:
         """``qs (B, n)`` -> ``T_base_tip (B, 4, 4)``."""
-        return self._fk.fk_batch(*self._arrays, self._fk.c64(qs))
+        return self.kernels.fk_batch(*self._arrays, self.kernels.c64(qs))
 
     def evaluate(self, qs, T_target, w_pos: float, w_ang: float, paper: bool):
         """As :meth:`NumpyBackend.evaluate`."""
-        fk = self._fk
+        fk = self.kernels
         return fk.evaluate(*self._arrays, fk.c64(qs), fk.c64(T_target), float(w_pos),
                            float(w_ang), bool(paper))
 
     def pose_errors(self, q, T_target, T_tip=None):
         """As :meth:`NumpyBackend.pose_errors`."""
-        fk = self._fk
+        fk = self.kernels
         T = fk.fk_batch(*self._arrays, fk.c64(q[None]))[0] if T_tip is None else fk.c64(T_tip)
         return fk.pose_errors(T, fk.c64(T_target))
 
     def seed_check(self, q_in, T_target):
         """As :meth:`NumpyBackend.seed_check`, in one compiled call."""
-        fk = self._fk
+        fk = self.kernels
         return fk.seed_check(*self._arrays, self._lo, self._hi, fk.c64(q_in), fk.c64(T_target))
 
     def interpolate_pose(self, T_a, T_b, s: float) -> np.ndarray:
         """As :meth:`NumpyBackend.interpolate_pose`, compiled (the compiled solve's own,
         so both give the same waypoints to the last bit)."""
         from .fast_solve import interpolate_pose
-        fk = self._fk
+        fk = self.kernels
         return interpolate_pose(fk.c64(T_a), fk.c64(T_b), float(s))
 
     def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
                      model: bool):
         """As :meth:`NumpyBackend.block_search`, in one compiled call."""
-        fk = self._fk
+        fk = self.kernels
         st, table = self._cached(grid)
         if reg is not None:
             tv = grid.test_values(q, step)
@@ -183,7 +185,7 @@ class NumbaBackend:
                                  for kind, e, col in plan], dtype=np.int64).reshape(-1, 4)
 
             b = grid.block
-            st = self._fk.BlockStructure(
+            st = self.kernels.BlockStructure(
                 *self._arrays, b.astype(np.int64), np.array(self.chain.lower[b], float),
                 np.array(self.chain.upper[b], float), rows(grid.pre_plan), rows(grid.suf_plan),
                 grid.var_slots.astype(np.int64), len(grid.pre_vars), int(grid.first),

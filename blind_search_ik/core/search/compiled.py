@@ -64,7 +64,7 @@ def pack_sweeps(backend, sweeps):
         block, partition by partition in sweep order, its arrays at offsets into
         ``ints`` (joints, plans, slots, model index) and ``bounds`` (limits).
     """
-    fk = backend._fk
+    fk = backend.kernels
     rows, ints, lo, hi = [], [], [], []
     at, b_at = 0, 0
     for part, grids in enumerate(sweeps):

@@ -304,7 +304,7 @@ class BlindSearchSolver:
 
     def _compiled_descent_args(self):
         """The fixed arguments of ``fast_kernels.descend``, or None where it does not apply."""
-        fast = getattr(self.backend, "_fk", None)
+        fast = self.backend.kernels
         if fast is None:
             return None
         cfg, ch = self.config, self.chain
