@@ -24,6 +24,7 @@ Every time is the wall clock (``time.time_ns``) of one machine, as the stamps ar
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import struct
 import sys
@@ -67,6 +68,19 @@ def _context():
     return rclpy
 
 
+@contextlib.contextmanager
+def _until_shutdown(rclpy):
+    """The role's loop: SIGINT ends the run, and so does an error raised because the
+    context went down under it (SIGTERM); any other error is raised."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        pass
+    except Exception:  # noqa: BLE001 - re-raised unless the context is down
+        if rclpy.ok():
+            raise
+
+
 def run_targets(out: str, rate: float) -> None:
     """Publish targets at ``rate`` Hz until the context is shut down; save the send times."""
     from geometry_msgs.msg import PoseStamped
@@ -79,25 +93,21 @@ def run_targets(out: str, rate: float) -> None:
     msgs = [pose_stamped(T) for T in circle_poses(4000)]
     sent, period, k = [], 1e9 / rate, 0
     try:
-        while pub.get_subscription_count() == 0 and rclpy.ok():
-            time.sleep(0.05)
-        start = time.time_ns()
-        while rclpy.ok():
-            due = start + k * period
-            now = time.time_ns()
-            if now < due:
-                time.sleep(min(0.0005, (due - now) * 1e-9))
-                continue
-            msg = msgs[k % len(msgs)]
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(now, 1_000_000_000)
-            pub.publish(msg)
-            sent.append(now)
-            k += 1
-    except KeyboardInterrupt:  # SIGINT: the run is over
-        pass
-    except Exception:  # noqa: BLE001 - the context went down mid-publish
-        if rclpy.ok():
-            raise
+        with _until_shutdown(rclpy):
+            while pub.get_subscription_count() == 0 and rclpy.ok():
+                time.sleep(0.05)
+            start = time.time_ns()
+            while rclpy.ok():
+                due = start + k * period
+                now = time.time_ns()
+                if now < due:
+                    time.sleep(min(0.0005, (due - now) * 1e-9))
+                    continue
+                msg = msgs[k % len(msgs)]
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(now, 1_000_000_000)
+                pub.publish(msg)
+                sent.append(now)
+                k += 1
     finally:
         np.save(out, np.asarray(sent, dtype=np.int64))
         node.destroy_node()
@@ -126,13 +136,9 @@ def run_results(out: str) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except KeyboardInterrupt:  # SIGINT: the run is over
-        pass
-    except Exception:  # noqa: BLE001 - the context went down mid-spin
-        if rclpy.ok():
-            raise
+        with _until_shutdown(rclpy):
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
     finally:
         table = np.asarray(got, dtype=np.int64).reshape(-1, 3)  # stamp, code, receipt
         np.savez(out, stamp=table[:, 0], code=table[:, 1], receipt=table[:, 2],
@@ -160,34 +166,30 @@ def run_calls(rate: float, first: int) -> None:
     poses = circle_poses(97, phase=0.01)
     k, period, seed = first, 1e9 / rate, None
     try:
-        while not client.service_is_ready() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-        start = time.time_ns()
-        while rclpy.ok():
-            due = start + (k - first) * period
-            now = time.time_ns()
-            if now < due:
-                time.sleep(min(0.002, (due - now) * 1e-9))
-                continue
-            request = srv_type.Request()
-            request.target = pose_stamped(poses[k % len(poses)])
-            if seed is not None:  # a client tracking the circle: seeded with its last answer
-                request.seed = seed
-            future = client.call_async(request)
-            print(f"S {k} {time.time_ns()}", flush=True)
-            while not future.done() and rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-            if future.done():
-                answer = future.result()
-                print(f"D {k} {time.time_ns()} {answer.error_code} {answer.solve_time}",
-                      flush=True)
-                seed = answer.solution if answer.error_code == 1 else None
-            k += 1
-    except KeyboardInterrupt:  # SIGINT: the run is over
-        pass
-    except Exception:  # noqa: BLE001 - the context went down mid-call
-        if rclpy.ok():
-            raise
+        with _until_shutdown(rclpy):
+            while not client.service_is_ready() and rclpy.ok():
+                executor.spin_once(timeout_sec=0.05)
+            start = time.time_ns()
+            while rclpy.ok():
+                due = start + (k - first) * period
+                now = time.time_ns()
+                if now < due:
+                    time.sleep(min(0.002, (due - now) * 1e-9))
+                    continue
+                request = srv_type.Request()
+                request.target = pose_stamped(poses[k % len(poses)])
+                if seed is not None:  # a client tracking the circle: seeded with its last answer
+                    request.seed = seed
+                future = client.call_async(request)
+                print(f"S {k} {time.time_ns()}", flush=True)
+                while not future.done() and rclpy.ok():
+                    executor.spin_once(timeout_sec=0.1)
+                if future.done():
+                    answer = future.result()
+                    print(f"D {k} {time.time_ns()} {answer.error_code} {answer.solve_time}",
+                          flush=True)
+                    seed = answer.solution if answer.error_code == 1 else None
+                k += 1
     finally:
         executor.shutdown()
         node.destroy_node()
