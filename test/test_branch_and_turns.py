@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from blind_search_ik import BlindSearchSolver, SearchConfig, Tracker, load_chain
+from blind_search_ik.app.motion import ServoRun
 from blind_search_ik.core.pose_error import orientation_error
 from blind_search_ik.core.search import solver as solver_module
 from blind_search_ik.core.search.tracker import EXTRAPOLATION
@@ -227,3 +228,29 @@ def test_tracker_refuses_an_extrapolation_outside_zero_to_one(share):
     chain = collinear_arm()
     with pytest.raises(ValueError, match=r"expected a share in \[0, 1\)"):
         Tracker(BlindSearchSolver(chain, CONFIG), share)
+
+
+def test_a_servo_run_on_the_collinear_arm_keeps_its_branch():
+    """Servo mode's waypoint solves (ServoRun with Tracker, no velocity cap, waypoints 1 mm
+    and 0.5 deg apart) from q2 = 0.01, near the collinear configuration, to a pose about
+    0.1 m away: the run ends on the target, no setpoint moves a joint more than 0.05 rad
+    from the last, and no waypoint solve restarts."""
+    chain = collinear_arm()
+    tracker = Tracker(BlindSearchSolver(chain, CONFIG))
+    q0 = np.array([0.3, 0.01, -0.2, 0.6, 0.4, -0.5, 0.2])
+    T_goal = chain.fk(q0 + np.array([0.15, 0.1, 0.1, -0.1, 0.1, 0.1, -0.1]))
+    run = ServoRun(chain, tracker.solve, T_goal, q0, 1e-3, np.radians(0.5), None, 1e-5, False)
+    assert run.pieces >= 100
+    q_prev, steps = q0, 0
+    while True:
+        step = run.step()
+        steps += 1
+        assert not step.failed, step.reason
+        if step.q is not None:
+            assert np.abs(step.q - q_prev).max() <= 0.05
+            q_prev = step.q
+        if step.done or steps > 10 * run.pieces:
+            break
+    assert step.done
+    assert_solved(chain, run.solves[-1], T_goal)
+    assert len(run.solves) == run.pieces and all(r.restarts == 0 for r in run.solves)
