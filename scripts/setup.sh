@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up .venv with ROS 2 Jazzy (PyPI wheels), the dependencies, the interface package
 # (interfaces/, built with CMake into .venv) and this package.
-# Usage: scripts/setup.sh            (idempotent; about a minute plus downloads on a fresh machine)
+# Usage: scripts/setup.sh            (idempotent; 3.6 min measured on a fresh clone at load 4, 44 s re-run)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
