@@ -211,8 +211,10 @@ def _tree(G, ew, end, plan, tv, vals, size, forward):
 @numba.njit(cache=True, nogil=True)
 def _model_step(E, index, tv, max_steps, damping):
     """Move ``u (k,)`` [steps] to the minimum of the quadratic through the grid values
-    ``E[index]``, as ``QuadraticModel.step``; ``ok`` False when it has none."""
+    ``E[index]``, as ``QuadraticModel.step`` (``damping``: ``MODEL_DAMPING``, the largest
+    relative damping, see ``model_step.damping``); ``ok`` False when it has none."""
     k, e = tv.shape[0], E[index]
+    damping = min(damping, math.sqrt(max(e[0], 0.0)))
     p, t = k * (k - 1) // 2, 2 * k + 1
     H, g, u = np.empty((k, k)), np.empty(k), np.zeros(k)
     for i in range(k):
@@ -257,7 +259,10 @@ def _model_step(E, index, tv, max_steps, damping):
         u[c] /= H[c, c]
     if not np.all(np.isfinite(u)):
         return np.zeros(k), False
-    return np.minimum(np.maximum(u, -max_steps), max_steps), True
+    top = np.max(np.abs(u))
+    if top > max_steps:  # shortened along its direction, as QuadraticModel.step
+        u *= max_steps / top
+    return u, True
 
 
 @numba.njit(cache=True, nogil=True)

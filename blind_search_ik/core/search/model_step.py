@@ -13,12 +13,33 @@ from __future__ import annotations
 
 import numpy as np
 
-MAX_MODEL_STEPS = 8.0  # largest model move, in steps per joint
-# Levenberg damping of the model's Hessian, relative to its largest diagonal entry:
-# along a flat direction (a self-motion of a redundant arm, collinear axes) the
-# undamped minimiser is arbitrary, and the clip to MAX_MODEL_STEPS turns it into
-# an 8-step move along the self-motion that FK then often rejects.
+# Largest model move, in steps (the largest joint's): the pattern moves' bound
+# (solver.PATTERN_CAP, what 8 lags x gain 8 reach). A move that is longer is
+# shortened along its own direction, not clipped per joint: a clip bends the
+# minimiser off its direction, and on an ill-conditioned arm (a near-singular
+# wrist, a redundant arm) that bent move is worse than the grid's best.
+MAX_MODEL_STEPS = 64.0
+# Levenberg damping of the model's Hessian, relative to its largest diagonal entry,
+# at most MODEL_DAMPING: along a flat direction (a self-motion of a redundant arm,
+# collinear axes) the undamped minimiser is arbitrary and moves the arm along the
+# self-motion, off its branch.
 MODEL_DAMPING = 2e-3
+
+
+def damping(e0: float) -> float:
+    """Relative Levenberg damping at a grid centre of error ``e0``: ``min(MODEL_DAMPING,
+    sqrt(e0))``.
+
+    ``sqrt(e0)`` is the residual's norm (the squared metric is a sum of squares), so
+    near the target the damping shrinks with the residual, as in Levenberg-Marquardt
+    with ``mu ~ |r|`` (Fan and Yuan): it still holds a self-motion, whose curvature
+    also vanishes with the residual, but no longer holds a direction that is
+    merely weak (``1e-3`` to ``1e-5`` of the largest curvature: a near-singular
+    arm). With a fixed ``2e-3`` such a direction kept most of its error at every
+    iteration, and the step, which follows the error, shrank faster than that
+    error (1 mm paths: medians of 6-8 iterations per pose on some paths).
+    """
+    return min(MODEL_DAMPING, float(np.sqrt(max(e0, 0.0))))
 
 
 class QuadraticModel:
@@ -78,14 +99,16 @@ class QuadraticModel:
             H, g = H[np.ix_(free, free)], g[free]
         if not len(g) or not (H.diagonal() > 0).all():
             return None
-        H = H + (MODEL_DAMPING * H.diagonal().max()) * np.eye(len(g))
+        H = H + (damping(e0) * H.diagonal().max()) * np.eye(len(g))
         try:
             u = np.linalg.solve(H, -g)
         except np.linalg.LinAlgError:
             return None
         if not np.isfinite(u).all():
             return None
-        np.clip(u, -MAX_MODEL_STEPS, MAX_MODEL_STEPS, out=u)
+        top = np.abs(u).max()
+        if top > MAX_MODEL_STEPS:  # shortened along its direction (see MAX_MODEL_STEPS)
+            u *= MAX_MODEL_STEPS / top
         if all_free:
             return u
         out = np.zeros(k)
