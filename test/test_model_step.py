@@ -9,7 +9,8 @@ import pytest
 from blind_search_ik import BlindSearchSolver
 from blind_search_ik.core.search.backend import NumbaBackend, NumpyBackend, compiled_kernels
 from blind_search_ik.core.search.grid import BlockGrid
-from blind_search_ik.core.search.model_step import MAX_MODEL_STEPS, MODEL_DAMPING, damping
+from blind_search_ik.core.search.model_step import (FAR_MODEL_STEPS, MAX_MODEL_STEPS,
+                                                    MODEL_DAMPING, damping, move_cap)
 from core_helpers import ORI_TOL, POS_TOL, robot, sample_q, smooth_path, untimed
 
 needs_numba = pytest.mark.skipif(importlib.util.find_spec("numba") is None,
@@ -92,6 +93,35 @@ def test_a_long_model_move_is_shortened_along_its_direction():
     assert np.abs(u).max() == pytest.approx(MAX_MODEL_STEPS, rel=1e-12)
     cos = u @ u_star / (np.linalg.norm(u) * np.linalg.norm(u_star))
     assert cos > 1.0 - 1e-9
+
+
+def test_the_move_cap_grows_as_the_damping_shrinks():
+    """move_cap: FAR_MODEL_STEPS at the full damping, times sqrt(MODEL_DAMPING / lam) below
+    it, at most MAX_MODEL_STEPS (also at lam = 0)."""
+    assert move_cap(MODEL_DAMPING) == pytest.approx(FAR_MODEL_STEPS, rel=1e-12)
+    assert move_cap(MODEL_DAMPING / 4) == pytest.approx(2 * FAR_MODEL_STEPS, rel=1e-12)
+    assert move_cap(1e-9) == MAX_MODEL_STEPS and move_cap(0.0) == MAX_MODEL_STEPS
+
+
+def test_far_from_the_target_a_long_model_move_is_held_to_the_far_cap():
+    """A large centre error (full damping): a minimiser 200 steps away gives a move of
+    FAR_MODEL_STEPS along its direction (a drift along a near self-motion stays short)."""
+    grid = BlockGrid(robot("ur5"), range(6))
+    rng = np.random.default_rng(8)
+    H = ill_conditioned(rng, 6, 0.1)
+    u_star = rng.uniform(-1.0, 1.0, 6)
+    u_star *= 200.0 / np.abs(u_star).max()
+    u = grid.model.step(quadratic_grid(grid, H, -H @ u_star, 1.0), np.ones(6, bool))
+    assert np.abs(u).max() == pytest.approx(FAR_MODEL_STEPS, rel=1e-12)
+    expected = np.linalg.solve(H + MODEL_DAMPING * H.diagonal().max() * np.eye(6), H @ u_star)
+    assert np.allclose(u, expected * FAR_MODEL_STEPS / np.abs(expected).max(), atol=1e-9)
+
+
+@needs_numba
+def test_the_compiled_kernel_uses_the_same_far_cap():
+    """fast_kernels keeps its own copy of FAR_MODEL_STEPS (numba caches per file)."""
+    from blind_search_ik.core.search import fast_kernels
+    assert fast_kernels.FAR_MODEL_STEPS == FAR_MODEL_STEPS
 
 
 @needs_numba

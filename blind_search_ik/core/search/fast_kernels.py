@@ -208,13 +208,19 @@ def _tree(G, ew, end, plan, tv, vals, size, forward):
     return cur
 
 
+# model_step.FAR_MODEL_STEPS, here so that numba's cache of this file sees it
+# (test_model_step checks that both are equal).
+FAR_MODEL_STEPS = 8.0
+
+
 @numba.njit(cache=True, nogil=True)
 def _model_step(E, index, tv, max_steps, damping):
     """Move ``u (k,)`` [steps] to the minimum of the quadratic through the grid values
     ``E[index]``, as ``QuadraticModel.step`` (``damping``: ``MODEL_DAMPING``, the largest
-    relative damping, see ``model_step.damping``); ``ok`` False when it has none."""
+    relative damping, see ``model_step.damping``; ``max_steps``: ``MAX_MODEL_STEPS``, see
+    ``model_step.move_cap``); ``ok`` False when it has none."""
     k, e = tv.shape[0], E[index]
-    damping = min(damping, math.sqrt(max(e[0], 0.0)))
+    top_damping, damping = damping, min(damping, math.sqrt(max(e[0], 0.0)))  # .damping
     p, t = k * (k - 1) // 2, 2 * k + 1
     H, g, u = np.empty((k, k)), np.empty(k), np.zeros(k)
     for i in range(k):
@@ -260,8 +266,11 @@ def _model_step(E, index, tv, max_steps, damping):
     if not np.all(np.isfinite(u)):
         return np.zeros(k), False
     top = np.max(np.abs(u))
-    if top > max_steps:  # shortened along its direction, as QuadraticModel.step
-        u *= max_steps / top
+    cap = max_steps  # model_step.move_cap
+    if damping > 0.0:
+        cap = min(max_steps, FAR_MODEL_STEPS * math.sqrt(top_damping / damping))
+    if top > cap:  # shortened along its direction, as QuadraticModel.step
+        u *= cap / top
     return u, True
 
 

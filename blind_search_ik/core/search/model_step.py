@@ -13,12 +13,15 @@ from __future__ import annotations
 
 import numpy as np
 
-# Largest model move, in steps (the largest joint's): the pattern moves' bound
-# (solver.PATTERN_CAP, what 8 lags x gain 8 reach). A move that is longer is
-# shortened along its own direction, not clipped per joint: a clip bends the
-# minimiser off its direction, and on an ill-conditioned arm (a near-singular
+# Largest model move, in steps (the largest joint's): at most MAX_MODEL_STEPS, the
+# pattern moves' bound (solver.PATTERN_CAP, what 8 lags x gain 8 reach), and
+# FAR_MODEL_STEPS at the full damping (see move_cap; fast_kernels.FAR_MODEL_STEPS
+# must equal it: numba's cache would not see a change made here). A move that is
+# longer is shortened along its own direction, not clipped per joint: a clip bends
+# the minimiser off its direction, and on an ill-conditioned arm (a near-singular
 # wrist, a redundant arm) that bent move is worse than the grid's best.
 MAX_MODEL_STEPS = 64.0
+FAR_MODEL_STEPS = 8.0
 # Levenberg damping of the model's Hessian, relative to its largest diagonal entry,
 # at most MODEL_DAMPING: along a flat direction (a self-motion of a redundant arm,
 # collinear axes) the undamped minimiser is arbitrary and moves the arm along the
@@ -40,6 +43,21 @@ def damping(e0: float) -> float:
     error (1 mm paths: medians of 6-8 iterations per pose on some paths).
     """
     return min(MODEL_DAMPING, float(np.sqrt(max(e0, 0.0))))
+
+
+def move_cap(lam: float) -> float:
+    """Largest model move [steps] at relative damping ``lam``: ``FAR_MODEL_STEPS *
+    sqrt(MODEL_DAMPING / lam)``, at most ``MAX_MODEL_STEPS``.
+
+    A Levenberg step ``(J^T J + mu I) d = -J^T r`` is never longer than ``|r| / (2
+    sqrt(mu))``; the cap follows that bound: 8 steps at the full damping (far from the
+    target, where a longer move was a drift along a near self-motion: 0.05 rad in one
+    iteration on the TIAGo Pro arm), growing as the damping shrinks near the target,
+    where a weak direction needs tens of steps (64 at ``lam = 3e-5``).
+    """
+    if lam <= 0.0:
+        return MAX_MODEL_STEPS
+    return min(MAX_MODEL_STEPS, FAR_MODEL_STEPS * float(np.sqrt(MODEL_DAMPING / lam)))
 
 
 class QuadraticModel:
@@ -99,16 +117,17 @@ class QuadraticModel:
             H, g = H[np.ix_(free, free)], g[free]
         if not len(g) or not (H.diagonal() > 0).all():
             return None
-        H = H + (damping(e0) * H.diagonal().max()) * np.eye(len(g))
+        lam = damping(e0)
+        H = H + (lam * H.diagonal().max()) * np.eye(len(g))
         try:
             u = np.linalg.solve(H, -g)
         except np.linalg.LinAlgError:
             return None
         if not np.isfinite(u).all():
             return None
-        top = np.abs(u).max()
-        if top > MAX_MODEL_STEPS:  # shortened along its direction (see MAX_MODEL_STEPS)
-            u *= MAX_MODEL_STEPS / top
+        top, cap = np.abs(u).max(), move_cap(lam)
+        if top > cap:  # shortened along its direction (see move_cap)
+            u *= cap / top
         if all_free:
             return u
         out = np.zeros(k)
