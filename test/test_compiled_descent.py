@@ -33,7 +33,8 @@ CHAINS = {"ur5": lambda: robot("ur5"), "panda": lambda: robot("panda"),
           "gantry": lambda: robot("gantry"), "paper_leg": lambda: robot("paper_leg"),
           "mimic_arm": lambda: load_chain(MIMIC_ARM, "base", "tip")}
 CONFIGS = [{}, {"metric": "paper"}, {"position_only": True}, {"step_mode": "paper"},
-           {"pattern_moves": False}, {"model_steps": False}]
+           {"pattern_moves": False}, {"model_steps": False},
+           {"max_step": 0.2, "max_rotation_step": 0.8}]  # far targets in increments
 
 
 def trio(chain, **extra):

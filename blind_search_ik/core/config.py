@@ -30,9 +30,10 @@ SPEC = {
                        "and restarts"),
     "timeout": (1e-4, 3600.0, "s", "time budget of one solve (MoveIt: "
                 "kinematics_solver_timeout)"),
-    "max_step": (1e-6, 100.0, "m", "largest position increment toward a far target (each "
-                 "increment is also at most half the chain's length scale)"),
-    "max_rotation_step": (1e-6, 3.2, "rad", "largest orientation increment toward a far target"),
+    "max_step": (1e-6, 100.0, "m", "largest position increment toward a far target (default "
+                 "100: none, one descent straight to the target, which needs fewer iterations)"),
+    "max_rotation_step": (1e-6, 3.2, "rad", "largest orientation increment toward a far target "
+                          "(default 3.2, above pi: none)"),
     "waypoint_tolerance": (1e-9, 1.0, "m", "position tolerance of the intermediate increments "
                            "toward a far target"),
     "restarts": (0, 100000, "-", "restarts from other seeds within the limits when stuck"),
@@ -79,8 +80,8 @@ class SearchConfig:
     cmax: int = 150
     max_iterations: int = 20000
     timeout: float = 2.0
-    max_step: float = 1.0
-    max_rotation_step: float = 0.8
+    max_step: float = 100.0
+    max_rotation_step: float = 3.2
     waypoint_tolerance: float = 1e-2
     restarts: int = 40
     random_seed: int = 0

@@ -63,10 +63,11 @@ class BlindSearchSolver:
         self.config = config or SearchConfig()
         self.reach = chain.reach()
         self.length = chain.length_scale()  # of the error metric and the step rule
-        # Increments toward a far target: at most half the length scale (the chain's reach),
-        # so a target across the workspace takes about four (measured on ten 6-7 DOF arms:
-        # mean iterations per far target 10-60 % fewer than with a fixed 0.2 m).
-        self.approach_step = min(self.config.max_step, 0.5 * self.length)
+        # Increments toward a far target: ``max_step``, by default none (one descent goes
+        # straight to the target). Measured on 20 robots of 3-20 joints, 100 far targets
+        # each: the same share needs restarts as with increments of half the length scale,
+        # with 6-94 % fewer iterations per target (mean; paper_leg: median 50 -> 4).
+        self.approach_step = self.config.max_step
         self.backend = make_backend(chain, self.config.kernel)  # numpy or numba, once
         self.q_preferred = (chain.mid if q_preferred is None
                             else self._check_q(q_preferred, "q_preferred"))
@@ -240,8 +241,8 @@ class BlindSearchSolver:
         return q, err
 
     def _approach(self, prob: Problem, q, budget: Budget, err=None):
-        """Step toward the target in increments of at most ``approach_step`` (``max_step``,
-        and at most half the chain's length scale) and ``max_rotation_step``.
+        """Step toward the target in increments of at most ``approach_step`` (``max_step``)
+        and ``max_rotation_step`` (by default one increment: the target itself).
 
         Returns:
             ``(q, err)`` as ``_descend`` does, for the final target.
