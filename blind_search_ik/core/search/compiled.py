@@ -26,7 +26,7 @@ RESTART_CHUNK = 4
 
 
 def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int,
-                    pattern_cap: float):
+                    pattern_cap: float, direct_restarts: int):
     """The packed :class:`~.fast_solve.SolveStructure` of a solver: ``(floats, ints)``.
 
     Args:
@@ -35,6 +35,8 @@ def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int
         descent_args: the solver's ``compiled_descent`` tuple.
         resume_band, resumes: the solver's resume rule.
         pattern_cap: the largest pattern extrapolation per joint [steps].
+        direct_restarts: restarts straight to the target before every odd one approaches
+            in ``solver.fallback_steps``.
     """
     cfg, ch = solver.config, solver.chain
     _, st, lo, hi, sliding, rule, lags, gains, sweeps = descent_args
@@ -43,7 +45,8 @@ def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int
                   solver.approach_step, cfg.max_rotation_step, solver.reach, cfg.step_reduction,
                   MAX_MODEL_STEPS, MODEL_DAMPING, pattern_cap, resume_band,
                   cfg.Kp if cfg.metric == "paper" else cfg.Kp / solver.length ** 2,
-                  0.0 if cfg.position_only else cfg.Ka], dtype=np.float64)
+                  0.0 if cfg.position_only else cfg.Ka, *solver.fallback_steps,
+                  direct_restarts], dtype=np.float64)
     return fast.pack(fast.SolveStructure(
         st, lo, hi, sliding, np.array(solver._turns, dtype=np.bool_), rule, lags, gains,
         np.array(ch.first_joint_origin(), dtype=np.float64), f,
@@ -157,7 +160,7 @@ def _restarts(solver, fast, fb, ib, T, q_best, err, budget: Budget):
         c = min(RESTART_CHUNK, cfg.restarts - attempts)
         starts = rng.uniform(lo, hi, size=(c, n))
         q_best, err, used, done, met = fast.solve_restarts(fb, ib, starts, T, fast_c64(q_best),
-                                                           float(err), budget.left)
+                                                           float(err), budget.left, attempts + 1)
         budget.left -= used
         budget.used += used
         attempts += done

@@ -367,6 +367,7 @@ def grid_search(st, q, step, T_target, w_pos, w_ang, paper, reg, model, max_step
 (SW_PART, SW_BLK, SW_K, SW_PRE, SW_NPRE_ROWS, SW_SUF, SW_NSUF_ROWS, SW_SLOTS, SW_NVARS,
  SW_NPRE, SW_FIRST, SW_LAST, SW_INDEX, SW_NINDEX, SW_BOUNDS) = range(15)
 SWEEP_COLS = 15
+RULE_SIZE = 9  # entries of descend's ``rule``
 
 
 @numba.njit(cache=True, nogil=True)
@@ -419,7 +420,11 @@ def descend(st, lo, hi, sliding, q, err, p_err, o_err, T_target, w_pos, w_ang, p
             block when ``sweeps`` has blocks (then only its chain arrays are used).
         lo, hi, sliding: ``(n,)`` limits and the sliding-joint mask.
         q, err, p_err, o_err: the start, its total error and its pose errors.
-        rule: ``(auto (1.0 or 0.0), step_gain, k, rotary_step, sliding_step, length)``.
+        rule: ``(auto (1.0 or 0.0), step_gain, k, rotary_step, sliding_step, length,
+            stall window [iterations], stall progress, stall band)``: the step rule, and
+            the stop of a stalled descent (``solver._descend``): outside ``band`` times
+            the tolerances, an error that fell by less than the fraction ``progress``
+            over the last ``window`` iterations.
         max_it: iterations allowed (``min(cmax, budget left)``).
         gains, lags: the pattern gains and lags.
         sweeps: ``(meta (b, SWEEP_COLS), ints, bounds (2, K))``: the blocks of the
@@ -442,9 +447,15 @@ def descend(st, lo, hi, sliding, q, err, p_err, o_err, T_target, w_pos, w_ang, p
     n_blocks = sweeps[0].shape[0]
     n_parts = 1 if n_blocks == 0 else sweeps[0][n_blocks - 1, 0] + 1
     q_model = q
+    window, progress, band = int(rule[6]), rule[7], rule[8]
+    err_at = np.empty(max_it + 1)  # err_at[c]: the error before iteration c
     for c in range(max_it):
         if p_err <= pos_tol and (position_only or o_err <= ori_tol):
             break
+        err_at[c] = err
+        if c >= window and err > (1.0 - progress) * err_at[c - window] and not (
+                p_err <= band * pos_tol and (position_only or o_err <= band * ori_tol)):
+            break  # stalled far from the tolerances: a local minimum
         o = 0.0 if position_only else o_err
         if rule[0] > 0.0:
             e = p_err / rule[5]  # as solver._step (not hypot: its last bit differs)
@@ -533,7 +544,7 @@ def warm_up() -> None:
     s = BlockStructure(G, ew, src, eye, src, q - 1.0, q + 1.0, plan[:0], plan, src, 0, 0, 0,
                        np.array([1, 2, 0], dtype=np.int64))
     grid_search(s, q, q + 0.1, eye, 1.0, 1.0, False, np.zeros((1, 3)), True, 8.0, 2e-3)
-    rule = np.array([1.0, 0.5, 3.49, 0.3, 0.1, 1.0])
+    rule = np.array([1.0, 0.5, 3.49, 0.3, 0.1, 1.0, 20.0, 1e-3, 10.0])
     descend(s, q - 1.0, q + 1.0, np.zeros(1, np.bool_), q.copy(), 1.0, 1.0, 1.0, eye, 1.0, 1.0,
             False, 1e-5, 1e-4, False, rule, 2, True, True, 8.0, 2e-3, 64.0,
             np.array([1.0, 2.0]), np.array([1, 2], dtype=np.int64), 0.35, no_sweeps())

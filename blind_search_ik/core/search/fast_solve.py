@@ -23,12 +23,13 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .fast_kernels import (SWEEP_COLS, BlockStructure, descend, evaluate, fk_batch, pose_errors,
+from .fast_kernels import (RULE_SIZE, SWEEP_COLS, BlockStructure, descend, evaluate, fk_batch, pose_errors,
                            seed_check)
 
 # Indices into SolveStructure.f (floats), .i (ints) and .b (flags).
 ETOL, OTOL, WP_TOL, WP_OTOL, MAX_STEP, MAX_ROT, REACH, REDUCTION = 0, 1, 2, 3, 4, 5, 6, 7
 MODEL_MAX, DAMPING, PATTERN_CAP, BAND, W_POS, W_ANG = 8, 9, 10, 11, 12, 13
+FALLBACK_STEP, FALLBACK_ROT, DIRECT_RESTARTS = 14, 15, 16
 CMAX, RESUMES = 0, 1
 POSITION_ONLY, MODEL, PATTERN, PAPER = 0, 1, 2, 3
 # solve_start's outcome codes
@@ -115,7 +116,7 @@ def _unpack(fb, ib):
     bhi, b = _take(fb, b, k)
     lo, b = _take(fb, b, n)
     hi, b = _take(fb, b, n)
-    rule, b = _take(fb, b, 6)
+    rule, b = _take(fb, b, RULE_SIZE)
     gains, b = _take(fb, b, ib[_H_GAINS])
     origin, b = _take(fb, b, 3)
     bounds, b = _take(fb, b, 2 * n_k)
@@ -201,12 +202,15 @@ def interpolate_pose(T_a, T_b, s):
 
 
 @numba.njit(cache=True, nogil=True)
-def _attempt(ss, q, err, T, left):
-    """``solver._approach`` then ``solver._resume``: ``(q, err, iterations)``."""
+def _attempt(ss, q, err, T, left, fallback):
+    """``solver._approach`` (in the fallback increments if ``fallback``) then
+    ``solver._resume``: ``(q, err, iterations)``."""
     f = ss.f
     dist, angle = _errors(ss, q, T)
     angle = 0.0 if ss.b[POSITION_ONLY] else angle
-    pieces = max(1, math.ceil(dist / f[MAX_STEP] - 1e-9), math.ceil(angle / f[MAX_ROT] - 1e-9))
+    linear, angular = ((f[FALLBACK_STEP], f[FALLBACK_ROT]) if fallback
+                       else (f[MAX_STEP], f[MAX_ROT]))
+    pieces = max(1, math.ceil(dist / linear - 1e-9), math.ceil(angle / angular - 1e-9))
     used = 0
     if pieces > 1:
         st = ss.st
@@ -333,15 +337,16 @@ def _solve_start(ss, q_in, extra, T, left):
         q, err, used = _descend(ss, q, err, T, f[ETOL], f[OTOL], left)
         q_out, p, o, met = _finish(ss, q, q0, T)
         return OUT_OF_REACH, q, err, used, q0, clamped, q_out, p, o, met
-    q, err, used = _attempt(ss, q, err, T, left)
+    q, err, used = _attempt(ss, q, err, T, left, False)
     q_out, p, o, met = _finish(ss, q, q0, T)
     return SEARCHED, q, err, used, q0, clamped, q_out, p, o, met
 
 
 @numba.njit(cache=True, nogil=True)
-def solve_restarts(fb, ib, starts, T, q_best, best_err, left):
+def solve_restarts(fb, ib, starts, T, q_best, best_err, left, first):
     """Attempts from ``starts (r, n)`` in order, as ``solver._search_with_restarts``,
-    until the best meets the target or ``left`` iterations are spent.
+    until the best meets the target or ``left`` iterations are spent; ``first`` is the
+    number of the first (1: the first restart), which says which go in increments.
 
     Returns:
         ``(q_best, best_err, iterations, attempts run, met)``.
@@ -350,7 +355,9 @@ def solve_restarts(fb, ib, starts, T, q_best, best_err, left):
     f, used, done = ss.f, 0, 0
     met = False
     for r in range(starts.shape[0]):
-        q, err, u = _attempt(ss, starts[r].copy(), math.nan, T, left - used)
+        a = first + r  # as solver._in_increments
+        q, err, u = _attempt(ss, starts[r].copy(), math.nan, T, left - used,
+                             a > f[DIRECT_RESTARTS] and a % 2 == 1)
         used, done = used + u, done + 1
         if err < best_err:
             q_best, best_err = q, err

@@ -45,6 +45,27 @@ def _continuous_joints(chain: Chain) -> np.ndarray:
 # search restarts from random seeds (which throw that nearly solved point away).
 _RESUME_BAND = 10.0
 _RESUMES = 4
+# A descent outside that band whose total error fell by less than _STALL_PROGRESS (a
+# fraction) over its last _STALL_WINDOW iterations sits in a local minimum: it stops, and
+# the search restarts. (Measured on far targets: such descents found their minimum in ~10
+# iterations, then crept by rounding-sized steps for ~50 more until the step fell below
+# 1e-14. A descent can also pause on a plateau and then converge: 13 flat iterations in
+# test_descent_regrows_its_step_after_a_stall, hence a window of 20.)
+_STALL_WINDOW = 20
+_STALL_PROGRESS = 1e-3
+# Restarts go straight to the target (see approach_step). After the first _DIRECT_RESTARTS,
+# every odd one approaches in increments of at most half the length scale and
+# _FALLBACK_ROTATION [rad] instead: near the joint limits straight descents from any start can
+# keep stalling against a limit, where the continuation keeps the joints clear (measured: the
+# two far targets of 1000 on the G1 arm that 40 straight restarts missed).
+_DIRECT_RESTARTS = 8
+_FALLBACK_ROTATION = 0.8
+
+
+def _in_increments(attempt: int) -> bool:
+    """Whether attempt ``attempt`` (0: from the seed, then the restarts) approaches in the
+    fallback increments (``BlindSearchSolver.fallback_steps``)."""
+    return attempt > _DIRECT_RESTARTS and attempt % 2 == 1
 
 
 class BlindSearchSolver:
@@ -68,6 +89,8 @@ class BlindSearchSolver:
         # each: the same share needs restarts as with increments of half the length scale,
         # with 6-94 % fewer iterations per target (mean; paper_leg: median 50 -> 4).
         self.approach_step = self.config.max_step
+        self.fallback_steps = (min(self.config.max_step, 0.5 * self.length),
+                               min(self.config.max_rotation_step, _FALLBACK_ROTATION))
         self.backend = make_backend(chain, self.config.kernel)  # numpy or numba, once
         self.q_preferred = (chain.mid if q_preferred is None
                             else self._check_q(q_preferred, "q_preferred"))
@@ -212,7 +235,9 @@ class BlindSearchSolver:
             else:
                 if rng is None:  # made on the first restart only (tracking rarely needs one)
                     rng = np.random.default_rng(cfg.random_seed)
-                q, err = self._approach(prob, rng.uniform(*self._restart_box), budget)
+                steps = self.fallback_steps if _in_increments(attempt) else None
+                q, err = self._approach(prob, rng.uniform(*self._restart_box), budget,
+                                        steps=steps)
             q, err = self._resume(prob.pose_only() if prob.regs else prob, q, err, budget)
             if err < best_err:
                 best, best_err = q, err
@@ -240,9 +265,10 @@ class BlindSearchSolver:
             q, err = q_new, err_new
         return q, err
 
-    def _approach(self, prob: Problem, q, budget: Budget, err=None):
-        """Step toward the target in increments of at most ``approach_step`` (``max_step``)
-        and ``max_rotation_step`` (by default one increment: the target itself).
+    def _approach(self, prob: Problem, q, budget: Budget, err=None, steps=None):
+        """Step toward the target in increments of at most ``steps``: ``(position [m],
+        rotation [rad])``; None: ``approach_step`` (``max_step``) and ``max_rotation_step``
+        (by default one increment: the target itself).
 
         Returns:
             ``(q, err)`` as ``_descend`` does, for the final target.
@@ -250,7 +276,8 @@ class BlindSearchSolver:
         cfg = self.config
         dist, angle = prob.measure(q)
         angle = 0.0 if cfg.position_only else angle
-        pieces = segment_count(dist, angle, self.approach_step, cfg.max_rotation_step)
+        linear, angular = steps or (self.approach_step, cfg.max_rotation_step)
+        pieces = segment_count(dist, angle, linear, angular)
         if pieces > 1:
             T_start, T_final = self.backend.fk_batch(q[None])[0], prob.T
             wp_tol = cfg.waypoint_tolerance
@@ -280,10 +307,13 @@ class BlindSearchSolver:
         if err is None:
             err = prob.evaluate(q[None])[0][0]
         p_err, o_err = prob.measure(q)
-        scale, history = 1.0, [q]
+        scale, history, err_at = 1.0, [q], [err]  # err_at[c]: the error before iteration c
         for c in range(cfg.cmax):
             if p_err <= pos_tol and (cfg.position_only or o_err <= ori_tol):
                 break
+            if c >= _STALL_WINDOW and err > (1.0 - _STALL_PROGRESS) * err_at[c - _STALL_WINDOW] \
+                    and not self._meets_band(p_err, o_err, pos_tol, ori_tol):
+                break  # stalled far from the tolerances: a local minimum
             step = self._step(p_err, o_err) * scale
             if step.max() < 1e-14 or not budget.spend():
                 break
@@ -301,7 +331,13 @@ class BlindSearchSolver:
                 scale = min(1.0, scale / cfg.step_reduction)  # regrow after a success
             else:
                 scale *= cfg.step_reduction
+            err_at.append(err)
         return q, err
+
+    def _meets_band(self, p_err, o_err, pos_tol, ori_tol) -> bool:
+        """Whether the errors are within ``_RESUME_BAND`` times the tolerances."""
+        return p_err <= _RESUME_BAND * pos_tol and (self.config.position_only or
+                                                    o_err <= _RESUME_BAND * ori_tol)
 
     def _compiled_descent_args(self):
         """The fixed arguments of ``fast_kernels.descend``, or None where it does not apply."""
@@ -310,7 +346,8 @@ class BlindSearchSolver:
             return None
         cfg, ch = self.config, self.chain
         rule = np.array([1.0 if cfg.step_mode == "auto" else 0.0, cfg.step_gain, cfg.k,
-                         cfg.rotary_step, cfg.sliding_step, self.length])
+                         cfg.rotary_step, cfg.sliding_step, self.length, _STALL_WINDOW,
+                         _STALL_PROGRESS, _RESUME_BAND])
         one = len(self._sweeps) == 1 and len(self._sweeps[0]) == 1
         sweeps = fast.no_sweeps() if one else compiled.pack_sweeps(self.backend, self._sweeps)
         return (fast, self.backend.block_structure(self._sweeps[0][0]),
@@ -327,7 +364,8 @@ class BlindSearchSolver:
             return None
         from . import fast_solve
         return (fast_solve, *compiled.solve_structure(self, fast_solve, self.compiled_descent,
-                                                     _RESUME_BAND, _RESUMES, PATTERN_CAP))
+                                                     _RESUME_BAND, _RESUMES, PATTERN_CAP,
+                                                     _DIRECT_RESTARTS))
 
     def _descend_compiled(self, prob: Problem, q, pos_tol, ori_tol, budget: Budget, err):
         """``_descend`` in one call of ``fast_kernels.descend``; the time budget is checked
