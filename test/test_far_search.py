@@ -66,3 +66,41 @@ def test_the_fallback_restarts_equal_the_python_loop():
             np.testing.assert_array_equal(r.q, c.q)
             assert (r.iterations, r.restarts, r.success) == (c.iterations, c.restarts, False)
         assert c.restarts == 13
+
+
+TWO_LINK = """<robot name="two_link">
+  <link name="base"/><link name="l1"/><link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3.14" upper="3.14" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="tip"/>
+    <origin xyz="0.5 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="0.2" upper="2.5" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+def test_only_joints_whose_range_covers_a_turn_may_turn_through_a_limit():
+    """A whole turn for a rotary joint of range >= 2 pi - 0.1 (here -3.14..3.14), none for a
+    shorter one, nor for any joint of the Panda (ranges below a turn)."""
+    from blind_search_ik import load_chain
+
+    np.testing.assert_array_equal(solver_module._wrap_turns(load_chain(TWO_LINK, "base", "tip")),
+                                  [2 * np.pi, 0.0])
+    assert not solver_module._wrap_turns(robot("panda")).any()
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_an_attempt_held_at_a_limit_continues_through_it(kernel):
+    """The target needs j1 = 3.0 rad; from j1 = -3.0 the descent runs into the -3.14 limit
+    (3.0 - 2 pi lies beyond it) and stalls there. The attempt then descends once more from
+    the same angle a turn away (clamped to +3.14) and solves it without a restart (before:
+    failed, held at the limit)."""
+    from blind_search_ik import load_chain
+
+    chain = load_chain(TWO_LINK, "base", "tip")
+    T = chain.fk(np.array([3.0, 0.5]))
+    s = BlindSearchSolver(chain, SearchConfig(kernel=kernel, restarts=0, position_only=True,
+                                              timeout=3600.0))
+    r = s.solve(T, np.array([-3.0, 0.5]))
+    assert r.success and r.restarts == 0, r
+    assert abs(r.q[0] - 3.0) < 1e-3

@@ -46,7 +46,7 @@ def solve_structure(solver, fast, descent_args, resume_band: float, resumes: int
                   MAX_MODEL_STEPS, MODEL_DAMPING, pattern_cap, resume_band,
                   cfg.Kp if cfg.metric == "paper" else cfg.Kp / solver.length ** 2,
                   0.0 if cfg.position_only else cfg.Ka, *solver.fallback_steps,
-                  direct_restarts], dtype=np.float64)
+                  direct_restarts, *solver._wrap], dtype=np.float64)
     return fast.pack(fast.SolveStructure(
         st, lo, hi, sliding, np.array(solver._turns, dtype=np.bool_), rule, lags, gains,
         np.array(ch.first_joint_origin(), dtype=np.float64), f,

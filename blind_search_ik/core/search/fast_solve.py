@@ -29,7 +29,7 @@ from .fast_kernels import (RULE_SIZE, SWEEP_COLS, BlockStructure, descend, evalu
 # Indices into SolveStructure.f (floats), .i (ints) and .b (flags).
 ETOL, OTOL, WP_TOL, WP_OTOL, MAX_STEP, MAX_ROT, REACH, REDUCTION = 0, 1, 2, 3, 4, 5, 6, 7
 MODEL_MAX, DAMPING, PATTERN_CAP, BAND, W_POS, W_ANG = 8, 9, 10, 11, 12, 13
-FALLBACK_STEP, FALLBACK_ROT, DIRECT_RESTARTS = 14, 15, 16
+FALLBACK_STEP, FALLBACK_ROT, DIRECT_RESTARTS, WRAP = 14, 15, 16, 17  # WRAP: (n,) from there
 CMAX, RESUMES = 0, 1
 POSITION_ONLY, MODEL, PATTERN, PAPER = 0, 1, 2, 3
 # solve_start's outcome codes
@@ -203,8 +203,8 @@ def interpolate_pose(T_a, T_b, s):
 
 @numba.njit(cache=True, nogil=True)
 def _attempt(ss, q, err, T, left, fallback):
-    """``solver._approach`` (in the fallback increments if ``fallback``) then
-    ``solver._resume``: ``(q, err, iterations)``."""
+    """``solver._approach`` (in the fallback increments if ``fallback``), ``solver._resume``
+    and ``solver._through_limits``: ``(q, err, iterations)``."""
     f = ss.f
     dist, angle = _errors(ss, q, T)
     angle = 0.0 if ss.b[POSITION_ONLY] else angle
@@ -220,8 +220,41 @@ def _attempt(ss, q, err, T, left, fallback):
                                f[WP_TOL], f[WP_OTOL], left - used)
             used += u
         err = math.nan
-    q, err, u = _descend(ss, q, err, T, f[ETOL], f[OTOL], left - used)
+    q, err, u = _resume(ss, *_descend(ss, q, err, T, f[ETOL], f[OTOL], left - used), T,
+                        left - used)
     used += u
+    return _through_limits(ss, q, err, T, left, used)
+
+
+@numba.njit(cache=True, nogil=True)
+def _through_limits(ss, q, err, T, left, used):
+    """``solver._through_limits``: ``(q, err, iterations used in all)``."""
+    f, n = ss.f, q.shape[0]
+    q_from, held = q.copy(), False
+    for j in range(n):
+        turn = f[WRAP + j]
+        if turn > 0.0 and q[j] - ss.lo[j] <= 1e-9:
+            q_from[j], held = min(q[j] + turn, ss.hi[j]), True
+        elif turn > 0.0 and ss.hi[j] - q[j] <= 1e-9:
+            q_from[j], held = max(q[j] - turn, ss.lo[j]), True
+    if not held or left - used <= 0:
+        return q, err, used
+    p, o = _errors(ss, q, T)
+    if _meets(ss, p, o, f[ETOL], f[OTOL]):
+        return q, err, used
+    q_new, err_new, u = _resume(ss, *_descend(ss, q_from, math.nan, T, f[ETOL], f[OTOL],
+                                              left - used), T, left - used)
+    used += u
+    if err_new < err:
+        return q_new, err_new, used
+    return q, err, used
+
+
+@numba.njit(cache=True, nogil=True)
+def _resume(ss, q, err, u0, T, left):
+    """``solver._resume`` after a descent that used ``u0`` iterations of ``left``:
+    ``(q, err, iterations in all, the descent's included)``."""
+    f, used = ss.f, u0
     for _ in range(ss.i[RESUMES]):
         p, o = _errors(ss, q, T)
         if left - used <= 0 or _meets(ss, p, o, f[ETOL], f[OTOL]) or not _meets(
