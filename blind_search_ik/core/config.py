@@ -83,7 +83,9 @@ class SearchConfig:
     max_step: float = 100.0
     max_rotation_step: float = 3.2
     waypoint_tolerance: float = 1e-2
-    restarts: int = 40
+    # 100: attempts now stop at a stall and go straight to the target, about a third of
+    # the iterations of the former 40 in increments, so the worst case costs about the same.
+    restarts: int = 100
     random_seed: int = 0
     block_size: int = 7
     posture_weight: float = 0.0
