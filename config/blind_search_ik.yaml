@@ -33,14 +33,14 @@
     max_iterations: 20000
     # time budget of one solve (MoveIt: kinematics_solver_timeout) [s]; range [0.0001, 3600]
     timeout: 2.0
-    # largest position increment toward a far target (each increment is also at most half the chain's length scale) [m]; range [1e-06, 100]
-    max_step: 1.0
-    # largest orientation increment toward a far target [rad]; range [1e-06, 3.2]
-    max_rotation_step: 0.8
+    # largest position increment toward a far target (default 100: none, one descent straight to the target, which needs fewer iterations) [m]; range [1e-06, 100]
+    max_step: 100.0
+    # largest orientation increment toward a far target (default 3.2, above pi: none) [rad]; range [1e-06, 3.2]
+    max_rotation_step: 3.2
     # position tolerance of the intermediate increments toward a far target [m]; range [1e-09, 1]
     waypoint_tolerance: 0.01
     # restarts from other seeds within the limits when stuck [-]; range [0, 100000]
-    restarts: 40
+    restarts: 100
     # seed of the restart generator (solves are deterministic) [-]; range [0, 2147483647]
     random_seed: 0
     # most joints searched jointly (3^block_size combinations); longer chains are searched block by block [-]; range [1, 9]

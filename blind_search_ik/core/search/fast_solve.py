@@ -3,11 +3,14 @@ without posture terms (one block, or the block sweeps of a long chain), as the s
 methods do it.
 
 :func:`solve_start` does the seed clamp and check, the extra seeds, the start
-choice, the reach check and the first attempt (approach in increments,
-descent, resume from a stall just above the tolerances) in one call;
+choice, the reach check and the first attempt (approach, by default straight
+to the target, descent, resume from a stall just above the tolerances, one
+more descent through a limit that holds a joint whose range covers a turn)
+in one call;
 :func:`solve_restarts` runs further attempts from given random starts;
 :func:`finish` turns continuous joints to within pi of the seed. The Python
-methods of the solver (``_approach``, ``_resume``, ``_search_with_restarts``)
+methods of the solver (``_approach``, ``_resume``, ``_through_limits``,
+``_search_with_restarts``)
 stay the readable reference; tests compare the outcomes.
 
 This file's kernels call those of :mod:`.fast_kernels`. numba's cache is
