@@ -3,11 +3,14 @@ without posture terms (one block, or the block sweeps of a long chain), as the s
 methods do it.
 
 :func:`solve_start` does the seed clamp and check, the extra seeds, the start
-choice, the reach check and the first attempt (approach in increments,
-descent, resume from a stall just above the tolerances) in one call;
+choice, the reach check and the first attempt (approach, by default straight
+to the target, descent, resume from a stall just above the tolerances, one
+more descent through a limit that holds a joint whose range covers a turn)
+in one call;
 :func:`solve_restarts` runs further attempts from given random starts;
 :func:`finish` turns continuous joints to within pi of the seed. The Python
-methods of the solver (``_approach``, ``_resume``, ``_search_with_restarts``)
+methods of the solver (``_approach``, ``_resume``, ``_through_limits``,
+``_search_with_restarts``)
 stay the readable reference; tests compare the outcomes.
 
 This file's kernels call those of :mod:`.fast_kernels`. numba's cache is
@@ -23,12 +26,13 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .fast_kernels import (SWEEP_COLS, BlockStructure, descend, evaluate, fk_batch, pose_errors,
+from .fast_kernels import (RULE_SIZE, SWEEP_COLS, BlockStructure, descend, evaluate, fk_batch, pose_errors,
                            seed_check)
 
 # Indices into SolveStructure.f (floats), .i (ints) and .b (flags).
 ETOL, OTOL, WP_TOL, WP_OTOL, MAX_STEP, MAX_ROT, REACH, REDUCTION = 0, 1, 2, 3, 4, 5, 6, 7
 MODEL_MAX, DAMPING, PATTERN_CAP, BAND, W_POS, W_ANG = 8, 9, 10, 11, 12, 13
+FALLBACK_STEP, FALLBACK_ROT, DIRECT_RESTARTS, WRAP = 14, 15, 16, 17  # WRAP: (n,) from there
 CMAX, RESUMES = 0, 1
 POSITION_ONLY, MODEL, PATTERN, PAPER = 0, 1, 2, 3
 # solve_start's outcome codes
@@ -115,7 +119,7 @@ def _unpack(fb, ib):
     bhi, b = _take(fb, b, k)
     lo, b = _take(fb, b, n)
     hi, b = _take(fb, b, n)
-    rule, b = _take(fb, b, 6)
+    rule, b = _take(fb, b, RULE_SIZE)
     gains, b = _take(fb, b, ib[_H_GAINS])
     origin, b = _take(fb, b, 3)
     bounds, b = _take(fb, b, 2 * n_k)
@@ -201,12 +205,15 @@ def interpolate_pose(T_a, T_b, s):
 
 
 @numba.njit(cache=True, nogil=True)
-def _attempt(ss, q, err, T, left):
-    """``solver._approach`` then ``solver._resume``: ``(q, err, iterations)``."""
+def _attempt(ss, q, err, T, left, fallback):
+    """``solver._approach`` (in the fallback increments if ``fallback``), ``solver._resume``
+    and ``solver._through_limits``: ``(q, err, iterations)``."""
     f = ss.f
     dist, angle = _errors(ss, q, T)
     angle = 0.0 if ss.b[POSITION_ONLY] else angle
-    pieces = max(1, math.ceil(dist / f[MAX_STEP] - 1e-9), math.ceil(angle / f[MAX_ROT] - 1e-9))
+    linear, angular = ((f[FALLBACK_STEP], f[FALLBACK_ROT]) if fallback
+                       else (f[MAX_STEP], f[MAX_ROT]))
+    pieces = max(1, math.ceil(dist / linear - 1e-9), math.ceil(angle / angular - 1e-9))
     used = 0
     if pieces > 1:
         st = ss.st
@@ -216,8 +223,41 @@ def _attempt(ss, q, err, T, left):
                                f[WP_TOL], f[WP_OTOL], left - used)
             used += u
         err = math.nan
-    q, err, u = _descend(ss, q, err, T, f[ETOL], f[OTOL], left - used)
+    q, err, u = _resume(ss, *_descend(ss, q, err, T, f[ETOL], f[OTOL], left - used), T,
+                        left - used)
     used += u
+    return _through_limits(ss, q, err, T, left, used)
+
+
+@numba.njit(cache=True, nogil=True)
+def _through_limits(ss, q, err, T, left, used):
+    """``solver._through_limits``: ``(q, err, iterations used in all)``."""
+    f, n = ss.f, q.shape[0]
+    q_from, held = q.copy(), False
+    for j in range(n):
+        turn = f[WRAP + j]
+        if turn > 0.0 and q[j] - ss.lo[j] <= 1e-9:
+            q_from[j], held = min(q[j] + turn, ss.hi[j]), True
+        elif turn > 0.0 and ss.hi[j] - q[j] <= 1e-9:
+            q_from[j], held = max(q[j] - turn, ss.lo[j]), True
+    if not held or left - used <= 0:
+        return q, err, used
+    p, o = _errors(ss, q, T)
+    if _meets(ss, p, o, f[ETOL], f[OTOL]):
+        return q, err, used
+    q_new, err_new, u = _resume(ss, *_descend(ss, q_from, math.nan, T, f[ETOL], f[OTOL],
+                                              left - used), T, left - used)
+    used += u
+    if err_new < err:
+        return q_new, err_new, used
+    return q, err, used
+
+
+@numba.njit(cache=True, nogil=True)
+def _resume(ss, q, err, u0, T, left):
+    """``solver._resume`` after a descent that used ``u0`` iterations of ``left``:
+    ``(q, err, iterations in all, the descent's included)``."""
+    f, used = ss.f, u0
     for _ in range(ss.i[RESUMES]):
         p, o = _errors(ss, q, T)
         if left - used <= 0 or _meets(ss, p, o, f[ETOL], f[OTOL]) or not _meets(
@@ -333,15 +373,16 @@ def _solve_start(ss, q_in, extra, T, left):
         q, err, used = _descend(ss, q, err, T, f[ETOL], f[OTOL], left)
         q_out, p, o, met = _finish(ss, q, q0, T)
         return OUT_OF_REACH, q, err, used, q0, clamped, q_out, p, o, met
-    q, err, used = _attempt(ss, q, err, T, left)
+    q, err, used = _attempt(ss, q, err, T, left, False)
     q_out, p, o, met = _finish(ss, q, q0, T)
     return SEARCHED, q, err, used, q0, clamped, q_out, p, o, met
 
 
 @numba.njit(cache=True, nogil=True)
-def solve_restarts(fb, ib, starts, T, q_best, best_err, left):
+def solve_restarts(fb, ib, starts, T, q_best, best_err, left, first):
     """Attempts from ``starts (r, n)`` in order, as ``solver._search_with_restarts``,
-    until the best meets the target or ``left`` iterations are spent.
+    until the best meets the target or ``left`` iterations are spent; ``first`` is the
+    number of the first (1: the first restart), which says which go in increments.
 
     Returns:
         ``(q_best, best_err, iterations, attempts run, met)``.
@@ -350,7 +391,9 @@ def solve_restarts(fb, ib, starts, T, q_best, best_err, left):
     f, used, done = ss.f, 0, 0
     met = False
     for r in range(starts.shape[0]):
-        q, err, u = _attempt(ss, starts[r].copy(), math.nan, T, left - used)
+        a = first + r  # as solver._in_increments
+        q, err, u = _attempt(ss, starts[r].copy(), math.nan, T, left - used,
+                             a > f[DIRECT_RESTARTS] and a % 2 == 1)
         used, done = used + u, done + 1
         if err < best_err:
             q_best, best_err = q, err
