@@ -208,3 +208,33 @@ def test_outcome_carries_the_numbers_of_each_solve(rig, ros):
     assert int(bad["targets_received"]) == 2 and int(bad["targets_solved"]) == 1
     assert int(bad["targets_failed"]) == 1 and int(bad["targets_rejected"]) == 0
     assert int(bad["targets_dropped"]) == 0
+
+
+def test_each_kind_of_failure_is_logged_within_one_second(rig, ros):
+    """Failure warnings are throttled per outcome code, not all together: a NaN target, an
+    unknown-frame target and an out-of-reach target sent one after the other (well within
+    1 s) each get their warning in the node's log."""
+    r = rig()
+    start = len(r.logs)
+    cases = [(dict(msg=_pose(x=float("nan"))), "NaN"),
+             (dict(T=tool_down([0.45, 0.1, 0.35]), frame_id="world"), "unknown frame 'world'"),
+             (dict(T=tool_down([1.6, 0.0, 0.3])), "out of reach")]
+    for kwargs, _ in cases:
+        assert r.solve(**kwargs).flag is True
+    stamps = [r.wait_for_log_entry(words, start=start)[2] for _, words in cases]
+    print(f"the three warnings came {max(stamps) - min(stamps):.3f} s apart")
+
+
+def test_failure_warning_throttle_is_per_kind():
+    """The throttle lets one warning per kind through per second: a second one of the same
+    kind within the second is held back, one of another kind is not, and the first kind is
+    let through again once its second is over."""
+    from blind_search_ik.ros.node_outputs import WARNING_PERIOD, NodeOutputs
+
+    out = NodeOutputs()
+    assert out._warning_due(-31, now=100.0)
+    assert not out._warning_due(-31, now=100.0 + 0.5 * WARNING_PERIOD)
+    assert out._warning_due(-16, now=100.0 + 0.5 * WARNING_PERIOD)
+    assert out._warning_due(-21, now=100.0 + 0.6 * WARNING_PERIOD)
+    assert not out._warning_due(-16, now=100.0 + 0.9 * WARNING_PERIOD)
+    assert out._warning_due(-31, now=100.0 + WARNING_PERIOD)

@@ -46,8 +46,10 @@ class CommandOutputs:
         values = outcome_values(ok, rejected, reason, dict(job.info, mode=self.settings.mode),
                                 solves, self.stats)
         values["outcome"] = kind
+        code = kind_code(kind, reason) if code is None else code
+        values["code"] = code
         self._emit_outcome(ok, rejected, reason, values)
-        self._result(job, kind_code(kind, reason) if code is None else code, reason, solves, q)
+        self._result(job, code, reason, solves, q)
 
     def _hold_if_stale(self) -> bool:
         """True while the measured joints are stale: the motion holds (flag raised once)."""

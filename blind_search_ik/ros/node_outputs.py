@@ -4,11 +4,16 @@ all quiet once the context is gone (SIGINT or SIGTERM during a callback). A mixi
 
 from __future__ import annotations
 
+import math
+import time
+
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from std_msgs.msg import Bool
 
 from . import service
 from .commands import command_message
+
+WARNING_PERIOD = 1.0  # [s] at most one failure warning per outcome code in this time
 
 
 class NodeOutputs:
@@ -49,9 +54,21 @@ class NodeOutputs:
         if not self._live():
             return
         self.publish_if_live(self._flags, Bool(data=not ok))
-        if not ok:
+        if not ok and self._warning_due(values.get("code", values["outcome"])):
             self.get_logger().warning(f"target in frame {values['frame_id']!r} "
-                                      f"{values['outcome']}: {reason}", throttle_duration_sec=1.0)
+                                      f"{values['outcome']}: {reason}")
+
+    def _warning_due(self, kind, now: float | None = None) -> bool:
+        """True when no failure warning of this ``kind`` (an outcome code, or ``"paused"``)
+        was logged within the last WARNING_PERIOD [s] (monotonic clock), and marks it
+        logged: each kind of failure is throttled on its own, so a NaN target's warning
+        does not hide an out-of-reach or unknown-frame one that follows it."""
+        now = time.monotonic() if now is None else now
+        last = self.__dict__.setdefault("_warned_at", {})
+        if now - last.get(kind, -math.inf) < WARNING_PERIOD:
+            return False
+        last[kind] = now
+        return True
 
     def _emit_result(self, header, outcome) -> None:
         """Publish a finished target's IkResult (its header verbatim)."""
