@@ -196,3 +196,42 @@ def test_use_joint_states_refuses_targets_before_the_first_joint_states(rig, ros
     out = r.solve(T)
     assert out.flag is False and len(out.setpoints) == 1
     assert np.allclose(out.setpoints[0].position, HOME, atol=1e-3)
+
+
+def _uncapped_warnings(logs, name) -> int:
+    from blind_search_ik.ros.node_params import NO_CAP_WARNING
+    return sum(1 for m in logs if m.name == name and m.msg == NO_CAP_WARNING
+               and m.level == Log.WARN)
+
+
+def test_velocity_limit_scale_zero_warns_at_start_and_when_set(ros):
+    """velocity_limit_scale 0 (every cap off) is accepted, with a WARN at start-up and again
+    each time it is set to 0 at run time; a node started with caps on warns only then."""
+    listener = ros.plain_node("rosout_listener", ros.namespace())
+    logs = []
+    latched = QoSProfile(depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         reliability=ReliabilityPolicy.RELIABLE)
+    listener.create_subscription(Log, "/rosout", logs.append, latched)
+    nodes = []
+    try:
+        for scale in (0.0, 1.0):
+            ns = ros.namespace()
+            node = BlindSearchIkNode(context=ros.context, namespace=ns, parameter_overrides=[
+                Parameter("robot", value="ur5"), Parameter("velocity_limit_scale", value=scale)])
+            nodes.append(node)
+            ros.executor.add_node(node)
+            name = f"{ns.strip('/')}.blind_search_ik"
+            assert node.get_parameter("velocity_limit_scale").value == scale
+            # start-up (warns when 0), then 0.5 (no warning), 0 and 0 again (a warning each)
+            for value in (0.5, 0.0, 0.0):
+                ok = node.set_parameters([Parameter("velocity_limit_scale", value=value)])
+                assert ok[0].successful
+            want = 3 if scale == 0.0 else 2
+            assert ros.spin_until(lambda: _uncapped_warnings(logs, name) >= want), (
+                scale, [m.msg for m in logs if m.name == name])
+            ros.spin_briefly()
+            assert _uncapped_warnings(logs, name) == want
+    finally:
+        for node in nodes:
+            ros.executor.remove_node(node)
+            node.destroy_node()

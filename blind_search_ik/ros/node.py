@@ -138,6 +138,7 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)
         self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)
         self._apply(values)
+        self._warn_if_uncapped(values)
         self.add_pre_set_parameters_callback(params.mirror_aliases)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)

@@ -16,6 +16,8 @@ from .commands import MESSAGE_TYPES
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
 TOPIC_SOURCES = ("robot", "robot_description", "urdf_path")
+NO_CAP_WARNING = ("velocity_limit_scale 0: every velocity cap is off; never with hardware "
+                  "attached")
 
 
 class NodeParameters:
@@ -52,9 +54,16 @@ class NodeParameters:
 
     def _post_set(self, changed: list) -> None:
         candidate, self._candidate = self._candidate, None
+        self._warn_if_uncapped({p.name: p.value for p in changed})
         self._apply(dict(self._values, **{p.name: p.value for p in changed}))
         if candidate is not None:
             self.ik.install(candidate[0])
+
+    def _warn_if_uncapped(self, values: dict) -> None:
+        """Log NO_CAP_WARNING when ``values`` (all, at start-up; the changed ones, at run time)
+        set velocity_limit_scale to 0: one unbounded jump per target (accepted, documented)."""
+        if values.get("velocity_limit_scale", 1.0) == 0.0:
+            self.get_logger().warning(NO_CAP_WARNING)
 
     def _apply(self, values: dict) -> None:
         """Take accepted parameter values: controller, timer and optional subscriptions."""
