@@ -98,6 +98,31 @@ def test_ik_client_failure_code_exits_1(ros, node_process):
     assert proc.returncode == 1 and "INVALID_ROBOT_STATE: invalid seed" in proc.stderr
 
 
+def test_ik_client_failure_prints_no_joints(ros, node_process):
+    """A failed call prints no joints on stdout (nothing at all without --json; --json's
+    object has none), the code and message on stderr, exit 1: out of reach, a zero
+    quaternion, an unknown frame and a bad seed; the bad seed (INVALID_ROBOT_STATE) reports
+    no errors of the unsolved pose either."""
+    service = ["--service", f"{NS}/compute_ik"]
+    cases = [(["--xyz", 2.0, 0, 0, "--rpy", 0, 0, 0], "NO_IK_SOLUTION"),
+             (["--xyz", 0.4, 0, 0.3, "--quat", 0, 0, 0, 0], "INVALID_GOAL_CONSTRAINTS"),
+             (["--xyz", 0.4, 0, 0.3, "--rpy", np.pi, 0, 0, "--frame", "world"],
+              "FRAME_TRANSFORM_FAILURE"),
+             (["--xyz", 0.4, 0, 0.3, "--rpy", np.pi, 0, 0, "--seed", "elbow_joint=0"],
+              "INVALID_ROBOT_STATE")]
+    for args, code in cases:
+        proc = ik(ros, *args, *service)
+        assert proc.returncode == 1 and proc.stdout == "", (code, proc.stdout, proc.stderr)
+        assert f"ik: {code}: " in proc.stderr, (code, proc.stderr)
+        assert ("position error" in proc.stderr) == (code == "NO_IK_SOLUTION"), proc.stderr
+        proc = ik(ros, *args, *service, "--json")
+        out = json.loads(proc.stdout)
+        assert proc.returncode == 1 and out["error_name"] == code, proc.stderr
+        assert out["joint_names"] == [] and out["positions"] == [], out
+        if code == "INVALID_ROBOT_STATE":
+            assert out["position_error"] is None and out["orientation_error"] is None, out
+
+
 def test_ik_client_bad_input_or_no_service_exits_2(ros, node_process):
     """Bad input exits 2 before any ROS traffic; no service within --wait exits 2."""
     for args in (["--xyz", 0.4, 0, "--rpy", 0, 0, 0],  # two values

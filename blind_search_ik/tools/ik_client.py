@@ -1,7 +1,8 @@
 """``blind-search-ik ik``: ask a running node's ``compute_ik`` service for one pose.
 
 The node answers without moving anything. Exit status: 0 when the answer is
-SUCCESS, 1 for any other error code (the message on stderr), 2 for bad input,
+SUCCESS, 1 for any other error code (the code and message on stderr, no joints on
+stdout), 2 for bad input,
 or when no service answers within ``--wait`` seconds.
 """
 
@@ -81,17 +82,39 @@ def answer_dict(response) -> dict:
             "iterations": int(response.iterations), "solve_time": response.solve_time}
 
 
-def _print(answer: dict, as_json: bool) -> None:
-    if as_json:
-        print(json.dumps(answer))
-        return
-    for name, value in zip(answer["joint_names"], answer["positions"]):
-        print(f"{name}: {value:.9f}")
-    errs = ("position error n/a" if answer["position_error"] is None else
-            f"position error {answer['position_error']:.3g} m, orientation error "
+def _errors_text(answer: dict) -> str:
+    if answer["position_error"] is None:
+        return "position error n/a"
+    return (f"position error {answer['position_error']:.3g} m, orientation error "
             f"{answer['orientation_error']:.3g} rad")
-    print(f"# {answer['error_name']}: {answer['message']}; {errs}, {answer['iterations']} "
-          f"iterations, {answer['solve_time'] * 1e3:.1f} ms")
+
+
+def failed_answer(answer: dict) -> dict:
+    """A failed answer as printed: no joints (a script must not take them for a solution),
+    and for INVALID_ROBOT_STATE no errors either (they would be the unsolved pose's)."""
+    out = dict(answer, joint_names=[], positions=[])
+    if answer["error_name"] == "INVALID_ROBOT_STATE":
+        out.update(position_error=None, orientation_error=None)
+    return out
+
+
+def _print(answer: dict, as_json: bool) -> None:
+    """SUCCESS: the joints (one ``name: value`` line each) and a ``#`` summary on stdout.
+    Any other code: nothing on stdout but ``--json``'s object (without joints), the code,
+    message and (if any) the best errors on stderr."""
+    ok = answer["error_code"] == 1
+    shown = answer if ok else failed_answer(answer)
+    if as_json:
+        print(json.dumps(shown))
+    elif ok:
+        for name, value in zip(answer["joint_names"], answer["positions"]):
+            print(f"{name}: {value:.9f}")
+        print(f"# {answer['error_name']}: {answer['message']}; {_errors_text(answer)}, "
+              f"{answer['iterations']} iterations, {answer['solve_time'] * 1e3:.1f} ms")
+    if not ok:
+        best = ("" if shown["position_error"] is None else
+                f" (the best joints found: {_errors_text(shown)}, no solution)")
+        print(f"{PROG}: {answer['error_name']}: {answer['message']}{best}", file=sys.stderr)
 
 
 def _request(args, srv_type):
@@ -162,10 +185,7 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     _print(answer, args.json)
-    if answer["error_code"] != 1:
-        print(f"{PROG}: {answer['error_name']}: {answer['message']}", file=sys.stderr)
-        return 1
-    return 0
+    return 0 if answer["error_code"] == 1 else 1
 
 
 if __name__ == "__main__":
