@@ -28,6 +28,22 @@ def test_unreachable_pose_exits_1_with_the_reason(capsys):
     assert "out of reach" in capsys.readouterr().err
 
 
+def test_seed_outside_the_limits_is_reported_on_stderr(capsys):
+    """A --seed outside the joint limits is clamped (the solve goes on) and stderr says so,
+    naming the joints; a seed within the limits says nothing of the kind."""
+    chain, _ = load_robot("ur5")
+    T = chain.fk(chain.mid + 0.2)
+    quat = matrix_to_quat_xyzw(T[:3, :3])
+    pose = ["--xyz", *map(str, T[:3, 3]), "--quat", *map(str, quat)]
+    seed = [9.0] + [float(v) for v in chain.mid[1:]]
+    assert main(["solve", "--robot", "ur5", *pose, "--seed", *map(str, seed)]) == 0
+    err = capsys.readouterr().err
+    assert "outside the joint limits and was clamped" in err
+    assert f"{chain.joint_names[0]} 9 to " in err and chain.joint_names[1] not in err
+    assert main(["solve", "--robot", "ur5", *pose, "--seed", *map(str, chain.mid)]) == 0
+    assert "clamped" not in capsys.readouterr().err
+
+
 def test_bad_input_exits_2(capsys, tmp_path):
     """Unknown robots, missing files, unknown links and missing orientation exit 2."""
     assert main(["solve", "--robot", "nope", "--xyz", "0", "0", "0", "--position-only"]) == 2

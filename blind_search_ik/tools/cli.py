@@ -158,11 +158,21 @@ def _run_solve(args) -> int:
     except ValueError as exc:
         print(f"blind-search-ik: error: {exc}", file=sys.stderr)
         return 2
+    if result.seed_clamped:
+        print(f"blind-search-ik: warning: {_clamped_text(chain, args.seed)}", file=sys.stderr)
     _print_result(chain, result, args.json)
     if not result.success:
         print(f"blind-search-ik: error flag: {result.reason}", file=sys.stderr)
         return 1
     return 0
+
+
+def _clamped_text(chain, seed) -> str:
+    """Which joints of ``seed: (n,)`` lie outside the chain's limits (the solve clamped them)."""
+    out = [f"{name} {value:g} to [{lo:g}, {hi:g}]"
+           for name, value, lo, hi in zip(chain.joint_names, seed, chain.lower, chain.upper)
+           if not lo <= value <= hi]
+    return "the seed is outside the joint limits and was clamped: " + ", ".join(out)
 
 
 def _print_result(chain, result, as_json: bool) -> None:
