@@ -106,3 +106,66 @@ def test_spin_thread_stops_and_joins_before_the_context_goes(ros):
     assert thread.daemon is False and thread.is_alive()
     close([node], ctx, spinner=spinner)
     assert not thread.is_alive() and not ctx.ok() and spinner.error is None
+
+
+def param_tool(domain_id, *args):
+    """Run ``blind-search-ik param ARGS`` (this tree) to its end; returns the CompletedProcess."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONPATH=REPO)
+    return subprocess.run([sys.executable, "-m", "blind_search_ik.tools.cli", "param",
+                           *map(str, args)], cwd=REPO, env=env, capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_param_get_and_set_from_another_process(rig, ros):
+    """param get prints a running node's value; param set changes it (an integer for a
+    double, a string, a list), a refused value exits 1 with the node's reason and leaves the
+    value, an undeclared name exits 1, a node not found within --wait exits 2."""
+    r = rig(threaded=True)
+    node = f"{r.ns}/blind_search_ik"
+    value = lambda name: r.node.get_parameter(name).value  # noqa: E731
+    proc = param_tool(ros.domain_id, "get", node, "velocity_limit_scale", "--wait", 20)
+    assert proc.returncode == 0 and proc.stdout.strip() == "1.0", proc.stderr
+    for name, text, expected in (("velocity_limit_scale", "0.5", 0.5),
+                                 ("velocity_limit_scale", "1", 1.0),
+                                 ("mode", "servo", "servo"),
+                                 ("initial_positions", "[0, -1.57, 1.57, -1.57, -1.57, 0]",
+                                  [0.0, -1.57, 1.57, -1.57, -1.57, 0.0])):
+        proc = param_tool(ros.domain_id, "set", node, name, text, "--wait", 20)
+        assert proc.returncode == 0, (name, text, proc.stderr)
+        assert value(name) == expected or list(value(name)) == expected, (name, value(name))
+    proc = param_tool(ros.domain_id, "get", node, "mode", "--wait", 20)
+    assert proc.returncode == 0 and proc.stdout.strip() == "servo", proc.stderr
+    proc = param_tool(ros.domain_id, "get", node, "initial_positions", "--wait", 20)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[0.0, -1.57, 1.57, -1.57, -1.57, 0.0]"
+    proc = param_tool(ros.domain_id, "set", node, "velocity_limit_scale", "1.5", "--wait", 20)
+    assert proc.returncode == 1 and "refused velocity_limit_scale=1.5" in proc.stderr
+    assert "velocity_limit_scale" in proc.stderr.split("refused velocity_limit_scale=1.5")[1]
+    assert value("velocity_limit_scale") == 1.0
+    proc = param_tool(ros.domain_id, "get", node, "no_such_parameter", "--wait", 20)
+    assert proc.returncode == 1 and "has no parameter 'no_such_parameter'" in proc.stderr
+    proc = param_tool(ros.domain_id, "get", "/nobody/blind_search_ik", "mode", "--wait", 1)
+    assert proc.returncode == 2 and "no node /nobody/blind_search_ik within 1 s" in proc.stderr
+
+
+def test_param_values_fit_the_declared_type():
+    """A VALUE is read as YAML and fitted to the declared type: int -> double, int list ->
+    double list, [] -> the declared array type, anything -> a string parameter's text."""
+    from rcl_interfaces.msg import ParameterType as T
+    from rclpy.parameter import parameter_value_to_python
+    from blind_search_ik.tools.param import fit_value
+
+    cases = [("1", T.PARAMETER_DOUBLE, T.PARAMETER_DOUBLE, 1.0),
+             ("3", T.PARAMETER_INTEGER, T.PARAMETER_INTEGER, 3),
+             ("true", T.PARAMETER_BOOL, T.PARAMETER_BOOL, True),
+             ("1.5", T.PARAMETER_STRING, T.PARAMETER_STRING, "1.5"),
+             ("ur5", T.PARAMETER_STRING, T.PARAMETER_STRING, "ur5"),
+             ("[0, 1.5]", T.PARAMETER_DOUBLE_ARRAY, T.PARAMETER_DOUBLE_ARRAY, [0.0, 1.5]),
+             ("[0, 1]", T.PARAMETER_DOUBLE_ARRAY, T.PARAMETER_DOUBLE_ARRAY, [0.0, 1.0]),
+             ("[]", T.PARAMETER_STRING_ARRAY, T.PARAMETER_STRING_ARRAY, []),
+             ("[a, b]", T.PARAMETER_STRING_ARRAY, T.PARAMETER_STRING_ARRAY, ["a", "b"]),
+             ("abc", T.PARAMETER_DOUBLE, T.PARAMETER_STRING, "abc"),  # the node refuses it
+             ("[0, 1", T.PARAMETER_DOUBLE_ARRAY, T.PARAMETER_STRING, "[0, 1")]  # so this
+    for text, declared, want_type, want in cases:
+        value = fit_value(text, declared)
+        assert value.type == want_type and parameter_value_to_python(value) == want, text

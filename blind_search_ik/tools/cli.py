@@ -20,6 +20,8 @@ ROS_TOOLS = {
            "joints of one pose (nothing moves)"),
     "echo": ("blind_search_ik.tools.echo", "print the messages of a topic (ros2 topic echo without "
              "ros2cli)"),
+    "param": ("blind_search_ik.tools.param", "read or change a running node's parameter "
+              "(ros2 param get/set without ros2cli)"),
     "load": ("blind_search_ik.tools.load", "stream targets at a high rate at a node and report "
              "latency, drops and memory"),
 }
