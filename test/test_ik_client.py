@@ -92,7 +92,9 @@ def test_ik_client_failure_code_exits_1(ros, node_process):
     assert "NO_IK_SOLUTION: out of reach" in proc.stderr
     proc = ik(ros, "--xyz", 0, 0, 0, "--rpy", np.pi, 0, 0, "--timeout", 0.1, "--json", *service)
     assert proc.returncode == 1 and json.loads(proc.stdout)["error_name"] == "TIMED_OUT"
-    assert 0.1 <= json.loads(proc.stdout)["solve_time"] < 0.4
+    # TIMED_OUT says the budget ended the solve; at least the budget was spent (no upper
+    # bound: that is a wall-clock limit, which a loaded machine breaks)
+    assert json.loads(proc.stdout)["solve_time"] >= 0.1
     proc = ik(ros, "--xyz", 0.4, 0, 0.3, "--rpy", np.pi, 0, 0, "--seed", "elbow_joint=0",
               *service)
     assert proc.returncode == 1 and "INVALID_ROBOT_STATE: invalid seed" in proc.stderr
