@@ -41,6 +41,18 @@ class SearchResult:
     restarts: int = 0
     seed_clamped: bool = False
 
+    @classmethod
+    def of(cls, q, success, position_error, orientation_error, iterations, reason,
+           solve_time=0.0, restarts=0, seed_clamped=False) -> "SearchResult":
+        """``SearchResult(...)`` with the same fields, built without the frozen dataclass's
+        per-field ``object.__setattr__`` (3.0 -> 1.4 us a result: the solve's hot path)."""
+        result = object.__new__(cls)
+        result.__dict__.update(q=q, success=success, position_error=position_error,
+                               orientation_error=orientation_error, iterations=iterations,
+                               reason=reason, solve_time=solve_time, restarts=restarts,
+                               seed_clamped=seed_clamped)
+        return result
+
     @property
     def error_flag(self) -> bool:
         """The paper's error flag ``ef``: True when no solution was found."""

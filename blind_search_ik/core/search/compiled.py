@@ -109,8 +109,8 @@ def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
     if code == fast.MET_BY_SEED or (met and code == fast.SEARCHED):  # the common path
         q_out = Q[2]
         q_out.setflags(write=False)
-        return SearchResult(q_out, True, p, o, used, CONVERGED, time.perf_counter() - t0, 0,
-                            clamped)
+        return SearchResult.of(q_out, True, p, o, used, CONVERGED, time.perf_counter() - t0,
+                               0, clamped)
     return resume(solver, fast, fb, ib, T, q_in,
                   (code, Q[0], err, used, Q[1], clamped, Q[2], p, o, met), t0)
 
@@ -122,8 +122,8 @@ def resume(solver, fast, fb, ib, T, q_in, out, t0: float) -> SearchResult:
     code, q, err, used, seed, clamped, q_out, p, o, met = out
     if code == fast.MET_BY_SEED or (met and code == fast.SEARCHED):
         q_out.setflags(write=False)
-        return SearchResult(q_out, True, p, o, used, CONVERGED, time.perf_counter() - t0, 0,
-                            clamped)
+        return SearchResult.of(q_out, True, p, o, used, CONVERGED, time.perf_counter() - t0,
+                               0, clamped)
     budget = Budget(cfg.max_iterations, cfg.timeout - (time.perf_counter() - t0))
     if code == fast.BAD_SEED:
         solver._check_q(q_in, "q_seed")  # raises on the NaN or inf

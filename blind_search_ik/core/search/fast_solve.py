@@ -311,11 +311,29 @@ def solve_start(fb, ib, q_in, extra, T, left):
         seed unchanged), ``p, o`` its errors and ``met`` whether it meets the
         target (NaN, False on a bad seed or target).
     """
+    src, G, ew, tail, lo, hi, f = _chain_arrays(fb, ib)
+    q0, finite, clamped, _, p, o = seed_check(G, ew, src, tail, lo, hi, q_in, T)
+    if finite and p <= f[ETOL] and (ib[_H_B + POSITION_ONLY] or o <= f[OTOL]):
+        Q = np.empty((3, q0.shape[0]))  # met by the seed, as _solve_start would say,
+        Q[0], Q[1], Q[2] = q0, q0, q0   # without unpacking the rest (~3 us a call)
+        return MET_BY_SEED, Q, math.nan, 0, clamped, p, o, True
     code, q, err, used, seed, clamped, q_out, p, o, met = _solve_start(
         _unpack(fb, ib), q_in, extra, T, left)
     Q = np.empty((3, q.shape[0]))
     Q[0], Q[1], Q[2] = q, seed, q_out
     return code, Q, err, used, clamped, p, o, met
+
+
+@numba.njit(cache=True, nogil=True)
+def _chain_arrays(fb, ib):
+    """The seed check's part of :func:`pack`'s buffers, as :func:`_unpack` lays them out:
+    ``(src, G, ew, T_tail, lo, hi, f)`` (views, no copies)."""
+    m, n, k = ib[_H_M], ib[_H_N], ib[_H_K]
+    src = ib[_HEADER:_HEADER + m]
+    G, ew = fb[:64 * m].reshape((m, 4, 16)), fb[64 * m:68 * m].reshape((m, 4))
+    tail = fb[68 * m:68 * m + 16].reshape((4, 4))
+    at = 68 * m + 16 + 2 * k  # after the block's own limits
+    return src, G, ew, tail, fb[at:at + n], fb[at + n:at + 2 * n], fb[fb.shape[0] - WRAP - n:]
 
 
 @numba.njit(cache=True, nogil=True)
