@@ -15,6 +15,7 @@ the context down, in that order (:func:`close`).
 from __future__ import annotations
 
 import threading
+import time
 
 from rclpy.executors import ExternalShutdownException, ShutdownException
 
@@ -87,3 +88,14 @@ def close(nodes, context=None, spinner: SpinThread | None = None, executor=None)
         if node is not None:
             node.destroy_node()
     rclpy.try_shutdown(context=context)
+
+
+def spin_until_done(node, future, seconds: float) -> bool:
+    """Spin ``node`` in this thread until ``future`` is done or ``seconds`` [s] pass
+    (monotonic clock); True when it is done."""
+    import rclpy
+
+    deadline = time.monotonic() + seconds
+    while not future.done() and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    return future.done()

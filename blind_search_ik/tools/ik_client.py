@@ -13,7 +13,6 @@ import json
 import math
 import os
 import sys
-import time
 
 PROG = "blind-search-ik ik"
 
@@ -160,6 +159,8 @@ def main(argv=None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    from ..ros.spinning import spin_until_done
+
     rclpy.init(domain_id=args.domain_id)
     node = rclpy.create_node(f"blind_search_ik_ik_{os.getpid()}")
     try:
@@ -172,10 +173,7 @@ def main(argv=None) -> int:
         # the answer takes the solve's budget: --timeout, or the node's own (unknown
         # here; 60 s is allowed for it)
         budget = args.wait + (args.timeout if args.timeout > 0 else 60.0)
-        deadline = time.monotonic() + budget
-        while not future.done() and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        if not future.done():
+        if not spin_until_done(node, future, budget):
             print(f"{PROG}: {name} did not answer within {budget:g} s", file=sys.stderr)
             return 2
         answer = answer_dict(future.result())

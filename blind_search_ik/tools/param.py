@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 
 PROG = "blind-search-ik param"
 
@@ -68,20 +67,12 @@ def fit_value(text: str, declared: int):
     return value
 
 
-def _wait(node, future, seconds: float) -> bool:
-    """Spin ``node`` until ``future`` is done or ``seconds`` pass; True when done."""
-    import rclpy
-
-    deadline = time.monotonic() + seconds
-    while not future.done() and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.1)
-    return future.done()
-
-
 def _ask(node, target: str, future, seconds: float):
     """The result of ``future`` (a parameter service call to ``target``); None (after saying
     so on stderr) when it does not come within ``seconds``."""
-    if _wait(node, future, seconds):
+    from ..ros.spinning import spin_until_done
+
+    if spin_until_done(node, future, seconds):
         return future.result()
     print(f"{PROG}: {target} did not answer within {seconds:g} s", file=sys.stderr)
     return None
