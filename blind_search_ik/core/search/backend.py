@@ -19,6 +19,20 @@ from ..checks import target_problem
 from .grid import BlockGrid
 from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 
+_F64 = np.dtype(np.float64)
+
+
+def c64(a) -> np.ndarray:
+    """``a`` (an array or anything ``np.array`` takes) as a plain, writable, aligned,
+    C-ordered float64 array: ``a`` itself when it is one (about 0.25 us), else a copy.
+
+    The kernels are compiled (and cached) for that one array type; any other would
+    compile a new version on the spot.
+    """
+    if type(a) is np.ndarray and a.dtype is _F64 and a.flags.carray:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
+
 KERNELS = ("numpy", "numba", "auto")
 
 
@@ -133,31 +147,31 @@ class NumbaBackend:
 
     def fk_batch(self, qs: np.ndarray) -> np.ndarray:
         """``qs (B, n)`` -> ``T_base_tip (B, 4, 4)``."""
-        return self.kernels.fk_batch(*self._arrays, self.kernels.c64(qs))
+        return self.kernels.fk_batch(*self._arrays, c64(qs))
 
     def evaluate(self, qs, T_target, w_pos: float, w_ang: float, paper: bool):
         """As :meth:`NumpyBackend.evaluate`."""
         fk = self.kernels
-        return fk.evaluate(*self._arrays, fk.c64(qs), fk.c64(T_target), float(w_pos),
+        return fk.evaluate(*self._arrays, c64(qs), c64(T_target), float(w_pos),
                            float(w_ang), bool(paper))
 
     def pose_errors(self, q, T_target, T_tip=None):
         """As :meth:`NumpyBackend.pose_errors`."""
         fk = self.kernels
-        T = fk.fk_batch(*self._arrays, fk.c64(q[None]))[0] if T_tip is None else fk.c64(T_tip)
-        return fk.pose_errors(T, fk.c64(T_target))
+        T = fk.fk_batch(*self._arrays, c64(q[None]))[0] if T_tip is None else c64(T_tip)
+        return fk.pose_errors(T, c64(T_target))
 
     def seed_check(self, q_in, T_target):
         """As :meth:`NumpyBackend.seed_check`, in one compiled call."""
         fk = self.kernels
-        return fk.seed_check(*self._arrays, self._lo, self._hi, fk.c64(q_in), fk.c64(T_target))
+        return fk.seed_check(*self._arrays, self._lo, self._hi, c64(q_in), c64(T_target))
 
     def interpolate_pose(self, T_a, T_b, s: float) -> np.ndarray:
         """As :meth:`NumpyBackend.interpolate_pose`, compiled (the compiled solve's own,
         so both give the same waypoints to the last bit)."""
         from .fast_solve import interpolate_pose
         fk = self.kernels
-        return interpolate_pose(fk.c64(T_a), fk.c64(T_b), float(s))
+        return interpolate_pose(c64(T_a), c64(T_b), float(s))
 
     def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,
                      model: bool):
@@ -168,7 +182,7 @@ class NumbaBackend:
             tv = grid.test_values(q, step)
             table = np.array([reg(v, tv[s]) for s, v in enumerate(grid.block)], dtype=float)
         q_best, e_best, q_model, ok = fk.grid_search(
-            st, fk.c64(q), fk.c64(step), fk.c64(T_target), float(w_pos), float(w_ang),
+            st, c64(q), c64(step), c64(T_target), float(w_pos), float(w_ang),
             bool(paper), table, bool(model), MAX_MODEL_STEPS, MODEL_DAMPING)
         return q_best, e_best, (q_model if model and ok else None)
 

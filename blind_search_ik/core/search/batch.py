@@ -174,7 +174,8 @@ def _run_compiled(worker, T, S, rows, out: _Rows) -> None:
     a continued row's time budget runs from the moment it continues.
     """
     from ..result import CONVERGED
-    from .compiled import fast_c64, resume
+    from .backend import c64
+    from .compiled import resume
     fast, fb, ib = worker.compiled_solve
     rows = np.asarray(rows)
     if not len(rows):
@@ -195,5 +196,5 @@ def _run_compiled(worker, T, S, rows, out: _Rows) -> None:
         out.reason[i] = CONVERGED
     for j in np.flatnonzero(~done):
         row = tuple(x[j].copy() if isinstance(x[j], np.ndarray) else x[j] for x in res)
-        out.put(rows[j], resume(worker, fast, fb, ib, fast_c64(Ts[j].copy()), Q[j], row,
+        out.put(rows[j], resume(worker, fast, fb, ib, c64(Ts[j].copy()), Q[j], row,
                                 time.perf_counter()))

@@ -11,11 +11,13 @@ and checks the time budget between chunks of restarts.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
 from ..result import CONVERGED, INVALID_TARGET, SearchResult
+from .backend import c64
 from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 from .problem import Budget
 from .waypoints import waypoint_orientation_tolerance
@@ -99,25 +101,29 @@ def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
     Args:
         solver: the ``BlindSearchSolver``; ``fast``: :mod:`.fast_solve`; ``fb, ib``: its
             packed :class:`~.fast_solve.SolveStructure`.
-        T: ``(4, 4)``; ``q_in``: ``(n,)``; ``extra``: ``(k, n)`` or None.
+        T: ``(4, 4)``, ``q_in``: ``(n,)``, both as :func:`~.backend.c64` gives them;
+            ``extra``: ``(k, n)`` or None.
         t0: the solve's start [s] (``time.perf_counter``).
     """
-    T = fast_c64(T)
-    ex = solver._no_extra if extra is None else fast_c64(extra)
-    code, Q, err, used, clamped, p, o, met = fast.solve_start(fb, ib, fast_c64(q_in), ex, T,
-                                                            solver.config.max_iterations)
-    if code == fast.MET_BY_SEED or (met and code == fast.SEARCHED):  # the common path
-        q_out = Q[2]
-        q_out.setflags(write=False)
-        return SearchResult.of(q_out, True, p, o, used, CONVERGED, time.perf_counter() - t0,
-                               0, clamped)
+    q0, code, clamped, p, o = fast.check_seed(fb, ib, q_in, T)
+    if code == fast.MET_BY_SEED:  # the common path: one compiled call, nothing else
+        q0.setflags(write=False)
+        return SearchResult.of(q0, True, p, o, 0, CONVERGED, time.perf_counter() - t0, 0,
+                               clamped)
+    if code == fast.NOT_MET:
+        ex = solver._no_extra if extra is None else c64(extra)
+        code, Q, err, used, p, o, met = fast.solve_start(fb, ib, q0, p, o, ex, T,
+                                                         solver.config.max_iterations)
+        return resume(solver, fast, fb, ib, T, q_in,
+                      (code, Q[0], err, used, q0, clamped, Q[1], p, o, met), t0)
     return resume(solver, fast, fb, ib, T, q_in,
-                  (code, Q[0], err, used, Q[1], clamped, Q[2], p, o, met), t0)
+                  (code, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False), t0)
 
 
 def resume(solver, fast, fb, ib, T, q_in, out, t0: float) -> SearchResult:
-    """The result of a solve from :func:`~.fast_solve.solve_start`'s outcome ``out``:
-    at once on the common path, else after the restarts (or with the failure reason)."""
+    """The result of a solve from its start's outcome ``out``, ``(code, q, err,
+    iterations, seed, clamped, q_out, p, o, met)`` as ``fast_solve._solve_start`` gives
+    it: at once on the common path, else after the restarts (or with the failure reason)."""
     cfg = solver.config
     code, q, err, used, seed, clamped, q_out, p, o, met = out
     if code == fast.MET_BY_SEED or (met and code == fast.SEARCHED):
@@ -159,7 +165,7 @@ def _restarts(solver, fast, fb, ib, T, q_best, err, budget: Budget):
     while attempts < cfg.restarts:
         c = min(RESTART_CHUNK, cfg.restarts - attempts)
         starts = rng.uniform(lo, hi, size=(c, n))
-        q_best, err, used, done, met = fast.solve_restarts(fb, ib, starts, T, fast_c64(q_best),
+        q_best, err, used, done, met = fast.solve_restarts(fb, ib, starts, T, c64(q_best),
                                                            float(err), budget.left, attempts + 1)
         budget.left -= used
         budget.used += used
@@ -174,12 +180,3 @@ def _result(q, ok, p, o, reason, budget, t0, restarts, clamped) -> SearchResult:
     q.setflags(write=False)
     return SearchResult(q, bool(ok), float(p), float(o), int(budget.used), reason,
                         time.perf_counter() - t0, int(restarts), clamped)
-
-
-def fast_c64(a: np.ndarray) -> np.ndarray:
-    """``a`` as a writable C-ordered float64 array (a copy only when needed)."""
-    flags = a.flags
-    if flags.c_contiguous and flags.writeable and a.dtype == np.float64:
-        return a
-    return np.array(a, dtype=np.float64, order="C")
-

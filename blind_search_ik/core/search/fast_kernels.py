@@ -147,8 +147,53 @@ def _seed_errors(G, ew, src, T_tail, q, T_target):
            + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
     if det < 0:
         return math.nan, math.nan
-    T = fk_batch(G, ew, src, T_tail, q.reshape((1, q.shape[0])))[0]
-    return pose_errors(T, T_target)
+    return tip_errors(G, ew, src, T_tail, q, T_target)
+
+
+@numba.njit(cache=True, nogil=True)
+def _entry(g, k, s, c, t):
+    return g[0, k] + s * g[1, k] + c * g[2, k] + t * g[3, k]
+
+
+@numba.njit(cache=True, nogil=True)
+def _row(a0, a1, a2, a3, e):
+    """Row ``(a0, a1, a2, a3)`` of a rigid transform times the rigid transform whose top
+    three rows are ``e`` (12 values, row-major), as :func:`_mul` rounds it."""
+    return (a0 * e[0] + a1 * e[4] + a2 * e[8], a0 * e[1] + a1 * e[5] + a2 * e[9],
+            a0 * e[2] + a1 * e[6] + a2 * e[10], a0 * e[3] + a1 * e[7] + a2 * e[11] + a3)
+
+
+@numba.njit(cache=True, nogil=True)
+def tip_errors(G, ew, src, T_tail, q, T_target):
+    """``pose_errors(fk_batch(..., q[None])[0], T_target)`` for one ``q (n,)``, with the
+    product in registers: no arrays, about 2.5x faster on a 7-joint arm (the same rounding)."""
+    r0, r1, r2 = (1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0)
+    for e in range(G.shape[0]):
+        v = q[src[e]] * ew[e, 2] + ew[e, 3]
+        s, c, t, g = math.sin(v) * ew[e, 0], (1.0 - math.cos(v)) * ew[e, 0], v * ew[e, 1], G[e]
+        m = (_entry(g, 0, s, c, t), _entry(g, 1, s, c, t), _entry(g, 2, s, c, t),
+             _entry(g, 3, s, c, t), _entry(g, 4, s, c, t), _entry(g, 5, s, c, t),
+             _entry(g, 6, s, c, t), _entry(g, 7, s, c, t), _entry(g, 8, s, c, t),
+             _entry(g, 9, s, c, t), _entry(g, 10, s, c, t), _entry(g, 11, s, c, t))
+        r0, r1, r2 = _row(*r0, m), _row(*r1, m), _row(*r2, m)
+    a = T_tail
+    m = (a[0, 0], a[0, 1], a[0, 2], a[0, 3], a[1, 0], a[1, 1], a[1, 2], a[1, 3],
+         a[2, 0], a[2, 1], a[2, 2], a[2, 3])
+    r0, r1, r2 = _row(*r0, m), _row(*r1, m), _row(*r2, m)
+    return _errors_of_rows(r0, r1, r2, T_target)
+
+
+@numba.njit(cache=True, nogil=True)
+def _errors_of_rows(r0, r1, r2, b):
+    """:func:`pose_errors` of the tip whose top rows are ``r0, r1, r2`` against ``b``."""
+    d2 = (r0[3] - b[0, 3]) ** 2 + (r1[3] - b[1, 3]) ** 2 + (r2[3] - b[2, 3]) ** 2
+
+    def m(i, j):  # (R_tip^T R_target)[i, j]
+        return r0[i] * b[0, j] + r1[i] * b[1, j] + r2[i] * b[2, j]
+
+    vee = math.sqrt((m(2, 1) - m(1, 2)) ** 2 + (m(0, 2) - m(2, 0)) ** 2
+                    + (m(1, 0) - m(0, 1)) ** 2)
+    return math.sqrt(d2), math.atan2(0.5 * vee, 0.5 * (m(0, 0) + m(1, 1) + m(2, 2) - 1.0))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -530,15 +575,6 @@ def chain_arrays(chain) -> tuple:
             np.array(chain.T_tail, dtype=np.float64))
 
 
-def c64(a: np.ndarray) -> np.ndarray:
-    """``a`` itself if it is a writable C-ordered float64 array, else such a copy.
-
-    The kernels are compiled (and cached) for that one layout; any other would
-    compile a new version on the spot.
-    """
-    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
-        return a
-    return np.array(a, dtype=np.float64, order="C")
 
 
 def warm_up() -> None:

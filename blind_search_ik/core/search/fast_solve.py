@@ -2,9 +2,10 @@
 without posture terms (one block, or the block sweeps of a long chain), as the solver's Python
 methods do it.
 
-:func:`solve_start` does the seed clamp and check, the extra seeds, the start
-choice, the reach check and the first attempt (approach, by default straight
-to the target, descent, resume from a stall just above the tolerances, one
+:func:`check_seed` does the seed clamp and check (the common path: the seed
+meets the target); :func:`solve_start` the extra seeds, the start choice, the
+reach check and the first attempt (approach, by default straight to the
+target, descent, resume from a stall just above the tolerances, one
 more descent through a limit that holds a joint whose range covers a turn)
 in one call;
 :func:`solve_restarts` runs further attempts from given random starts;
@@ -26,8 +27,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .fast_kernels import (RULE_SIZE, SWEEP_COLS, BlockStructure, descend, evaluate, fk_batch, pose_errors,
-                           seed_check)
+from .fast_kernels import (RULE_SIZE, SWEEP_COLS, BlockStructure, descend, evaluate, fk_batch,
+                           seed_check, tip_errors)
 
 # Indices into SolveStructure.f (floats), .i (ints) and .b (flags).
 ETOL, OTOL, WP_TOL, WP_OTOL, MAX_STEP, MAX_ROT, REACH, REDUCTION = 0, 1, 2, 3, 4, 5, 6, 7
@@ -35,8 +36,8 @@ MODEL_MAX, DAMPING, PATTERN_CAP, BAND, W_POS, W_ANG = 8, 9, 10, 11, 12, 13
 FALLBACK_STEP, FALLBACK_ROT, DIRECT_RESTARTS, WRAP = 14, 15, 16, 17  # WRAP: (n,) from there
 CMAX, RESUMES = 0, 1
 POSITION_ONLY, MODEL, PATTERN, PAPER = 0, 1, 2, 3
-# solve_start's outcome codes
-MET_BY_SEED, BAD_SEED, BAD_TARGET, OUT_OF_REACH, SEARCHED = 0, 1, 2, 3, 4
+# check_seed's and solve_start's outcome codes
+MET_BY_SEED, BAD_SEED, BAD_TARGET, OUT_OF_REACH, SEARCHED, NOT_MET = 0, 1, 2, 3, 4, 5
 
 
 class SolveStructure(NamedTuple):
@@ -86,8 +87,8 @@ def pack(ss: SolveStructure):
         st.src, st.blk, st.pre_plan, st.suf_plan, st.var_slots, st.index, ss.lags, ss.sliding,
         ss.turns, meta, sw_ints)])
     floats = np.concatenate([np.asarray(a, np.float64).ravel() for a in (
-        st.G, st.ew, st.T_tail, st.lo, st.hi, ss.lo, ss.hi, ss.rule, ss.gains, ss.origin, bounds,
-        ss.f)])
+        st.G, st.ew, st.T_tail, ss.lo, ss.hi, ss.f, st.lo, st.hi, ss.rule, ss.gains, ss.origin,
+        bounds)])  # what _chain_arrays reads comes first
     return floats, ints
 
 
@@ -97,10 +98,25 @@ def _take(buf, at, size):
 
 
 @numba.njit(cache=True, nogil=True)
+def _chain_arrays(fb, ib):
+    """The seed check's part of :func:`pack`'s buffers (views, no copies): ``(src, G, ew,
+    T_tail, lo, hi, f, where the rest of fb starts, where the rest of ib starts)``."""
+    m, n = ib[_H_M], ib[_H_N]
+    src, a = _take(ib, _HEADER, m)
+    G, b = _take(fb, 0, 64 * m)
+    ew, b = _take(fb, b, 4 * m)
+    tail, b = _take(fb, b, 16)
+    lo, b = _take(fb, b, n)
+    hi, b = _take(fb, b, n)
+    f, b = _take(fb, b, WRAP + n)
+    return src, G.reshape((m, 4, 16)), ew.reshape((m, 4)), tail.reshape((4, 4)), lo, hi, f, b, a
+
+
+@numba.njit(cache=True, nogil=True)
 def _unpack(fb, ib):
     """The :class:`SolveStructure` of :func:`pack`'s buffers (views, no copies)."""
-    m, n, k, r_pre, r_suf = ib[_H_M], ib[_H_N], ib[_H_K], ib[_H_PRE], ib[_H_SUF]
-    src, a = _take(ib, _HEADER, m)
+    src, G, ew, tail, lo, hi, f, b, a = _chain_arrays(fb, ib)
+    n, k, r_pre, r_suf = ib[_H_N], ib[_H_K], ib[_H_PRE], ib[_H_SUF]
     blk, a = _take(ib, a, k)
     pre, a = _take(ib, a, 4 * r_pre)
     suf, a = _take(ib, a, 4 * r_suf)
@@ -112,31 +128,25 @@ def _unpack(fb, ib):
     n_blocks, n_sw, n_k = ib[_H_BLOCKS], ib[_H_SW_INTS], ib[_H_SW_K]
     meta, a = _take(ib, a, n_blocks * SWEEP_COLS)
     sw_ints, a = _take(ib, a, n_sw)
-    G, b = _take(fb, 0, 64 * m)
-    ew, b = _take(fb, b, 4 * m)
-    tail, b = _take(fb, b, 16)
     blo, b = _take(fb, b, k)
     bhi, b = _take(fb, b, k)
-    lo, b = _take(fb, b, n)
-    hi, b = _take(fb, b, n)
     rule, b = _take(fb, b, RULE_SIZE)
     gains, b = _take(fb, b, ib[_H_GAINS])
     origin, b = _take(fb, b, 3)
     bounds, b = _take(fb, b, 2 * n_k)
     sweeps = (meta.reshape((n_blocks, SWEEP_COLS)), sw_ints, bounds.reshape((2, n_k)))
-    st = BlockStructure(G.reshape((m, 4, 16)), ew.reshape((m, 4)), src, tail.reshape((4, 4)),
-                        blk, blo, bhi, pre.reshape((r_pre, 4)), suf.reshape((r_suf, 4)), slots,
-                        ib[_H_NPRE], ib[_H_FIRST], ib[_H_LAST], index)
-    return SolveStructure(st, lo, hi, sliding != 0, turns != 0, rule, lags, gains, origin,
-                          fb[b:], ib[_H_I:_H_I + 2], ib[_H_B:_H_B + 4] != 0, sweeps)
+    st = BlockStructure(G, ew, src, tail, blk, blo, bhi, pre.reshape((r_pre, 4)),
+                        suf.reshape((r_suf, 4)), slots, ib[_H_NPRE], ib[_H_FIRST], ib[_H_LAST],
+                        index)
+    return SolveStructure(st, lo, hi, sliding != 0, turns != 0, rule, lags, gains, origin, f,
+                          ib[_H_I:_H_I + 2], ib[_H_B:_H_B + 4] != 0, sweeps)
 
 
 @numba.njit(cache=True, nogil=True)
 def _errors(ss, q, T):
     """(position error [m], orientation error [rad]) of ``q (n,)`` against ``T``."""
     st = ss.st
-    return pose_errors(fk_batch(st.G, st.ew, st.src, st.T_tail, q.reshape((1, q.shape[0])))[0],
-                       T)
+    return tip_errors(st.G, st.ew, st.src, st.T_tail, q, T)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -293,47 +303,58 @@ def _first_meeting(ss, q0, p, o, extra, T):
 
 
 @numba.njit(cache=True, nogil=True)
-def solve_start(fb, ib, q_in, extra, T, left):
-    """The seed checks and the first attempt of a solve.
-
-    Args:
-        fb, ib: the solver's :class:`SolveStructure`, packed by :func:`pack`.
-        q_in: ``(n,)`` the seed as given; ``extra``: ``(k, n)`` further starts.
-        T: ``(4, 4)`` the target; ``left``: iterations allowed.
-
-    Returns:
-        ``(code, Q (3, n), err, iterations, clamped, p, o, met)``: ``code`` one
-        of this module's outcome codes; ``Q`` rows ``q, seed, q_out`` (one
-        array: each array returned costs a boxing); ``q`` the best point (met
-        by a seed: that seed; out of reach: one descent; searched: the first
-        attempt's best) and ``err`` its total error; ``seed`` the clamped
-        seed; ``q_out`` the answer (``q`` turned as :func:`finish` does, the
-        seed unchanged), ``p, o`` its errors and ``met`` whether it meets the
-        target (NaN, False on a bad seed or target).
-    """
-    src, G, ew, tail, lo, hi, f = _chain_arrays(fb, ib)
-    q0, finite, clamped, _, p, o = seed_check(G, ew, src, tail, lo, hi, q_in, T)
-    if finite and p <= f[ETOL] and (ib[_H_B + POSITION_ONLY] or o <= f[OTOL]):
-        Q = np.empty((3, q0.shape[0]))  # met by the seed, as _solve_start would say,
-        Q[0], Q[1], Q[2] = q0, q0, q0   # without unpacking the rest (~3 us a call)
-        return MET_BY_SEED, Q, math.nan, 0, clamped, p, o, True
-    code, q, err, used, seed, clamped, q_out, p, o, met = _solve_start(
-        _unpack(fb, ib), q_in, extra, T, left)
-    Q = np.empty((3, q.shape[0]))
-    Q[0], Q[1], Q[2] = q, seed, q_out
-    return code, Q, err, used, clamped, p, o, met
+def _seed_code(finite, p, o, etol, o_tol):
+    """The outcome code of a seed check (``seed_check``'s ``finite, p, o``)."""
+    if not finite:
+        return BAD_SEED
+    if math.isnan(p):  # not rigid (a rigid target far enough away overflows to p = inf)
+        return BAD_TARGET
+    return MET_BY_SEED if p <= etol and o <= o_tol else NOT_MET
 
 
 @numba.njit(cache=True, nogil=True)
-def _chain_arrays(fb, ib):
-    """The seed check's part of :func:`pack`'s buffers, as :func:`_unpack` lays them out:
-    ``(src, G, ew, T_tail, lo, hi, f)`` (views, no copies)."""
-    m, n, k = ib[_H_M], ib[_H_N], ib[_H_K]
-    src = ib[_HEADER:_HEADER + m]
-    G, ew = fb[:64 * m].reshape((m, 4, 16)), fb[64 * m:68 * m].reshape((m, 4))
-    tail = fb[68 * m:68 * m + 16].reshape((4, 4))
-    at = 68 * m + 16 + 2 * k  # after the block's own limits
-    return src, G, ew, tail, fb[at:at + n], fb[at + n:at + 2 * n], fb[fb.shape[0] - WRAP - n:]
+def check_seed(fb, ib, q_in, T):
+    """The seed clamp and check of a solve, before the rest of the buffers is unpacked
+    (a seed that meets the target is the common path of tracking).
+
+    Args:
+        fb, ib: the solver's :class:`SolveStructure`, packed by :func:`pack`.
+        q_in: ``(n,)`` the seed as given; ``T``: ``(4, 4)`` the target.
+
+    Returns:
+        ``(q0 (n,), code, clamped, p, o)``: the clamped seed, one of ``MET_BY_SEED,
+        BAD_SEED, BAD_TARGET, NOT_MET``, whether the clamp changed it, and its position
+        [m] and orientation [rad] errors (NaN on a bad seed or target).
+    """
+    src, G, ew, tail, lo, hi, f, _, _ = _chain_arrays(fb, ib)
+    q0, finite, clamped, _, p, o = seed_check(G, ew, src, tail, lo, hi, q_in, T)
+    o_tol = math.inf if ib[_H_B + POSITION_ONLY] else f[OTOL]
+    return q0, _seed_code(finite, p, o, f[ETOL], o_tol), clamped, p, o
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_start(fb, ib, q0, p, o, extra, T, left):
+    """The first attempt of a solve whose seed :func:`check_seed` found ``NOT_MET``.
+
+    Args:
+        fb, ib: as :func:`check_seed`; ``q0, p, o``: its clamped seed and errors.
+        extra: ``(k, n)`` further starts; ``T``: ``(4, 4)`` the target; ``left``:
+            iterations allowed.
+
+    Returns:
+        ``(code, Q (2, n), err, iterations, p, o, met)``: ``code`` one of
+        ``MET_BY_SEED`` (by an extra seed), ``OUT_OF_REACH``, ``SEARCHED``; ``Q``
+        rows ``q, q_out`` (one array: each array returned costs a boxing); ``q``
+        the best point (that extra seed; out of reach: one descent; searched: the
+        first attempt's best) and ``err`` its total error; ``q_out`` the answer
+        (``q`` turned as :func:`finish` does), ``p, o`` its errors and ``met``
+        whether it meets the target.
+    """
+    code, q, err, used, q_out, p, o, met = _search_start(_unpack(fb, ib), q0, p, o, extra, T,
+                                                         left)
+    Q = np.empty((2, q.shape[0]))
+    Q[0], Q[1] = q, q_out
+    return code, Q, err, used, p, o, met
 
 
 @numba.njit(cache=True, nogil=True)
@@ -361,16 +382,28 @@ def solve_many(fb, ib, Q, Ts, left):
 
 @numba.njit(cache=True, nogil=True)
 def _solve_start(ss, q_in, extra, T, left):
+    """:func:`check_seed` and :func:`solve_start` on unpacked buffers: ``(code, q, err,
+    iterations, seed, clamped, q_out, p, o, met)``."""
     st, f = ss.st, ss.f
     q0, finite, clamped, _, p, o = seed_check(st.G, st.ew, st.src, st.T_tail, ss.lo, ss.hi,
                                               q_in, T)
-    if not finite:
-        return BAD_SEED, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False
-    if math.isnan(p):  # not rigid (a rigid target far enough away overflows to p = inf)
-        return BAD_TARGET, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False
+    code = _seed_code(finite, p, o, f[ETOL], math.inf if ss.b[POSITION_ONLY] else f[OTOL])
+    if code == BAD_SEED or code == BAD_TARGET:
+        return code, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False
+    if code == MET_BY_SEED:
+        return code, q0, math.nan, 0, q0, clamped, q0, p, o, True
+    code, q, err, used, q_out, p, o, met = _search_start(ss, q0, p, o, extra, T, left)
+    return code, q, err, used, q0, clamped, q_out, p, o, met
+
+
+@numba.njit(cache=True, nogil=True)
+def _search_start(ss, q0, p, o, extra, T, left):
+    """:func:`solve_start` on unpacked buffers: ``(code, q, err, iterations, q_out, p, o,
+    met)``."""
+    f = ss.f
     _, q_hit, p_hit, o_hit, hit = _first_meeting(ss, q0, p, o, extra, T)
     if hit:
-        return MET_BY_SEED, q_hit, math.nan, 0, q0, clamped, q_hit, p_hit, o_hit, True
+        return MET_BY_SEED, q_hit, math.nan, 0, q_hit, p_hit, o_hit, True
     n = q0.shape[0]
     starts = np.empty((1 + extra.shape[0], n))
     starts[0], m = q0, 1
@@ -390,10 +423,10 @@ def _solve_start(ss, q_in, extra, T, left):
     if d > f[REACH] + f[ETOL]:
         q, err, used = _descend(ss, q, err, T, f[ETOL], f[OTOL], left)
         q_out, p, o, met = _finish(ss, q, q0, T)
-        return OUT_OF_REACH, q, err, used, q0, clamped, q_out, p, o, met
+        return OUT_OF_REACH, q, err, used, q_out, p, o, met
     q, err, used = _attempt(ss, q, err, T, left, False)
     q_out, p, o, met = _finish(ss, q, q0, T)
-    return SEARCHED, q, err, used, q0, clamped, q_out, p, o, met
+    return SEARCHED, q, err, used, q_out, p, o, met
 
 
 @numba.njit(cache=True, nogil=True)

@@ -13,7 +13,7 @@ from ..checks import reach_problem, target_problem
 from ..config import SearchConfig
 from ..result import AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, SearchResult
 from . import compiled
-from .backend import make_backend
+from .backend import c64, make_backend
 from .batch import BatchResult, solve_batch
 from .grid import BlockGrid
 from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
@@ -170,10 +170,10 @@ class BlindSearchSolver:
             ValueError: for wrong shapes, or a NaN or inf seed.
         """
         t0 = time.perf_counter()
-        T = np.asarray(T_base_target, dtype=float)
+        T = c64(T_base_target)  # the kernels' one array type, a copy only when needed
         if T.shape != (4, 4):
             raise ValueError(f"T_base_target: expected (4, 4), got {T.shape}")
-        q_in = self._mid if q_seed is None else np.asarray(q_seed, dtype=float)
+        q_in = self._mid if q_seed is None else c64(q_seed)
         if q_in.shape != (self._n,):
             self._check_q(q_in, "q_seed")  # raises, saying what was expected
         extra = None
@@ -419,8 +419,8 @@ class BlindSearchSolver:
         p_err, o_err = prob.measure(q)
         max_it = 0 if budget.spent() else min(cfg.cmax, budget.left)
         q, err, _, _, used = fast.descend(
-            st, lo, hi, sliding, fast.c64(q), float(err), float(p_err), float(o_err),
-            fast.c64(prob.T), prob.w_pos, prob.w_ang, prob.paper, float(pos_tol),
+            st, lo, hi, sliding, c64(q), float(err), float(p_err), float(o_err),
+            c64(prob.T), prob.w_pos, prob.w_ang, prob.paper, float(pos_tol),
             float(ori_tol), cfg.position_only, rule, int(max_it), cfg.model_steps,
             cfg.pattern_moves, MAX_MODEL_STEPS, MODEL_DAMPING, PATTERN_CAP, gains, lags,
             cfg.step_reduction, sweeps)
