@@ -12,6 +12,7 @@ import pytest
 from blind_search_ik import BlindSearchSolver, SearchConfig, Tracker, load_chain
 from blind_search_ik.app.motion import ServoRun
 from blind_search_ik.core.pose_error import orientation_error
+from blind_search_ik.core.search import far as far_module
 from blind_search_ik.core.search import solver as solver_module
 from blind_search_ik.core.search.tracker import EXTRAPOLATION
 from core_helpers import ORI_TOL, POS_TOL, assert_within_limits, sample_q
@@ -68,7 +69,7 @@ def assert_solved(chain, result, T):
 
 def test_the_pr2_like_arm_has_exactly_two_continuous_joints():
     chain = pr2_like()
-    assert list(np.flatnonzero(solver_module._continuous_joints(chain))) == [4, 6]
+    assert list(np.flatnonzero(far_module.continuous_joints(chain))) == [4, 6]
     assert list(np.flatnonzero(~np.isfinite(chain.lower))) == [4, 6]
 
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from blind_search_ik import BlindSearchSolver, SearchConfig
+from blind_search_ik.core.search import far as far_module
 from blind_search_ik.core.search import solver as solver_module
 from core_helpers import robot, sample_q
 
@@ -43,7 +44,7 @@ def test_a_descent_stuck_far_from_the_target_stops_soon(kernel):
 def test_restarts_fall_back_to_increments_after_the_straight_ones():
     """Restarts 1-8 go straight to the target; from the 9th on every odd one approaches in
     increments of at most half the length scale and 0.8 rad."""
-    schedule = [solver_module._in_increments(a) for a in range(16)]
+    schedule = [far_module.in_increments(a) for a in range(16)]
     assert schedule == [False] * 9 + [True, False, True, False, True, False, True]
     s = BlindSearchSolver(robot("ur5"), SearchConfig(kernel="numpy"))
     assert s.fallback_steps == (0.5 * s.length, 0.8)
@@ -84,9 +85,9 @@ def test_only_joints_whose_range_covers_a_turn_may_turn_through_a_limit():
     shorter one, nor for any joint of the Panda (ranges below a turn)."""
     from blind_search_ik import load_chain
 
-    np.testing.assert_array_equal(solver_module._wrap_turns(load_chain(TWO_LINK, "base", "tip")),
+    np.testing.assert_array_equal(far_module.wrap_turns(load_chain(TWO_LINK, "base", "tip")),
                                   [2 * np.pi, 0.0])
-    assert not solver_module._wrap_turns(robot("panda")).any()
+    assert not far_module.wrap_turns(robot("panda")).any()
 
 
 @pytest.mark.parametrize("kernel", KERNELS)

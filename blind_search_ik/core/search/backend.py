@@ -170,7 +170,6 @@ class NumbaBackend:
         """As :meth:`NumpyBackend.interpolate_pose`, compiled (the compiled solve's own,
         so both give the same waypoints to the last bit)."""
         from .fast_solve import interpolate_pose
-        fk = self.kernels
         return interpolate_pose(c64(T_a), c64(T_b), float(s))
 
     def block_search(self, grid: BlockGrid, q, step, T_target, w_pos, w_ang, paper, reg,

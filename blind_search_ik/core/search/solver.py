@@ -17,8 +17,9 @@ from .backend import c64, make_backend
 from .batch import BatchResult, solve_batch
 from .grid import BlockGrid
 from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
+from .far import (DIRECT_RESTARTS, FALLBACK_ROTATION, RESUME_BAND, RESUMES, FarTargets,
+                  continuous_joints, wrap_turns)
 from .problem import Budget, Problem
-from .waypoints import segment_count, waypoint_orientation_tolerance
 
 # Pattern moves: extrapolate along the move since the 1st, 2nd, 4th and 8th
 # last accepted point, by 1, 2, 4 and 8 times (measured on ur5 and panda:
@@ -29,23 +30,7 @@ _PATTERN_GAINS = np.array([1.0, 2.0, 4.0, 8.0])
 # window of grid steps can reach without compounding on earlier extrapolations).
 PATTERN_CAP = 64.0
 
-
-def _continuous_joints(chain: Chain) -> np.ndarray:
-    """``(n,)`` True for joints that a whole turn leaves the pose unchanged: rotary,
-    unbounded both ways, driving only rotary elements with integer multipliers."""
-    turns = ~chain.is_sliding & np.isneginf(chain.lower) & np.isposinf(chain.upper)
-    for e, v in enumerate(chain.src):
-        if chain.prismatic[e] or chain.mult[e] != round(chain.mult[e]):
-            turns[v] = False
-    return turns
-
-# A descent that ends within _RESUME_BAND times the tolerances (a stall just
-# above them, in a flat or degenerate valley) resumes from its best point with
-# a fresh step and history, up to _RESUMES times while it improves, before the
-# search restarts from random seeds (which throw that nearly solved point away).
-_RESUME_BAND = 10.0
-_RESUMES = 4
-# A descent outside that band whose total error fell by less than _STALL_PROGRESS (a
+# A descent outside the resume band (far.RESUME_BAND) whose total error fell by less than _STALL_PROGRESS (a
 # fraction) over its last _STALL_WINDOW iterations sits in a local minimum: it stops, and
 # the search restarts. (Measured on far targets: such descents found their minimum in ~10
 # iterations, then crept by rounding-sized steps for ~50 more until the step fell below
@@ -53,41 +38,9 @@ _RESUMES = 4
 # test_descent_regrows_its_step_after_a_stall, hence a window of 20.)
 _STALL_WINDOW = 20
 _STALL_PROGRESS = 1e-3
-# Restarts go straight to the target (see approach_step). After the first _DIRECT_RESTARTS,
-# every odd one approaches in increments of at most half the length scale and
-# _FALLBACK_ROTATION [rad] instead: near the joint limits straight descents from any start can
-# keep stalling against a limit, where the continuation keeps the joints clear (measured: the
-# two far targets of 1000 on the G1 arm that 40 straight restarts missed).
-_DIRECT_RESTARTS = 8
-_FALLBACK_ROTATION = 0.8
 
 
-# An attempt that ends with a joint held at a limit, where the joint's range covers a whole
-# turn up to _WRAP_GAP [rad] (URDFs often give +-pi or +-3.14), descends once more with that
-# joint at the same angle a turn away (or the other limit, at most _WRAP_GAP off it): through
-# the limit, where the descent could not go (measured on the UR arms with +-3.14 limits: 70 %
-# of the first attempts that failed ended on such a limit, and 55 % of those were solved so).
-_WRAP_GAP = 0.1
-
-
-def _wrap_turns(chain: Chain) -> np.ndarray:
-    """``(n,)`` a whole turn [rad] for joints whose finite range covers one up to
-    ``_WRAP_GAP`` (rotary, driving only rotary elements with multipliers +-1), else 0."""
-    span = chain.upper - chain.lower
-    ok = ~chain.is_sliding & np.isfinite(span) & (span >= 2.0 * np.pi - _WRAP_GAP)
-    for e, v in enumerate(chain.src):
-        if chain.prismatic[e] or abs(chain.mult[e]) != 1.0:
-            ok[v] = False
-    return np.where(ok, 2.0 * np.pi, 0.0)
-
-
-def _in_increments(attempt: int) -> bool:
-    """Whether attempt ``attempt`` (0: from the seed, then the restarts) approaches in the
-    fallback increments (``BlindSearchSolver.fallback_steps``)."""
-    return attempt > _DIRECT_RESTARTS and attempt % 2 == 1
-
-
-class BlindSearchSolver:
+class BlindSearchSolver(FarTargets):
     """Cubero's blind search IK over a chain: FK only, every combination per step."""
 
     def __init__(self, chain: Chain, config: SearchConfig | None = None, q_preferred=None):
@@ -109,7 +62,7 @@ class BlindSearchSolver:
         # with 6-94 % fewer iterations per target (mean; paper_leg: median 50 -> 4).
         self.approach_step = self.config.max_step
         self.fallback_steps = (min(self.config.max_step, 0.5 * self.length),
-                               min(self.config.max_rotation_step, _FALLBACK_ROTATION))
+                               min(self.config.max_rotation_step, FALLBACK_ROTATION))
         self.backend = make_backend(chain, self.config.kernel)  # numpy or numba, once
         self.q_preferred = (chain.mid if q_preferred is None
                             else self._check_q(q_preferred, "q_preferred"))
@@ -117,8 +70,8 @@ class BlindSearchSolver:
         self.joint_scale = np.where(self._sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
         self._restart_box = chain.finite_box()
-        self._turns = _continuous_joints(chain)
-        self._wrap = _wrap_turns(chain)
+        self._turns = continuous_joints(chain)
+        self._wrap = wrap_turns(chain)
         self._mid = chain.mid
         cfg = self.config
         self._tols = (cfg.etol, math.inf if cfg.position_only else cfg.orientation_tolerance)
@@ -245,96 +198,6 @@ class BlindSearchSolver:
         return Problem(self.backend, T, cfg.Kp if paper else cfg.Kp / self.length ** 2,
                        0.0 if cfg.position_only else cfg.Ka, paper, regs, self.joint_scale)
 
-    # ------------------------------------------------------------------ far targets
-    def _search_with_restarts(self, prob: Problem, q0, budget: Budget, err0=None):
-        cfg, rng = self.config, None
-        best, best_err, used = q0, np.inf, 0
-        for attempt in range(cfg.restarts + 1):
-            if attempt == 0:
-                q, err = self._approach(prob, q0, budget, err0)
-            else:
-                if rng is None:  # made on the first restart only (tracking rarely needs one)
-                    rng = np.random.default_rng(cfg.random_seed)
-                steps = self.fallback_steps if _in_increments(attempt) else None
-                q, err = self._approach(prob, rng.uniform(*self._restart_box), budget,
-                                        steps=steps)
-            pose = prob.pose_only() if prob.regs else prob
-            q, err = self._through_limits(pose, *self._resume(pose, q, err, budget), budget)
-            if err < best_err:
-                best, best_err = q, err
-            used = attempt
-            if self._meets(prob, best, cfg.etol, cfg.orientation_tolerance) or budget.spent():
-                break
-        return best, used
-
-    def _through_limits(self, prob: Problem, q, err, budget: Budget):
-        """One more descent (and resume) from ``q`` with each joint that a limit holds and
-        that ``_wrap_turns`` allows turned a whole turn the other way (clamped), if ``q``
-        does not meet the target.
-
-        Returns:
-            ``(q, err)``: the better of ``q`` and that descent's end.
-        """
-        cfg = self.config
-        lo, hi = self.chain.lower, self.chain.upper
-        at_lo = (self._wrap > 0) & (q - lo <= 1e-9)
-        at_hi = (self._wrap > 0) & (hi - q <= 1e-9)
-        if not (at_lo.any() or at_hi.any()) or budget.spent() or self._meets(
-                prob, q, cfg.etol, cfg.orientation_tolerance):
-            return q, err
-        q_from = np.where(at_lo, np.minimum(q + self._wrap, hi),
-                          np.where(at_hi, np.maximum(q - self._wrap, lo), q))
-        q_new, err_new = self._resume(prob, *self._descend(
-            prob, q_from, cfg.etol, cfg.orientation_tolerance, budget), budget)
-        return (q_new, err_new) if err_new < err else (q, err)
-
-    def _resume(self, prob: Problem, q, err, budget: Budget):
-        """Resume a descent that stalled just above the tolerances (within ``_RESUME_BAND``
-        times them) from its best point with a fresh step, while each resume improves.
-
-        Returns:
-            ``(q, err)``: the best joints and their error (``prob``'s metric).
-        """
-        cfg = self.config
-        etol, otol = cfg.etol, cfg.orientation_tolerance
-        for _ in range(_RESUMES):
-            if budget.spent() or self._meets(prob, q, etol, otol) or not self._meets(
-                    prob, q, etol * _RESUME_BAND, otol * _RESUME_BAND):
-                break
-            q_new, err_new = self._descend(prob, q, etol, otol, budget, err)
-            if not err_new < err:
-                break
-            q, err = q_new, err_new
-        return q, err
-
-    def _approach(self, prob: Problem, q, budget: Budget, err=None, steps=None):
-        """Step toward the target in increments of at most ``steps``: ``(position [m],
-        rotation [rad])``; None: ``approach_step`` (``max_step``) and ``max_rotation_step``
-        (by default one increment: the target itself).
-
-        Returns:
-            ``(q, err)`` as ``_descend`` does, for the final target.
-        """
-        cfg = self.config
-        dist, angle = prob.measure(q)
-        angle = 0.0 if cfg.position_only else angle
-        linear, angular = steps or (self.approach_step, cfg.max_rotation_step)
-        pieces = segment_count(dist, angle, linear, angular)
-        if pieces > 1:
-            T_start, T_final = self.backend.fk_batch(q[None])[0], prob.T
-            wp_tol = cfg.waypoint_tolerance
-            for i in range(1, pieces):
-                prob.T = self.backend.interpolate_pose(T_start, T_final, i / pieces)
-                q, _ = self._descend(prob, q, wp_tol,
-                                     waypoint_orientation_tolerance(wp_tol, self.length), budget)
-            prob.T, err = T_final, None
-        if prob.regs:
-            # Posture terms move the minimum off the target: settle with them
-            # first, then finish on the pose error alone (a continuation).
-            q, _ = self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget, err)
-            prob, err = prob.pose_only(), None
-        return self._descend(prob, q, cfg.etol, cfg.orientation_tolerance, budget, err)
-
     # ------------------------------------------------------------------ Algorithm 1
     def _descend(self, prob: Problem, q, pos_tol: float, ori_tol: float, budget: Budget,
                  err=None):
@@ -377,9 +240,9 @@ class BlindSearchSolver:
         return q, err
 
     def _meets_band(self, p_err, o_err, pos_tol, ori_tol) -> bool:
-        """Whether the errors are within ``_RESUME_BAND`` times the tolerances."""
-        return p_err <= _RESUME_BAND * pos_tol and (self.config.position_only or
-                                                    o_err <= _RESUME_BAND * ori_tol)
+        """Whether the errors are within ``RESUME_BAND`` times the tolerances."""
+        return p_err <= RESUME_BAND * pos_tol and (self.config.position_only or
+                                                    o_err <= RESUME_BAND * ori_tol)
 
     def _compiled_descent_args(self):
         """The fixed arguments of ``fast_kernels.descend``, or None where it does not apply."""
@@ -389,7 +252,7 @@ class BlindSearchSolver:
         cfg, ch = self.config, self.chain
         rule = np.array([1.0 if cfg.step_mode == "auto" else 0.0, cfg.step_gain, cfg.k,
                          cfg.rotary_step, cfg.sliding_step, self.length, _STALL_WINDOW,
-                         _STALL_PROGRESS, _RESUME_BAND])
+                         _STALL_PROGRESS, RESUME_BAND])
         one = len(self._sweeps) == 1 and len(self._sweeps[0]) == 1
         sweeps = fast.no_sweeps() if one else compiled.pack_sweeps(self.backend, self._sweeps)
         return (fast, self.backend.block_structure(self._sweeps[0][0]),
@@ -406,8 +269,8 @@ class BlindSearchSolver:
             return None
         from . import fast_solve
         return (fast_solve, *compiled.solve_structure(self, fast_solve, self.compiled_descent,
-                                                     _RESUME_BAND, _RESUMES, PATTERN_CAP,
-                                                     _DIRECT_RESTARTS))
+                                                     RESUME_BAND, RESUMES, PATTERN_CAP,
+                                                     DIRECT_RESTARTS))
 
     def _descend_compiled(self, prob: Problem, q, pos_tol, ori_tol, budget: Budget, err):
         """``_descend`` in one call of ``fast_kernels.descend``; the time budget is checked
