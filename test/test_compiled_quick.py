@@ -62,7 +62,8 @@ def test_quick_return_equals_the_full_start(position_only):
             if i == 2:
                 seed = np.where(np.arange(chain.n) == 0, chain.upper[0] + 1.0, q)
                 T = chain.fk(chain.clamp(seed))  # met only once clamped
-            q0, code, clamped, p, o = fast_solve.check_seed(fb, ib, seed, T)
+            q0 = np.full(chain.n, np.nan)
+            code, clamped, p, o = fast_solve.check_seed(fb, ib, seed, T, q0)
             used, met, q_out = 0, code == fast_solve.MET_BY_SEED, q0
             if code == fast_solve.NOT_MET:
                 code, Q, _, used, p, o, met = fast_solve.solve_start(
@@ -91,7 +92,7 @@ def test_check_seed_codes_a_bad_seed_and_a_bad_target():
     sheared[0, 1] += 0.1
     for seed, T, want in ((bad_seed, chain.fk(q), fast_solve.BAD_SEED),
                           (q, sheared, fast_solve.BAD_TARGET)):
-        _, code, _, p, o = fast_solve.check_seed(fb, ib, seed, T)
+        code, _, p, o = fast_solve.check_seed(fb, ib, seed, T, np.empty(chain.n))
         assert code == want and np.isnan(p) and np.isnan(o)
     with pytest.raises(ValueError, match="NaN or inf"):
         solver.solve(chain.fk(q), bad_seed)

@@ -105,7 +105,8 @@ def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
             ``extra``: ``(k, n)`` or None.
         t0: the solve's start [s] (``time.perf_counter``).
     """
-    q0, code, clamped, p, o = fast.check_seed(fb, ib, q_in, T)
+    q0 = np.empty(q_in.shape[0])
+    code, clamped, p, o = fast.check_seed(fb, ib, q_in, T, q0)
     if code == fast.MET_BY_SEED:  # the common path: one compiled call, nothing else
         q0.setflags(write=False)
         return SearchResult.of(q0, True, p, o, 0, CONVERGED, time.perf_counter() - t0, 0,

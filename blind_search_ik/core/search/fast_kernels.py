@@ -116,14 +116,23 @@ def seed_check(G, ew, src, T_tail, lo, hi, q_in, T_target):
         1``, a rotation block); the errors are NaN when it does not.
     """
     q = np.empty_like(q_in)
+    finite, clamped, rigid, p_err, o_err = seed_check_into(G, ew, src, T_tail, lo, hi, q_in,
+                                                           T_target, q)
+    return q, finite, clamped, rigid, p_err, o_err
+
+
+@numba.njit(cache=True, nogil=True)
+def seed_check_into(G, ew, src, T_tail, lo, hi, q_in, T_target, q):
+    """:func:`seed_check` with the clamped seed written into ``q (n,)``: ``(finite,
+    clamped, rigid, position error, orientation error)``."""
     clamped = False
     for i in range(q_in.shape[0]):
         if not math.isfinite(q_in[i]):
-            return q, False, False, False, math.nan, math.nan
+            return False, False, False, math.nan, math.nan
         q[i] = min(max(q_in[i], lo[i]), hi[i])
         clamped = clamped or q[i] != q_in[i]
     p_err, o_err = _seed_errors(G, ew, src, T_tail, q, T_target)
-    return q, True, clamped, math.isfinite(p_err), p_err, o_err
+    return True, clamped, math.isfinite(p_err), p_err, o_err
 
 
 @numba.njit(cache=True, nogil=True)

@@ -28,7 +28,7 @@ import numba
 import numpy as np
 
 from .fast_kernels import (RULE_SIZE, SWEEP_COLS, BlockStructure, descend, evaluate, fk_batch,
-                           seed_check, tip_errors)
+                           seed_check, seed_check_into, tip_errors)
 
 # Indices into SolveStructure.f (floats), .i (ints) and .b (flags).
 ETOL, OTOL, WP_TOL, WP_OTOL, MAX_STEP, MAX_ROT, REACH, REDUCTION = 0, 1, 2, 3, 4, 5, 6, 7
@@ -313,23 +313,25 @@ def _seed_code(finite, p, o, etol, o_tol):
 
 
 @numba.njit(cache=True, nogil=True)
-def check_seed(fb, ib, q_in, T):
+def check_seed(fb, ib, q_in, T, q0):
     """The seed clamp and check of a solve, before the rest of the buffers is unpacked
     (a seed that meets the target is the common path of tracking).
 
     Args:
         fb, ib: the solver's :class:`SolveStructure`, packed by :func:`pack`.
         q_in: ``(n,)`` the seed as given; ``T``: ``(4, 4)`` the target.
+        q0: ``(n,)`` written: the clamped seed (the caller's new array: one array made in
+            Python costs less than one returned from here).
 
     Returns:
-        ``(q0 (n,), code, clamped, p, o)``: the clamped seed, one of ``MET_BY_SEED,
-        BAD_SEED, BAD_TARGET, NOT_MET``, whether the clamp changed it, and its position
-        [m] and orientation [rad] errors (NaN on a bad seed or target).
+        ``(code, clamped, p, o)``: one of ``MET_BY_SEED, BAD_SEED, BAD_TARGET, NOT_MET``,
+        whether the clamp changed the seed, and its position [m] and orientation [rad]
+        errors (NaN on a bad seed or target).
     """
     src, G, ew, tail, lo, hi, f, _, _ = _chain_arrays(fb, ib)
-    q0, finite, clamped, _, p, o = seed_check(G, ew, src, tail, lo, hi, q_in, T)
+    finite, clamped, _, p, o = seed_check_into(G, ew, src, tail, lo, hi, q_in, T, q0)
     o_tol = math.inf if ib[_H_B + POSITION_ONLY] else f[OTOL]
-    return q0, _seed_code(finite, p, o, f[ETOL], o_tol), clamped, p, o
+    return _seed_code(finite, p, o, f[ETOL], o_tol), clamped, p, o
 
 
 @numba.njit(cache=True, nogil=True)
