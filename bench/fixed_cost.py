@@ -2,7 +2,7 @@
 
 Run from the repository root (it measures the working tree's package):
 
-    .venv-bench/bin/python bench/fixed_cost.py            # 22 robots, about 30 s
+    .venv-bench/bin/python bench/fixed_cost.py            # 22 robots, about 5 s
     .venv-bench/bin/python bench/fixed_cost.py --tree /path/to/other/checkout
 
 Per robot: ``--targets`` pairs ``(T, q)`` with ``T = fk(q)`` (``workloads.met_targets``,
