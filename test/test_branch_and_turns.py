@@ -255,3 +255,26 @@ def test_a_servo_run_on_the_collinear_arm_keeps_its_branch():
     assert step.done
     assert_solved(chain, run.solves[-1], T_goal)
     assert len(run.solves) == run.pieces and all(r.restarts == 0 for r in run.solves)
+
+
+@pytest.mark.parametrize("kernel", ["numba", "numpy"])
+def test_the_first_extra_seed_that_meets_the_target_is_the_answer(kernel):
+    """A seed that misses, then extra seeds that miss, meet only a turn away on a continuous
+    joint, and meet: the answer is the last one as it is, with 0 iterations, from the
+    compiled solve (numba) and the Python reference (numpy) alike; with none that meets,
+    the solve searches from the best of them."""
+    chain = pr2_like()
+    solver = BlindSearchSolver(chain, SearchConfig(kernel=kernel, timeout=3600.0))
+    q = sample_q(chain, np.random.default_rng(4), margin=0.2)
+    T = chain.fk(q)
+    seed = chain.clamp(q + 0.3)
+    turned = q.copy()
+    turned[4] += TWO_PI  # the forearm roll: the same pose, 2 pi - 0.3 from the seed
+    near = q + 1e-9 * np.arange(chain.n)
+    r = solver.solve(T, seed, np.stack([q + 0.2, turned, near]))
+    assert (r.success, r.iterations) == (True, 0), r
+    np.testing.assert_array_equal(r.q, near)
+    r = solver.solve(T, seed, np.stack([q + 0.2, turned - 0.2]))
+    assert r.success and r.iterations >= 1, r
+    assert abs(r.q[4] - seed[4]) <= np.pi
+    assert_solved(chain, r, T)

@@ -67,7 +67,7 @@ def test_quick_return_equals_the_full_start(position_only):
             used, met, q_out = 0, code == fast_solve.MET_BY_SEED, q0
             if code == fast_solve.NOT_MET:
                 code, Q, _, used, p, o, met = fast_solve.solve_start(
-                    fb, ib, q0, p, o, solver._no_extra, T, 50)
+                    fb, ib, q0, solver._no_extra, T, 50)
                 q_out = Q[1]
             full = fast_solve._solve_start(fast_solve._unpack(fb, ib), seed, solver._no_extra,
                                            T, 50)

@@ -113,7 +113,7 @@ def solve(solver, fast, fb, ib, T, q_in, extra, t0: float) -> SearchResult:
                                clamped)
     if code == fast.NOT_MET:
         ex = solver._no_extra if extra is None else c64(extra)
-        code, Q, err, used, p, o, met = fast.solve_start(fb, ib, q0, p, o, ex, T,
+        code, Q, err, used, p, o, met = fast.solve_start(fb, ib, q0, ex, T,
                                                          solver.config.max_iterations)
         return resume(solver, fast, fb, ib, T, q_in,
                       (code, Q[0], err, used, q0, clamped, Q[1], p, o, met), t0)

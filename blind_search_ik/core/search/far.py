@@ -4,7 +4,8 @@ starts), and which joints turn whole turns.
 
 The Python reference: ``fast_solve`` compiles the same rules, and tests compare the
 outcomes. :class:`FarTargets` is a part of ``BlindSearchSolver``, whose ``_descend``,
-``_meets``, ``config``, ``chain``, ``backend`` and step settings it uses.
+``_meets``, ``config``, ``chain``, ``backend``, ``length``, ``_restart_box``, ``_wrap``,
+``approach_step`` and ``fallback_steps`` it uses.
 """
 
 from __future__ import annotations

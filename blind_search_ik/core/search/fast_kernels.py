@@ -584,8 +584,6 @@ def chain_arrays(chain) -> tuple:
             np.array(chain.T_tail, dtype=np.float64))
 
 
-
-
 def warm_up() -> None:
     """Compile every kernel, or load it from the cache: one call each on a 1-joint chain.
 

@@ -83,6 +83,7 @@ def pack(ss: SolveStructure):
     meta, sw_ints, bounds = ss.sweeps
     head += [meta.shape[0], len(sw_ints), bounds.shape[1]]
     assert len(head) == _HEADER
+    assert len(ss.f) == WRAP + n, "the settings f: WRAP floats, then n (_chain_arrays reads so)"
     ints = np.concatenate([np.array(head, np.int64)] + [np.asarray(a, np.int64).ravel() for a in (
         st.src, st.blk, st.pre_plan, st.suf_plan, st.var_slots, st.index, ss.lags, ss.sliding,
         ss.turns, meta, sw_ints)])
@@ -282,29 +283,35 @@ def _resume(ss, q, err, u0, T, left):
 
 
 @numba.njit(cache=True, nogil=True)
-def _first_meeting(ss, q0, p, o, extra, T):
-    """Row of ``extra`` that meets the target (clamped, continuous joints within pi of
-    ``q0``), as ``solver._seed_that_meets``: ``(row or -1, q, p, o)``."""
+def _first_meeting(ss, q0, extra, T):
+    """The first row of ``extra`` that meets the target (clamped, continuous joints within
+    pi of ``q0``), as ``solver._seed_that_meets`` after the seed ``q0`` did not:
+    ``(row or -1, q, p, o, met)``."""
     st, f = ss.st, ss.f
-    o_tol = math.inf if ss.b[POSITION_ONLY] else f[OTOL]
-    if p <= f[ETOL] and o <= o_tol:
-        return -1, q0, p, o, True
+    o_tol = _o_tol(ss.b[POSITION_ONLY], f)
     for r in range(extra.shape[0]):
         q, finite, _, _, pr, orr = seed_check(st.G, st.ew, st.src, st.T_tail, ss.lo, ss.hi,
                                               np.ascontiguousarray(extra[r]), T)
-        if not (finite and pr <= f[ETOL] and orr <= o_tol):
+        if _seed_code(finite, pr, orr, f[ETOL], o_tol) != MET_BY_SEED:
             continue
         near = True
         for j in range(q.shape[0]):
             near = near and (not ss.turns[j] or abs(q[j] - q0[j]) <= np.pi)
         if near:
             return r, q, pr, orr, True
-    return -1, q0, p, o, False
+    return -1, q0, math.nan, math.nan, False
+
+
+@numba.njit(cache=True, nogil=True)
+def _o_tol(position_only, f):
+    """The orientation tolerance [rad] a seed must meet: none when ``position_only``."""
+    return math.inf if position_only else f[OTOL]
 
 
 @numba.njit(cache=True, nogil=True)
 def _seed_code(finite, p, o, etol, o_tol):
-    """The outcome code of a seed check (``seed_check``'s ``finite, p, o``)."""
+    """The outcome code of a seed check (``seed_check``'s ``finite, p, o``): the one rule
+    for whether a seed, or an extra seed, meets the target."""
     if not finite:
         return BAD_SEED
     if math.isnan(p):  # not rigid (a rigid target far enough away overflows to p = inf)
@@ -321,7 +328,8 @@ def check_seed(fb, ib, q_in, T, q0):
         fb, ib: the solver's :class:`SolveStructure`, packed by :func:`pack`.
         q_in: ``(n,)`` the seed as given; ``T``: ``(4, 4)`` the target.
         q0: ``(n,)`` written: the clamped seed (the caller's new array: one array made in
-            Python costs less than one returned from here).
+            Python costs less than one returned from here); on ``BAD_SEED`` only up to the
+            first NaN or inf, and the caller raises.
 
     Returns:
         ``(code, clamped, p, o)``: one of ``MET_BY_SEED, BAD_SEED, BAD_TARGET, NOT_MET``,
@@ -330,16 +338,16 @@ def check_seed(fb, ib, q_in, T, q0):
     """
     src, G, ew, tail, lo, hi, f, _, _ = _chain_arrays(fb, ib)
     finite, clamped, _, p, o = seed_check_into(G, ew, src, tail, lo, hi, q_in, T, q0)
-    o_tol = math.inf if ib[_H_B + POSITION_ONLY] else f[OTOL]
-    return _seed_code(finite, p, o, f[ETOL], o_tol), clamped, p, o
+    code = _seed_code(finite, p, o, f[ETOL], _o_tol(ib[_H_B + POSITION_ONLY], f))
+    return code, clamped, p, o
 
 
 @numba.njit(cache=True, nogil=True)
-def solve_start(fb, ib, q0, p, o, extra, T, left):
+def solve_start(fb, ib, q0, extra, T, left):
     """The first attempt of a solve whose seed :func:`check_seed` found ``NOT_MET``.
 
     Args:
-        fb, ib: as :func:`check_seed`; ``q0, p, o``: its clamped seed and errors.
+        fb, ib: as :func:`check_seed`; ``q0``: its clamped seed.
         extra: ``(k, n)`` further starts; ``T``: ``(4, 4)`` the target; ``left``:
             iterations allowed.
 
@@ -349,11 +357,10 @@ def solve_start(fb, ib, q0, p, o, extra, T, left):
         rows ``q, q_out`` (one array: each array returned costs a boxing); ``q``
         the best point (that extra seed; out of reach: one descent; searched: the
         first attempt's best) and ``err`` its total error; ``q_out`` the answer
-        (``q`` turned as :func:`finish` does), ``p, o`` its errors and ``met``
-        whether it meets the target.
+        (that extra seed as it is; else ``q`` turned as :func:`finish` does), ``p,
+        o`` its errors and ``met`` whether it meets the target.
     """
-    code, q, err, used, q_out, p, o, met = _search_start(_unpack(fb, ib), q0, p, o, extra, T,
-                                                         left)
+    code, q, err, used, q_out, p, o, met = _search_start(_unpack(fb, ib), q0, extra, T, left)
     Q = np.empty((2, q.shape[0]))
     Q[0], Q[1] = q, q_out
     return code, Q, err, used, p, o, met
@@ -361,12 +368,13 @@ def solve_start(fb, ib, q0, p, o, extra, T, left):
 
 @numba.njit(cache=True, nogil=True)
 def solve_many(fb, ib, Q, Ts, left):
-    """:func:`solve_start` for each row: seeds ``Q (k, n)``, targets ``Ts (k, 4, 4)``, no
-    extra seeds, one call (no GIL) for a whole chunk of a batch.
+    """:func:`_solve_start` (the seed check and the first attempt) for each row: seeds
+    ``Q (k, n)``, targets ``Ts (k, 4, 4)``, no extra seeds, one call (no GIL) for a whole
+    chunk of a batch.
 
     Returns:
         ``(codes, q, err, iterations, seed, clamped, q_out, p, o, met)``: the
-        fields of :func:`solve_start` as arrays, row ``i`` for target ``i``.
+        fields of :func:`_solve_start` as arrays, row ``i`` for target ``i``.
     """
     ss = _unpack(fb, ib)
     k, n = Q.shape
@@ -389,21 +397,21 @@ def _solve_start(ss, q_in, extra, T, left):
     st, f = ss.st, ss.f
     q0, finite, clamped, _, p, o = seed_check(st.G, st.ew, st.src, st.T_tail, ss.lo, ss.hi,
                                               q_in, T)
-    code = _seed_code(finite, p, o, f[ETOL], math.inf if ss.b[POSITION_ONLY] else f[OTOL])
+    code = _seed_code(finite, p, o, f[ETOL], _o_tol(ss.b[POSITION_ONLY], f))
     if code == BAD_SEED or code == BAD_TARGET:
         return code, q0, math.nan, 0, q0, clamped, q0, math.nan, math.nan, False
     if code == MET_BY_SEED:
         return code, q0, math.nan, 0, q0, clamped, q0, p, o, True
-    code, q, err, used, q_out, p, o, met = _search_start(ss, q0, p, o, extra, T, left)
+    code, q, err, used, q_out, p, o, met = _search_start(ss, q0, extra, T, left)
     return code, q, err, used, q0, clamped, q_out, p, o, met
 
 
 @numba.njit(cache=True, nogil=True)
-def _search_start(ss, q0, p, o, extra, T, left):
+def _search_start(ss, q0, extra, T, left):
     """:func:`solve_start` on unpacked buffers: ``(code, q, err, iterations, q_out, p, o,
     met)``."""
     f = ss.f
-    _, q_hit, p_hit, o_hit, hit = _first_meeting(ss, q0, p, o, extra, T)
+    _, q_hit, p_hit, o_hit, hit = _first_meeting(ss, q0, extra, T)
     if hit:
         return MET_BY_SEED, q_hit, math.nan, 0, q_hit, p_hit, o_hit, True
     n = q0.shape[0]
@@ -444,7 +452,7 @@ def solve_restarts(fb, ib, starts, T, q_best, best_err, left, first):
     f, used, done = ss.f, 0, 0
     met = False
     for r in range(starts.shape[0]):
-        a = first + r  # as solver._in_increments
+        a = first + r  # as far.in_increments
         q, err, u = _attempt(ss, starts[r].copy(), math.nan, T, left - used,
                              a > f[DIRECT_RESTARTS] and a % 2 == 1)
         used, done = used + u, done + 1

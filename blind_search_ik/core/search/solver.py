@@ -30,12 +30,12 @@ _PATTERN_GAINS = np.array([1.0, 2.0, 4.0, 8.0])
 # window of grid steps can reach without compounding on earlier extrapolations).
 PATTERN_CAP = 64.0
 
-# A descent outside the resume band (far.RESUME_BAND) whose total error fell by less than _STALL_PROGRESS (a
-# fraction) over its last _STALL_WINDOW iterations sits in a local minimum: it stops, and
-# the search restarts. (Measured on far targets: such descents found their minimum in ~10
-# iterations, then crept by rounding-sized steps for ~50 more until the step fell below
-# 1e-14. A descent can also pause on a plateau and then converge: 13 flat iterations in
-# test_descent_regrows_its_step_after_a_stall, hence a window of 20.)
+# A descent outside the resume band (far.RESUME_BAND) whose total error fell by less than
+# _STALL_PROGRESS (a fraction) over its last _STALL_WINDOW iterations sits in a local
+# minimum: it stops, and the search restarts. (Measured on far targets: such descents found
+# their minimum in ~10 iterations, then crept by rounding-sized steps for ~50 more until the
+# step fell below 1e-14. A descent can also pause on a plateau and then converge: 13 flat
+# iterations in test_descent_regrows_its_step_after_a_stall, hence a window of 20.)
 _STALL_WINDOW = 20
 _STALL_PROGRESS = 1e-3
 
@@ -76,7 +76,8 @@ class BlindSearchSolver(FarTargets):
         cfg = self.config
         self._tols = (cfg.etol, math.inf if cfg.position_only else cfg.orientation_tolerance)
         # The whole descent in one compiled call: numba kernels (every block sweep of a
-        # long chain in it too), no posture terms (the Python loop in _descend is the reference; tests compare them).
+        # long chain in it too), no posture terms (the Python loop in _descend is the
+        # reference; tests compare them).
         self.compiled_descent = self._compiled_descent_args()
         # ... and the whole solve on its common path (seed checks, attempts, restarts)
         self.compiled_solve = self._compiled_solve_args()
