@@ -93,15 +93,9 @@ def fk_batch(G, ew, src, T_tail, qs):
 @numba.njit(cache=True, nogil=True)
 def pose_errors(T, T_target):
     """``(4, 4)`` tip pose -> (position error [m], orientation error [rad]), as ``measure``."""
-    d2 = 0.0
-    for i in range(3):
-        d2 += (T[i, 3] - T_target[i, 3]) ** 2
-    M = np.zeros((3, 3))  # R_tip^T R_target
-    for i, j, k in np.ndindex(3, 3, 3):
-        M[i, j] += T[k, i] * T_target[k, j]
-    vee = math.sqrt((M[2, 1] - M[1, 2]) ** 2 + (M[0, 2] - M[2, 0]) ** 2
-                    + (M[1, 0] - M[0, 1]) ** 2)
-    return math.sqrt(d2), math.atan2(0.5 * vee, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+    return _errors_of_rows((T[0, 0], T[0, 1], T[0, 2], T[0, 3]),
+                           (T[1, 0], T[1, 1], T[1, 2], T[1, 3]),
+                           (T[2, 0], T[2, 1], T[2, 2], T[2, 3]), T_target)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -194,7 +188,9 @@ def tip_errors(G, ew, src, T_tail, q, T_target):
 
 @numba.njit(cache=True, nogil=True)
 def _errors_of_rows(r0, r1, r2, b):
-    """:func:`pose_errors` of the tip whose top rows are ``r0, r1, r2`` against ``b``."""
+    """(position error [m], orientation error [rad]) of the tip whose top rows are ``r0,
+    r1, r2`` against ``b`` (4, 4): the one formula, for :func:`pose_errors` and
+    :func:`tip_errors`."""
     d2 = (r0[3] - b[0, 3]) ** 2 + (r1[3] - b[1, 3]) ** 2 + (r2[3] - b[2, 3]) ** 2
 
     def m(i, j):  # (R_tip^T R_target)[i, j]
