@@ -1,35 +1,38 @@
 """Commands for the robot's controller, with no ROS import: types, joint order, limits.
 
 A :class:`Command` is what the node publishes for one control step, in the
-output joint order (``command_joints``). :func:`command_problem` is the one
-check every command passes right before it is published, whatever its
-message type: finite, within the joint limits, and no joint asked to move
-faster than ``velocity_limit_scale`` x its URDF velocity limit.
+output joint order (``command_joints``, which may add joints outside the
+chain: they are held at their measured positions). Every command is checked
+right before it is published, whatever its message type: finite, within the
+joint limits, and no joint asked to move faster than ``velocity_limit_scale``
+x its velocity limit.
 
 * ``joint_state`` and ``multi_array`` carry positions only: consecutive
-  commands (at ``control_rate``) differ by at most ``vcap / control_rate``.
-* ``trajectory`` carries positions, velocities and ``time_from_start``: the
-  point's velocities are within the caps, and so is the mean velocity from
-  the previous command, ``|q - q_prev| / time_from_start``. A direct move
-  goes out as one point at rest, and its time is :func:`rest_to_rest_time`,
-  so that even the cubic spline that joint_trajectory_controller fits
-  between two points at rest (peak velocity 1.5 x the mean) stays within
-  the caps.
+  commands (at ``control_rate``) differ by at most ``vcap / control_rate``
+  (:func:`position_command`).
+* ``trajectory`` carries points with positions, velocities and
+  ``time_from_start``, the last at rest (:mod:`.profile`): every cubic that
+  joint_trajectory_controller samples from them, from the state it is in when
+  it takes the message, stays within the velocity and acceleration caps
+  (:func:`trajectory_command`).
+* ``none`` publishes nothing (pure IK).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..core.chain import Chain
-from .motion import VELOCITY_SLACK, ServoStep, setpoint_problem
+from .motion import ServoStep, setpoint_problem
+from .profile import trajectory_problem
 from .ramp import ramp_step
 
-COMMAND_TYPES = ("joint_state", "trajectory", "multi_array")
-# Peak velocity of a cubic from rest to rest, over its mean velocity.
-CUBIC_PEAK = 1.5
+COMMAND_TYPES = ("joint_state", "trajectory", "multi_array", "none")
+# The outputs that drive a ros2_control controller: never sent before the joints are measured.
+CONTROLLER_TYPES = ("trajectory", "multi_array")
 
 
 @dataclass(frozen=True)
@@ -38,23 +41,26 @@ class Command:
 
     Attributes:
         names: joint names, in ``command_joints`` order.
-        positions: ``(n,)`` [rad or m].
-        velocities: ``(n,)`` [rad/s or m/s] at ``positions`` (trajectory only).
-        time_from_start: when ``positions`` should be reached [s] (trajectory only).
+        positions: ``(n,)`` [rad or m]; for a trajectory ``(m, n)``, one row per point.
+        velocities: ``(m, n)`` [rad/s or m/s] of the points (trajectory only).
+        times: ``(m,)`` the points' ``time_from_start`` [s] (trajectory only).
     """
 
     names: tuple
     positions: np.ndarray
     velocities: np.ndarray | None = None
-    time_from_start: float = 0.0
+    times: np.ndarray | None = None
 
 
-def command_order(chain_names, command_joints) -> list:
-    """Indices into the chain's joints of each name of ``command_joints``.
+def command_order(chain_names, command_joints, known=None) -> list:
+    """The output order: for each name of ``command_joints`` its index into the chain's
+    joints, or the name itself for a joint outside the chain (held where it is measured).
 
     Args:
         chain_names: the chain's joint names, base to tip.
         command_joints: output order; empty or None means chain order.
+        known: the robot's joint names (the URDF's), which extra joints must be among;
+            None: any name.
 
     Raises:
         ValueError: naming unknown, missing or repeated joints.
@@ -63,111 +69,116 @@ def command_order(chain_names, command_joints) -> list:
     if not command_joints:
         return list(range(len(chain_names)))
     names = list(command_joints)
-    unknown = [n for n in names if n not in chain_names]
+    unknown = [n for n in names if n not in chain_names and known is not None
+               and n not in known]
     missing = [n for n in chain_names if n not in names]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if unknown or missing or repeated:
         parts = [f"{what} {bad}" for what, bad in (("unknown joints", unknown),
                  ("missing joints", missing), ("repeated joints", repeated)) if bad]
         raise ValueError(f"command_joints: {'; '.join(parts)}; it must list each of the "
-                         f"chain's joints {chain_names} once")
-    return [chain_names.index(n) for n in names]
+                         f"chain's joints {chain_names} once (other joints of the robot may "
+                         f"be added: they are held at their measured positions)")
+    return [chain_names.index(n) if n in chain_names else n for n in names]
 
 
-def velocity_caps(chain: Chain, scale: float) -> np.ndarray | None:
-    """``(n,)`` largest joint speeds ``scale * URDF velocity`` [rad/s or m/s], or None (off)."""
-    if scale <= 0.0:
-        return None
-    return np.asarray(chain.velocity, dtype=float) * scale
+def joint_velocity_limits(chain: Chain, default: float, entries: dict) -> tuple:
+    """``((n,) velocity limits [rad/s or m/s], problem)`` of the chain's joints.
 
-
-def rest_to_rest_time(q_from, q_to, vcaps: np.ndarray | None, period: float) -> float:
-    """Duration [s] of a move from rest to rest that no joint's cubic makes too fast.
-
-    ``CUBIC_PEAK * max_i |q_to_i - q_from_i| / vcap_i``, and at least ``period``.
+    A joint takes its ``velocity_limits`` entry (at most the URDF's), else the URDF's limit,
+    else ``default`` when positive; a joint left without a finite limit makes ``problem``
+    name it (no command may then be published), and so does an entry above the URDF's.
     """
-    if vcaps is None:
-        return period
-    d = np.abs(np.asarray(q_to, float) - np.asarray(q_from, float))
-    finite = np.isfinite(vcaps)
-    slowest = float(np.max(d[finite] / vcaps[finite], initial=0.0))
-    return max(period, CUBIC_PEAK * slowest)
+    v = np.array(chain.velocity, dtype=float)
+    above = [n for n, x in entries.items() if n in chain.joint_names
+             and x > v[chain.joint_names.index(n)]]
+    if above:
+        return v, (f"velocity_limits: {above} above the URDF's velocity limits "
+                   f"{[float(v[chain.joint_names.index(n)]) for n in above]}; only lower "
+                   "limits may be set")
+    for name, value in entries.items():
+        if name in chain.joint_names:
+            v[chain.joint_names.index(name)] = value
+    if default > 0.0:
+        v = np.where(np.isfinite(v), v, default)
+    unbounded = [n for n, x in zip(chain.joint_names, v) if not math.isfinite(x)]
+    if unbounded:
+        return v, (f"joints {unbounded} have no velocity limit in the URDF (no <limit>, or "
+                   "velocity 0): no command is published until velocity_limits or "
+                   "default_velocity_limit gives them one")
+    return v, ""
 
 
-def command_problem(chain: Chain, q, q_prev, vcaps, period: float, trajectory: bool,
-                    velocities=None, time_from_start: float = 0.0, v_prev=None) -> str:
-    """Why a command (chain order) must not be published, or ``""`` if it is safe.
+def velocity_caps(limits: np.ndarray, scale: float) -> np.ndarray:
+    """``(n,)`` largest joint speeds ``scale * limits`` [rad/s or m/s]."""
+    return np.asarray(limits, dtype=float) * scale
+
+
+def _out(order, values: np.ndarray, extras: dict, fill=None) -> np.ndarray:
+    """Chain-order ``values`` (last axis) in output order; extra joints from ``extras``
+    (their held positions), or ``fill`` (velocities: 0)."""
+    cols = [values[..., i] if isinstance(i, int) else
+            np.full(values.shape[:-1], extras[i] if fill is None else fill) for i in order]
+    return np.stack(cols, axis=-1)
+
+
+def _names(chain: Chain, order) -> tuple:
+    return tuple(chain.joint_names[i] if isinstance(i, int) else i for i in order)
+
+
+def position_command(chain: Chain, order, extras: dict, q, prev, vcaps, period: float):
+    """A checked position command (``joint_state``, ``multi_array``).
 
     Args:
         chain: the chain.
-        q: ``(n,)`` positions.
-        q_prev: ``(n,)`` the previous command's positions, or None.
-        vcaps: ``(n,)`` velocity caps [rad/s or m/s], or None (no velocity check).
-        period: the control period [s] between position commands.
-        trajectory: the command is a trajectory point (velocities and time).
-        velocities: ``(n,)`` the point's velocities (trajectory).
-        time_from_start: the point's time [s] (trajectory).
-        v_prev: ``(n,)`` the previous point's velocities (trajectory); None: at rest.
-    """
-    problem = setpoint_problem(chain, q)
-    if problem or vcaps is None:
-        return problem
-    slack = 1.0 + VELOCITY_SLACK
-    if trajectory:
-        v = np.zeros(chain.n) if velocities is None else np.asarray(velocities, float)
-        if v.shape != (chain.n,) or not np.all(np.isfinite(v)):
-            return f"trajectory velocities must be {chain.n} finite values, got {v.tolist()}"
-        if not time_from_start > 0.0:
-            return f"time_from_start must be positive, got {time_from_start}"
-        over = [n for n, a, c in zip(chain.joint_names, np.abs(v), vcaps) if a > c * slack]
-        if over:
-            return f"joints {over} have point velocities above their caps"
-        if q_prev is None:
-            return ""
-        mean = np.abs(np.asarray(q, float) - q_prev) / time_from_start
-        if not np.any(v) and (v_prev is None or not np.any(v_prev)):
-            mean = mean * CUBIC_PEAK  # from rest to rest: the cubic's peak
-        over = [n for n, a, c in zip(chain.joint_names, mean, vcaps) if a > c * slack + 1e-12]
-        if over:
-            return f"joints {over} would move faster than their velocity limits"
-        return ""
-    if q_prev is None:
-        return ""
-    return setpoint_problem(chain, q, q_prev, vcaps * period)
-
-
-def make_command(chain: Chain, order, q, prev, v_prev, vcaps, period: float, trajectory: bool,
-                 moving: bool, duration: float | None = None) -> tuple:
-    """Build one command from chain-order positions and check it (:func:`command_problem`).
-
-    Args:
-        chain: the chain.
-        order: chain indices in output order (:func:`command_order`).
+        order: the output order (:func:`command_order`).
+        extras: name -> held position of the joints outside the chain.
         q: ``(n,)`` positions, chain order.
-        prev: ``(n,)`` the previous command (or the assumed start).
-        v_prev: ``(n,)`` the previous point's velocities, or None (at rest).
-        vcaps: ``(n,)`` velocity caps [rad/s or m/s], or None (off).
+        prev: ``(n,)`` the previous command (or where the arm is), or None.
+        vcaps: ``(n,)`` velocity caps [rad/s or m/s].
         period: the control period [s].
-        trajectory: build a trajectory point (velocities and time).
-        moving: a step of a motion that goes on: the point's velocity is the
-            step's mean velocity; else the point is at rest.
-        duration: the point's time_from_start [s]; default one period, and from
-            rest to rest at least :func:`rest_to_rest_time`.
 
     Returns:
-        ``(command or None, velocities (n,) chain order, problem)``.
+        ``(command or None, problem)``.
     """
-    q, prev = np.asarray(q, dtype=float), np.asarray(prev, dtype=float)
-    tfs = period if duration is None else duration
-    v = (q - prev) / tfs if moving else np.zeros(chain.n)
-    if trajectory and not moving and (v_prev is None or not np.any(v_prev)):
-        tfs = max(tfs, rest_to_rest_time(prev, q, vcaps, period))
-    problem = command_problem(chain, q, prev, vcaps, period, trajectory, v, tfs, v_prev)
+    q = np.asarray(q, dtype=float)
+    problem = setpoint_problem(chain, q, prev, None if prev is None else vcaps * period)
     if problem:
-        return None, v, problem
-    return Command(tuple(chain.joint_names[i] for i in order), q[order].copy(),
-                   v[order].copy() if trajectory else None,
-                   tfs if trajectory else 0.0), v, ""
+        return None, problem
+    return Command(_names(chain, order), _out(order, q, extras)), ""
+
+
+def trajectory_command(chain: Chain, order, extras: dict, start, positions, velocities,
+                       times, vcaps, accel):
+    """A checked trajectory (``trajectory``): its points in limits, the last at rest, and
+    every cubic JTC samples from ``start`` within the caps (:func:`profile.trajectory_problem`).
+
+    Args:
+        chain: the chain.
+        order: the output order (:func:`command_order`).
+        extras: name -> held position of the joints outside the chain.
+        start: ``(positions (n,), velocities (n,))`` of the controller when it takes it.
+        positions: ``(m, n)`` chain order [rad or m].
+        velocities: ``(m, n)`` [rad/s or m/s].
+        times: ``(m,)`` time_from_start [s].
+        vcaps: ``(n,)`` velocity caps [rad/s or m/s].
+        accel: ``(n,)`` acceleration caps [rad/s^2 or m/s^2], or None.
+
+    Returns:
+        ``(command or None, problem)``.
+    """
+    positions, velocities = np.atleast_2d(positions), np.atleast_2d(velocities)
+    for row in positions:
+        problem = setpoint_problem(chain, row)
+        if problem:
+            return None, problem
+    if not np.all(np.isfinite(velocities)):
+        return None, "trajectory velocities must be finite"
+    problem = trajectory_problem(start, positions, velocities, times, vcaps, accel)
+    if problem:
+        return None, problem
+    return Command(_names(chain, order), _out(order, positions, extras),
+                   _out(order, velocities, extras, 0.0), np.asarray(times, float).copy()), ""
 
 
 class JointRun:
@@ -201,5 +212,34 @@ class JointRun:
         return ServoStep(self.q.copy(), reached, False, None)
 
 
-__all__ = ["COMMAND_TYPES", "CUBIC_PEAK", "Command", "command_order", "velocity_caps",
-           "rest_to_rest_time", "command_problem", "make_command", "JointRun"]
+class BrakeRun:
+    """Position commands that bring the arm to rest from its last step, then hold.
+
+    Every joint slows by one factor (the path stays on its line), by at most ``acc``
+    per period: the stop of ``~/stop``, of stale joint states and of a failed solve.
+    """
+
+    def __init__(self, q, dq, acc):
+        """Args:
+            q: ``(n,)`` the last command [rad or m].
+            dq: ``(n,)`` its step [rad or m per period].
+            acc: ``(n,)`` largest change of the step per period, or None (stop at once).
+        """
+        self.q, self.dq = np.array(q, dtype=float), np.array(dq, dtype=float)
+        self._dq0, moving = self.dq.copy(), self.dq != 0.0
+        self._rate = 1.0 if acc is None or not np.any(moving) else min(
+            1.0, float(np.min(np.asarray(acc)[moving] / np.abs(self.dq[moving]))))
+        self._factor = 1.0
+        self.solves: list = []
+
+    def step(self) -> ServoStep:
+        """The next command, slower by the cap; ``done`` once the arm is at rest."""
+        self._factor = max(0.0, self._factor - self._rate)
+        step = self._dq0 * self._factor if self._factor > 1e-12 else np.zeros_like(self.dq)
+        self.q, self.dq = self.q + step, step
+        return ServoStep(self.q.copy(), not np.any(step), False, None)
+
+
+__all__ = ["BrakeRun", "COMMAND_TYPES", "CONTROLLER_TYPES", "Command", "command_order",
+           "joint_velocity_limits", "velocity_caps", "position_command", "trajectory_command",
+           "JointRun"]

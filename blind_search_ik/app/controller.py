@@ -43,8 +43,9 @@ from .work import MotionWork
 
 NO_MODEL = oc.NO_MODEL
 NO_JOINT_STATES = oc.NO_JOINT_STATES
+STOPPED = "stopped: ~/stop is latched; targets are refused until ~/start"
 
-__all__ = ["IkController", "Snapshot", "NO_MODEL", "NO_JOINT_STATES"]
+__all__ = ["IkController", "Snapshot", "NO_MODEL", "NO_JOINT_STATES", "STOPPED"]
 
 
 class IkController(MotionWork, CommandOutputs):
@@ -103,12 +104,14 @@ class IkController(MotionWork, CommandOutputs):
         self.lock = threading.RLock()
         self.stats = dict.fromkeys(COUNTERS, 0)
         self.window = OutcomeWindow()
-        self.setup = self.q = self.last_pub = self.measured = self._order = None
+        self.setup = self.q = self.dq = self.last_pub = self.measured = self._order = None
         self.motion = self._motion_job = self._pending = self._solvers = None
         self._solving = None  # the job of a direct solve running outside the lock
-        self._order_problem, self._last_vel = "", None
+        self._order_problem, self._vlimits, self._measured_v = "", None, {}
         self._clock, self._js_time, self._paused = clock, None, False
-        self._trajectory = None
+        self._sent = None  # (time, start, positions, velocities, times) of the last trajectory
+        self.stopped = False  # latched by stop(), released by start()
+        self.start_timer = False  # work() started a motion from rest: (re)start the timer
         self._fk_cache = None  # (chain, q, chain.fk(q)) of the last outcome
         if setup is None:
             self._log("warning", f"{NO_MODEL}: waiting for robot_description")
@@ -121,11 +124,12 @@ class IkController(MotionWork, CommandOutputs):
         with self.lock:
             old_mode = self.settings.mode
             self.settings, self.config, self._solvers = settings, config, None
+            self._update_order()
             if settings.mode != old_mode:
                 self._drop_motion(f"stopped: mode changed to {settings.mode} during {{}}")
-            elif self.motion is not None:  # a run in progress keeps going under the new caps
+            elif self.motion is not None and hasattr(self.motion, "caps"):
+                # a run in progress keeps going under the new caps
                 self.motion.caps, self.motion.acc = self.caps(), self._acc()
-            self._update_order()
 
     def install(self, setup: RobotSetup | None, strict: bool = False) -> None:
         """Switch robots (None: no robot); keep the joints when the joint names match.
@@ -135,7 +139,7 @@ class IkController(MotionWork, CommandOutputs):
         """
         with self.lock:
             old, q_old = self.setup, self.q
-            self.setup, self._solvers, self._trajectory = setup, None, None
+            self.setup, self._solvers, self._sent = setup, None, None
             if self.motion is not None:
                 run, self.motion = self.motion, None
                 self._end(self._motion_job, "failed", "robot model replaced during the motion",
@@ -155,7 +159,9 @@ class IkController(MotionWork, CommandOutputs):
             chain = setup.chain
             if old is not None and old.chain.joint_names == chain.joint_names:
                 self.q = chain.clamp(self.q)
+                self.dq = np.zeros(chain.n)
             else:
+                self.dq = np.zeros(chain.n)
                 try:
                     self.q = initial_joints(chain, self.settings.initial_positions)
                 except ValueError as exc:
@@ -163,22 +169,32 @@ class IkController(MotionWork, CommandOutputs):
                         raise
                     self._log("warning", f"{exc}; starting from mid-limits")
                     self.q = chain.mid.copy()
-                self.last_pub = self.measured = None
+                self.last_pub = self.measured = self._js_time = None
             self._update_order()
             self._log("info", f"robot {setup.label} from {setup.source}: joints "
                               f"{', '.join(chain.joint_names)}")
 
-    def set_measured(self, positions: dict | None) -> None:
-        """Measured joints by name (None to forget them); they seed solves and frames."""
+    def set_measured(self, positions: dict | None, velocities: dict | None = None,
+                     stamp: float | None = None) -> None:
+        """Measured joints by name (None to forget them); they seed solves and frames and
+        start every motion.
+
+        Args:
+            positions: name -> position [rad or m]; must hold every chain joint.
+            velocities: name -> velocity [rad/s or m/s] (the message's, if it has them).
+            stamp: the message's header stamp [s] on the node clock; None or 0: arrival.
+        """
         with self.lock:
             if self.setup is None:
                 return
             names = self.setup.chain.joint_names
             if positions is not None and any(n not in positions for n in names):
                 return  # for a robot that was replaced meanwhile
-            self.measured = positions
-            self._js_time = self._clock() if positions is not None and self._clock else None
-            if positions is not None and self.last_pub is None:  # start where the robot is
+            self.measured, self._measured_v = positions, dict(velocities or {})
+            now = self._clock() if self._clock else None
+            self._js_time = None if positions is None or now is None else (
+                stamp if stamp else now)
+            if positions is not None and self.last_pub is None and self.motion is None:
                 self.q = self.setup.chain.clamp(np.array([positions[n] for n in names]))
 
     def current_q(self) -> np.ndarray:
@@ -203,6 +219,31 @@ class IkController(MotionWork, CommandOutputs):
         with self.lock:
             return snapshot.setup is self.setup
 
+    def _refusal(self, stamp: float | None):
+        """``(reason, code)`` why no target can be taken now, or None.
+
+        Args:
+            stamp: the target's header stamp [s] on the node clock; None or 0: now.
+        """
+        v = self.settings
+        if self.setup is None:
+            return NO_MODEL, oc.FAILURE
+        if self.stopped:
+            return STOPPED, oc.PREEMPTED
+        if v.measured_required and self.measured is None:
+            return NO_JOINT_STATES, oc.INVALID_ROBOT_STATE
+        stale = self.joint_states_problem()
+        if stale:
+            return f"{stale}; targets are refused", oc.INVALID_ROBOT_STATE
+        if self.command_problem():
+            return self.command_problem(), oc.FAILURE
+        if stamp and v.max_target_age > 0 and self._clock is not None:
+            age = self._clock() - stamp
+            if age > v.max_target_age:
+                return (f"stale target: its stamp is {age:.3f} s old (max_target_age "
+                        f"{v.max_target_age:g} s)"), oc.INVALID_GOAL_CONSTRAINTS
+        return None
+
     def submit(self, T_frame, frame_id: str, info: dict, problem: str = "",
                tag=None) -> bool:
         """Take a new target; an invalid one is rejected (flagged) at once.
@@ -222,13 +263,10 @@ class IkController(MotionWork, CommandOutputs):
         """
         with self.lock:
             self.stats["received"] += 1
-            if self.setup is None:
-                self._end(Job(None, info, tag, None), "rejected", NO_MODEL, [],
-                          code=oc.FAILURE)
-                return False
-            if self.settings.use_joint_states and self.measured is None:
-                self._end(Job(None, info, tag, self.setup), "rejected", NO_JOINT_STATES, [],
-                          code=oc.INVALID_ROBOT_STATE)
+            refusal = self._refusal(info.get("stamp_s"))
+            if refusal is not None:
+                reason, code = refusal
+                self._end(Job(None, info, tag, self.setup), "rejected", reason, [], code=code)
                 return False
             code = oc.INVALID_GOAL_CONSTRAINTS
             if not problem:

@@ -59,7 +59,8 @@ CODE_NAMES = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", NO_IK_SOLUTION: "NO_IK_SOL
               FRAME_TRANSFORM_FAILURE: "FRAME_TRANSFORM_FAILURE"}
 
 NO_MODEL = "no robot model yet"
-NO_JOINT_STATES = "no joint_states yet (use_joint_states is on)"
+NO_JOINT_STATES = ("no joint_states yet: targets wait for the measured joints "
+                   "(use_joint_states)")
 
 # uint32 field of the messages
 _MAX_ITERATIONS = 2 ** 32 - 1

@@ -11,9 +11,10 @@ import math
 from dataclasses import dataclass, fields
 
 from ..core.robots import ROBOTS
-from .commands import COMMAND_TYPES
+from .commands import COMMAND_TYPES, CONTROLLER_TYPES
 
 MODES = ("direct", "servo")
+JOINT_STATE_USES = ("auto", "true", "false")
 # Defaults of parameters that are lists (of floats, of strings) and start unset.
 DOUBLE_ARRAY = "double array"
 STRING_ARRAY = "string array"
@@ -37,9 +38,22 @@ NODE_SPEC = {
     "control_rate": (50.0, 1.0, 1000.0, "Hz", "servo setpoint rate; the period is the dt "
                      "of the velocity cap"),
     "velocity_limit_scale": (1.0, 0.0, 1.0, "-", "fraction of the URDF velocity limits "
-                             "no command may exceed, in every mode and output type. "
-                             "WARNING: 0 turns every cap off, so a far solution goes out "
-                             "as one unbounded jump: for pure IK use, never on hardware"),
+                             "no command may exceed, in every mode and output type; in "
+                             "(0, 1] (0 is refused: for pure IK use command_out_type none)"),
+    "default_velocity_limit": (0.0, 0.0, 1000.0, "rad/s or m/s", "velocity limit of the "
+                               "joints whose URDF gives none (no <limit>, or velocity 0), "
+                               "unless velocity_limits names them; 0: unset, and commanding "
+                               "such a joint is refused"),
+    "velocity_limits": (STRING_ARRAY, None, None, "-", "per-joint velocity limits "
+                        "'joint=value' [rad/s or m/s] for joints whose URDF gives none, or to "
+                        "lower a URDF limit (a value above the URDF's is refused)"),
+    "max_joint_displacement": (1.0, 0.0, 100.0, "rad or m", "direct mode: an answer that "
+                               "moves any joint further than this from the measured (or last "
+                               "commanded) joints is refused with the flag raised, and "
+                               "nothing moves; 0: no bound (never with hardware)"),
+    "max_target_age": (1.0, 0.0, 3600.0, "s", "a target whose header stamp is set and older "
+                       "than this (node clock) is refused as a stale target; a zero stamp "
+                       "means now; 0: no bound"),
     "acceleration_time": (0.2, 0.0, 10.0, "s", "streamed motions (servo, and direct steps) "
                           "ramp up and down: a joint takes this long to reach its velocity "
                           "cap from rest, so no step of the commanded velocity exceeds "
@@ -51,28 +65,70 @@ NODE_SPEC = {
                       "after this long (counted in control periods; periods paused by stale "
                       "joint_states do not count) ends with the flag raised (TIMED_OUT), the "
                       "last command holding; 0: no bound"),
-    "use_joint_states": (False, None, None, "-", "seed solves, frame transforms and the start "
-                         "of every motion from the joint_states topic (matched by joint "
-                         "name); targets before the first complete message are refused. "
-                         "With real hardware, always turn this on"),
-    "joint_states_timeout": (1.0, 0.0, 60.0, "s", "with use_joint_states: joint states older "
-                             "than this pause the motion (the last command holds) and raise "
-                             "the flag; fresh ones resume it. 0: never stale"),
+    "use_joint_states": ("auto", None, None, "-", "the measured joints (joint_states topic, "
+                         "matched by name) seed solves and frame transforms and start every "
+                         "motion. 'auto': required for the controller outputs (trajectory, "
+                         "multi_array: targets are refused until a complete message "
+                         "arrives); joint_state and none outputs run open loop from "
+                         "initial_positions until joint states arrive, then follow them. "
+                         "'true': required for every output. 'false': never read (a WARN "
+                         "at start; simulation with no controller only)"),
+    "joint_states_timeout": (1.0, 0.0, 60.0, "s", "joint states older than this (by "
+                             "header.stamp when set, else by arrival) are stale: targets are "
+                             "refused, a motion brakes to rest and holds with the flag "
+                             "raised, and resumes from rest once they are fresh. 0: never "
+                             "stale"),
     "command_out_type": ("joint_state", None, None, "-", "message type of the commands "
                          "(moveit_servo's name): 'joint_state' sensor_msgs/JointState, "
                          "'trajectory' trajectory_msgs/JointTrajectory (for "
                          "joint_trajectory_controller), 'multi_array' std_msgs/"
                          "Float64MultiArray in command_joints order (for "
-                         "forward_position_controller)"),
+                         "forward_position_controller), 'none': no commands (pure IK: answers "
+                         "on ik_result and ik_error only)"),
     "command_out_topic": ("joint_setpoints", None, None, "-", "topic of the commands"),
     "command_joints": (STRING_ARRAY, None, None, "-", "joint order of the commands (the "
                        "controller's 'joints' parameter); unset or []: chain order. Each "
-                       "chain joint exactly once"),
+                       "chain joint exactly once; joints outside the chain (a gripper, a "
+                       "torso) may be listed too and are held at their measured positions"),
     "initial_positions": (DOUBLE_ARRAY, None, None, "rad or m",
                           "joints before the first setpoint, base to tip; unset or []: "
                           "mid-limits"),
 }
 MODEL_PARAMS = ("robot", "robot_description", "urdf_path", "base_link", "tip_link")
+
+
+def joint_state_use(value) -> str:
+    """``use_joint_states`` as one of :data:`JOINT_STATE_USES` (a bool is taken too)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    text = str(value).strip().lower()
+    if text not in JOINT_STATE_USES:
+        raise ValueError(f"use_joint_states must be one of {JOINT_STATE_USES} (or a bool), "
+                         f"got {value!r}")
+    return text
+
+
+def velocity_limit_entries(entries) -> dict:
+    """``velocity_limits`` entries ``'joint=value'`` as name -> value [rad/s or m/s].
+
+    Raises:
+        ValueError: for an entry that is not ``name=positive number``, or a repeated name.
+    """
+    out = {}
+    for entry in entries or ():
+        name, sep, text = str(entry).partition("=")
+        name = name.strip()
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not sep or not name or not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"velocity_limits: {entry!r} is not 'joint=value' with a "
+                             f"positive value [rad/s or m/s]")
+        if name in out:
+            raise ValueError(f"velocity_limits: joint {name!r} is given twice")
+        out[name] = value
+    return out
 
 
 @dataclass(frozen=True)
@@ -82,12 +138,16 @@ class NodeSettings:
     Attributes:
         mode: ``"direct"`` or ``"servo"``.
         control_rate: servo setpoint rate [Hz].
-        velocity_limit_scale: fraction of the URDF velocity limits [-]; 0: no cap.
+        velocity_limit_scale: fraction of the URDF velocity limits [-], in (0, 1].
+        default_velocity_limit: limit of joints the URDF gives none [rad/s or m/s]; 0: unset.
+        velocity_limits: ``'joint=value'`` entries [rad/s or m/s].
+        max_joint_displacement: largest joint move of a direct answer [rad or m]; 0: none.
+        max_target_age: oldest stamped target taken [s]; 0: no bound.
         acceleration_time: time to reach the velocity cap from rest [s]; 0: no ramp.
         servo_linear_speed: tip speed along the servo line [m/s].
         servo_angular_speed: tip rotation speed [rad/s].
         servo_timeout: longest servo run [s], in control periods; 0: no bound.
-        use_joint_states: seed from the measured joints.
+        use_joint_states: ``"auto"``, ``"true"`` or ``"false"`` (:func:`joint_state_use`).
         joint_states_timeout: joint states older than this are stale [s]; 0: never.
         initial_positions: ``n`` joints before the first setpoint [rad or m];
             empty: mid-limits.
@@ -98,11 +158,15 @@ class NodeSettings:
     mode: str = "direct"
     control_rate: float = 50.0
     velocity_limit_scale: float = 1.0
+    default_velocity_limit: float = 0.0
+    velocity_limits: tuple = ()
+    max_joint_displacement: float = 1.0
+    max_target_age: float = 1.0
     acceleration_time: float = 0.2
     servo_linear_speed: float = 0.25
     servo_angular_speed: float = 1.0
     servo_timeout: float = 60.0
-    use_joint_states: bool = False
+    use_joint_states: str = "auto"
     joint_states_timeout: float = 1.0
     initial_positions: tuple = ()
     command_out_type: str = "joint_state"
@@ -114,6 +178,7 @@ class NodeSettings:
         if self.command_out_type not in COMMAND_TYPES:
             raise ValueError(f"command_out_type must be one of {COMMAND_TYPES}, got "
                              f"{self.command_out_type!r}")
+        object.__setattr__(self, "use_joint_states", joint_state_use(self.use_joint_states))
         for f in fields(self):
             spec = NODE_SPEC[f.name]
             if spec[1] is None:
@@ -123,10 +188,29 @@ class NodeSettings:
                     and math.isfinite(value) and spec[1] <= value <= spec[2]):
                 raise ValueError(f"{f.name} must be in [{spec[1]}, {spec[2]}] {spec[3]}, "
                                  f"got {value!r}")
+        if not self.velocity_limit_scale > 0.0:
+            raise ValueError("velocity_limit_scale must be in (0, 1]: 0 would turn every "
+                             "velocity cap off (for pure IK use command_out_type none), got "
+                             f"{self.velocity_limit_scale!r}")
         object.__setattr__(self, "initial_positions",
                            tuple(float(v) for v in (self.initial_positions or ())))
         object.__setattr__(self, "command_joints",
                            tuple(str(v) for v in (self.command_joints or ())))
+        object.__setattr__(self, "velocity_limits",
+                           tuple(str(v) for v in (self.velocity_limits or ())))
+        velocity_limit_entries(self.velocity_limits)
+
+    @property
+    def measured_required(self) -> bool:
+        """Targets are refused until the joints are measured (``true``, or ``auto`` with a
+        controller output)."""
+        return self.use_joint_states == "true" or (
+            self.use_joint_states == "auto" and self.command_out_type in CONTROLLER_TYPES)
+
+    @property
+    def reads_joint_states(self) -> bool:
+        """The joint_states topic is read (``auto`` or ``true``)."""
+        return self.use_joint_states != "false"
 
     @classmethod
     def from_values(cls, values: dict) -> "NodeSettings":

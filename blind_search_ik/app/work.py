@@ -1,30 +1,41 @@
 """The controller's motion work, with no ROS import: the direct solve, servo runs and joint
-runs, one control period at a time, and how they end (stop, superseded).
+runs, one control period at a time, and how they end (stop, superseded, stale joints).
 
 A mixin of :class:`~.controller.IkController`: :meth:`MotionWork.work` and
 :meth:`MotionWork.tick` run their solves outside the controller's lock and must
 be called from one thread at a time (they share the solvers); a motion or solve
-that was ended meanwhile publishes nothing.
+that was ended meanwhile publishes nothing. A solve that raises ends its target
+with FAILURE and the exception's text; the arm brakes to rest and holds.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
 from ..core.checks import reach_problem
 from ..core.search import BlindSearchSolver, Tracker
-from .commands import JointRun, rest_to_rest_time
+from . import outcomes as oc
+from .commands import BrakeRun, JointRun
 from .jobs import Job
-from .motion import ServoRun
+from .motion import ServoRun, ServoStep, setpoint_problem
+
+# Most steps one direct run may take (a bound on a loop, far above any real move).
+MAX_RUN_STEPS = 1_000_000
+
+
+def solver_error(exc: Exception) -> str:
+    """The reason of a target whose solve raised ``exc``."""
+    return f"solver error: {type(exc).__name__}: {exc}"
 
 
 class MotionWork:
     """Solves and motions of :class:`~.controller.IkController` (which sets ``lock``,
-    ``setup``, ``config``, ``settings``, ``q``, ``last_pub``, ``measured``, ``motion``,
-    ``_motion_job``, ``_pending``, ``_solving``, ``_solvers``, ``stats``, and has the
-    outputs of :class:`~.outputs.CommandOutputs`)."""
+    ``setup``, ``config``, ``settings``, ``q``, ``dq``, ``measured``, ``motion``,
+    ``_motion_job``, ``_pending``, ``_solving``, ``_solvers``, ``stats``, ``stopped``, and
+    has the outputs of :class:`~.outputs.CommandOutputs`)."""
 
     def _get_solvers(self):
         if self._solvers is None:
@@ -34,12 +45,33 @@ class MotionWork:
                              Tracker(BlindSearchSolver(chain, local)))
         return self._solvers
 
+    def warm_up(self) -> float:
+        """Solve a few targets on the robot's chain with both solvers' settings, so that every
+        kernel is compiled or loaded before the first target; returns the time it took [s].
+
+        The solvers used here are thrown away: the first target meets fresh ones (a
+        :class:`Tracker` keeps a history)."""
+        from ..core.search.warm import warm_solves  # the set-up's own warm-up solves
+
+        with self.lock:
+            if self.setup is None:
+                return 0.0
+            chain, cfg = self.setup.chain, self.config
+        t0 = time.perf_counter()
+        for config in (cfg, cfg.replace(restarts=0, timeout=min(cfg.timeout, self._period()))):
+            warm_solves(BlindSearchSolver(chain, config), batch=False)
+        return time.perf_counter() - t0
+
     def work(self) -> bool:
         """Solve the newest target (direct) or start its servo run.
 
-        The direct solve runs outside the lock; if the target was stopped or
-        the robot replaced meanwhile, its answer is not published (that target
-        was finished then).
+        A motion starts from :meth:`plan_start`: it goes on from what the controller is
+        following, else from the measured joints and velocities. Its first command goes out
+        at once when the arm was at rest, or when it is a trajectory (timed in node time, so
+        it joins the one in progress exactly); position commands that follow a motion in
+        progress wait for the next control period. The direct solve runs outside the lock;
+        if the target was stopped or the robot replaced meanwhile, its answer is not
+        published (that target was finished then).
 
         Returns:
             True if a motion is in progress (call :meth:`tick` every control period).
@@ -49,105 +81,229 @@ class MotionWork:
                 return False
             job, self._pending = self._pending, None
             direct, local = self._get_solvers()
-            chain, cfg, v = self.setup.chain, self.config, self.settings
-            dq_start = None if self.motion is None else self.motion.dq  # go on at its speed
-            self._drop_motion("superseded by a newer target during {}")
-            if v.use_joint_states and self.measured is not None:  # start where the robot is
-                self.q, self.last_pub = self.current_q(), None
-            if v.mode != "direct":
-                return self._start_servo(job, local, dq_start)
-            seed = np.array(self.current_q(), dtype=float)
-            self._solving = job
-        result = direct.solve(job.T, seed)
+            servo = self.settings.mode != "direct"
+            if servo:
+                now = self._replace_motion(lambda: self._start_servo(job, local))
+            else:
+                seed = np.array(self.current_q(), dtype=float)
+                self._solving = job
+        if servo:  # its first waypoint solve outside the lock
+            return self.tick() if now else self.motion is not None
+        try:
+            result, error = direct.solve(job.T, seed), ""
+        except Exception as exc:  # noqa: BLE001 - a solve that raises must not kill the node
+            result, error = None, solver_error(exc)
         with self.lock:
             if self._solving is not job:  # stopped, or the robot replaced, meanwhile
                 return self.motion is not None
             self._solving = None
-            if not result.success:
-                self._end(job, "failed", result.reason, [result])
-                return False
-            v = self.settings
-            if v.command_out_type == "trajectory" or self.caps() is None:
-                duration = rest_to_rest_time(self.q, result.q, self._vcaps(), self._period())
-                problem = self._publish(result.q, duration=duration)
-                self._end(job, "failed" if problem else "solved",
-                          f"setpoint failed the checks: {problem}" if problem else result.reason,
-                          [result])
-                return False
-            self.motion = JointRun(self.q, result.q, self.caps(), self._acc(), dq_start)
+            if error or not result.success:
+                self._end(job, "failed", error or result.reason, [] if error else [result],
+                          code=oc.FAILURE if error else None)
+                return self.motion is not None
+            return self._move_to(job, result)
+
+    def _replace_motion(self, start) -> bool:
+        """Supersede the motion in progress with ``start()`` (which sets ``self.motion``
+        from :meth:`plan_start`); True if its first command may go now (call :meth:`tick`).
+        ``start_timer`` tells the node whether to (re)start the control timer: only when no
+        motion was in progress, so that position commands stay one period apart."""
+        was_moving = self.motion is not None
+        self._drop_motion("superseded by a newer target during {}")
+        start()
+        self.start_timer = not was_moving
+        return self.motion is not None and (not was_moving or self._trajectory_out())
+
+    def _move_to(self, job: Job, result) -> bool:
+        """Command a direct answer: refused if it moves a joint too far, else one trajectory
+        of the whole ramped run, or capped position steps at ``control_rate``."""
+        bad = setpoint_problem(self.setup.chain, result.q)
+        too_far = f"setpoint failed the checks: {bad}" if bad else self._displacement_problem(
+            result.q)
+        if too_far:
+            self._end(job, "failed", too_far, [result])
+            return self.motion is not None
+        if self.settings.command_out_type == "none":
+            self.q, self.dq = np.array(result.q, float), np.zeros(self.setup.chain.n)
+            self._end(job, "solved", result.reason, [result])
+            return False
+
+        def start():
+            q, dq = self.start_state()
+            self.motion = JointRun(q, result.q, self.caps(), self._acc(), dq)
             self.motion.solves.append(result)
             self._motion_job = job
-            return self.tick()
 
-    def _start_servo(self, job: Job, local, dq_start) -> bool:
+        if not self._trajectory_out():
+            return self._tick_locked() if self._replace_motion(start) else (
+                self.motion is not None)
+        self._drop_motion("superseded by a newer target during {}")
+        plan = self.plan_start()
+        run = JointRun(plan.q, result.q, self.caps(), self._acc(), plan.dq)
+        qs, dqs = [], []
+        for _ in range(MAX_RUN_STEPS):
+            step = run.step()
+            qs.append(step.q)
+            dqs.append(run.dq.copy())
+            if step.done:
+                break
+        problem = self._publish_plan(plan, qs, dqs)
+        self._end(job, "failed" if problem else "solved",
+                  f"setpoint failed the checks: {problem}" if problem else result.reason,
+                  [result])
+        return False
+
+    def _displacement_problem(self, q) -> str:
+        """Why a direct answer moves the arm too far from where it is, or ``""``."""
+        bound = self.settings.max_joint_displacement
+        if bound <= 0.0:
+            return ""
+        d = np.abs(np.asarray(q, float) - self.current_q())
+        i = int(np.argmax(d))
+        if d[i] <= bound:
+            return ""
+        return (f"answer refused: joint {self.setup.chain.joint_names[i]!r} would move "
+                f"{d[i]:.4g} (rad or m) from where it is, more than max_joint_displacement "
+                f"{bound:g}; nothing moves")
+
+    def _start_servo(self, job: Job, local) -> None:
         chain, cfg, v = self.setup.chain, self.config, self.settings
         far = reach_problem(chain, job.T, cfg.etol)
         if far:
             self._end(job, "failed", far, [])
-            return False
+            return
         dt = self._period()
-        self.motion = ServoRun(chain, local.solve, job.T, self.q, v.servo_linear_speed * dt,
+        q, dq = self.start_state()
+        self.motion = ServoRun(chain, local.solve, job.T, q, v.servo_linear_speed * dt,
                                v.servo_angular_speed * dt, self.caps(),
                                cfg.waypoint_tolerance, cfg.position_only,
                                max_overruns=max(0, math.ceil(cfg.timeout / dt) - 1),
-                               acc=self._acc(), dq_start=dq_start,
+                               acc=self._acc(), dq_start=dq,
                                max_periods=math.ceil(v.servo_timeout / dt - 1e-9))
         self._motion_job = job
-        return True
 
     def tick(self) -> bool:
         """One control period: emit the next command. Returns False when no motion is active.
 
-        The period's solve (servo) runs outside the lock; a motion that was
+        The period's solves (servo) run outside the lock; a motion that was
         ended meanwhile (stop, a newer target, a parameter change, a new
         robot) publishes nothing.
         """
         with self.lock:
-            run = self.motion
-            if run is None:
-                return False
-            if self._hold_if_stale():
-                return True
-            if isinstance(run, JointRun):  # no solve: all of it under the lock
-                return self._advance(run, run.step())
-        step = run.step()
-        with self.lock:
-            if self.motion is not run:
-                return self.motion is not None
-            return self._advance(run, step)
+            return self._tick_locked()
 
-    def _advance(self, run, step) -> bool:
-        """Publish one step of ``run`` (the current motion); finish the target at its end."""
-        if step.overrun:
-            self.stats["overruns"] += 1
+    def _tick_locked(self) -> bool:
+        run = self.motion
+        if run is None:
+            return False
+        if self._hold_if_stale():
             return True
-        job = self._motion_job
-        problem = "" if step.failed else self._publish(step.q, moving=not step.done)
-        if step.failed or problem:
+        plan = self.plan_start(handover=False)
+        run.q, run.dq = plan.q.copy(), plan.dq.copy()
+        wanted = self.steps_wanted(plan)
+        if not isinstance(run, ServoRun):  # no solve: all of it under the lock
+            return self._advance(run, plan, self._steps(run, wanted))
+        self.lock.release()  # the waypoint solves run outside the lock
+        try:
+            steps = self._steps(run, wanted)
+        finally:
+            self.lock.acquire()
+        if self.motion is not run:
+            return self.motion is not None
+        return self._advance(run, plan, steps)
+
+    @staticmethod
+    def _steps(run, wanted: int) -> list:
+        """Up to ``wanted`` steps of ``run`` (fewer at its end, on a failure or an overrun),
+        each with the run's ``dq`` after it."""
+        out = []
+        for _ in range(wanted):
+            try:
+                step = run.step()
+            except Exception as exc:  # noqa: BLE001 - a solve that raises must not kill us
+                step = ServoStep(None, False, True, None, solver_error(exc))
+            out.append((step, None if step.q is None else run.dq.copy()))
+            if step.done or step.failed or step.overrun:
+                break
+        return out
+
+    def _advance(self, run, plan, steps) -> bool:
+        """Publish the steps of ``run`` (the current motion); finish the target at its end."""
+        job = self._motion_job if not isinstance(run, BrakeRun) else None
+        moves = [(s.q, dq) for s, dq in steps if s.q is not None and not s.failed]
+        last = steps[-1][0]
+        self.stats["overruns"] += sum(1 for s, _ in steps if s.overrun)
+        problem = ""
+        if moves and self._trajectory_out():
+            problem = self._publish_plan(plan, [q for q, _ in moves], [d for _, d in moves])
+        elif moves:
+            problem = self._publish_position(*moves[-1])
+        if last.failed or problem:
             self.motion = None
-            reason = step.reason if step.failed else f"setpoint failed the checks: {problem}"
-            held = step.failed and step.result is None  # servo_timeout: report where it holds
-            self._end(job, "failed", reason, run.solves, q=run.q if held else None)
-        elif step.done:
+            reason = last.reason if last.failed else f"setpoint failed the checks: {problem}"
+            held = last.failed and last.result is None  # servo_timeout: report where it holds
+            code = oc.FAILURE if reason.startswith("solver error") else None
+            if job is not None:
+                self._end(job, "failed", reason, run.solves, q=run.q if held else None,
+                          code=code)
+            self._brake()
+        elif last.done:
             self.motion = None
-            self._end(job, "solved", run.solves[-1].reason, run.solves, q=step.q)
+            if job is not None:
+                self._end(job, "solved", run.solves[-1].reason, run.solves, q=last.q)
         return self.motion is not None
 
+    def _brake(self) -> str:
+        """Bring the arm to rest under the acceleration cap from where it is, then hold: one
+        trajectory to rest, or a :class:`commands.BrakeRun` of position commands."""
+        if self.settings.command_out_type == "none":
+            return ""
+        if self._trajectory_out():
+            return "braking to rest" if self._brake_trajectory() else ""
+        if self.last_pub is not None and np.any(self.dq):
+            self.motion, self._motion_job = BrakeRun(self.q, self.dq, self._acc()), None
+            return "braking to rest"
+        return ""
+
+    def _hold_if_stale(self) -> bool:
+        """True while the measured joints are stale: the motion brakes to rest and holds
+        (flag raised once); once they are fresh it resumes from rest, under the ramp."""
+        stale = self.joint_states_problem()
+        run = self.motion
+        if stale and not self._paused:
+            values = dict(self._motion_job.info if self._motion_job else {},
+                          outcome="paused", reason=stale)
+            self._emit_outcome(False, False, f"{stale}: braking to rest and holding", values)
+            self._paused = BrakeRun(self.q, self.dq, self._acc())
+            if self._trajectory_out():
+                self._brake_trajectory()
+        elif stale and not self._trajectory_out():
+            step = self._paused.step()
+            if np.any(self._paused.dq) or not step.done:
+                self._publish_position(step.q, self._paused.dq)
+        elif not stale and self._paused:
+            self._log("info", "joint_states are fresh again: the motion resumes from rest")
+            self.q, _ = self.start_state()
+            self.dq = np.zeros(self.setup.chain.n)
+            if hasattr(run, "dq"):
+                run.q, run.dq = self.q.copy(), self.dq.copy()
+            self._paused = False
+        return bool(stale)
+
     def stop(self) -> str:
-        """End the motion at once (the last command holds) and drop the pending target.
+        """Brake every joint to rest under the acceleration cap, then hold; latch: targets
+        are refused until :meth:`start`.
 
         Each dropped target (the motion's, a direct solve's, the pending one)
         is finished with the flag raised and the reason ``"stopped"``
-        (PREEMPTED on ``emit_result``); the controller stays ready for the
-        next target.
+        (PREEMPTED on ``emit_result``).
 
         Returns:
-            What was stopped, or ``"nothing to stop"``.
+            What was stopped, or ``"nothing to stop"`` (latched either way).
         """
         with self.lock:
-            what = ["the trajectory in progress, holding where it is"] if (
-                self._stop_trajectory()) else []
-            if self.motion is not None:
+            self.stopped, what = True, []
+            if self.motion is not None and not isinstance(self.motion, BrakeRun):
                 run, self.motion = self.motion, None
                 self._end(self._motion_job, "stopped", "stopped", run.solves, q=run.q)
                 what.append("the motion in progress")
@@ -159,17 +315,27 @@ class MotionWork:
                 job, self._pending = self._pending, None
                 self._end(job, "stopped", "stopped", [])
                 what.append("the pending target")
-            return f"stopped {' and '.join(what)}" if what else "nothing to stop"
+            braking = self._brake() if self.motion is None else "braking to rest"
+            if braking:
+                what.append(f"the arm ({braking})")
+            done = f"stopped {' and '.join(what)}" if what else "nothing to stop"
+            return f"{done}; targets are refused until ~/start"
+
+    def start(self) -> str:
+        """Release the latch of :meth:`stop`: targets are taken again."""
+        with self.lock:
+            was, self.stopped = self.stopped, False
+            return "targets are taken again" if was else "not stopped: targets were taken"
 
     def _drop_motion(self, why: str) -> None:
         """A newer target or a mode change supersedes the motion: PREEMPTED, no flag.
 
         ``why`` names the motion with ``{}`` ("the servo motion" or "the capped steps")."""
-        if self.motion is not None:
+        run, self.motion = self.motion, None
+        if run is not None and not isinstance(run, BrakeRun):
             self.stats["dropped"] += 1
-            run, self.motion = self.motion, None
             what = "the servo motion" if isinstance(run, ServoRun) else "the capped steps"
             self._preempt(self._motion_job, why.format(what), run.q, run.solves)
 
 
-__all__ = ["MotionWork"]
+__all__ = ["MotionWork", "MAX_RUN_STEPS", "solver_error"]

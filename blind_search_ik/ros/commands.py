@@ -2,8 +2,9 @@
 
 * ``joint_state``: sensor_msgs/JointState (names, positions, node-clock stamp);
 * ``trajectory``: trajectory_msgs/JointTrajectory, header stamp zero ("start
-  now"), the joint names and one point with positions, velocities and
-  ``time_from_start``, as joint_trajectory_controller takes it;
+  now"), every joint of ``command_joints`` and the points (positions,
+  velocities, strictly increasing ``time_from_start``, the last at rest), as
+  joint_trajectory_controller takes it with Jazzy's defaults;
 * ``multi_array``: std_msgs/Float64MultiArray, positions in
   ``command_joints`` order, as forward_position_controller takes it.
 """
@@ -35,16 +36,20 @@ def command_message(kind: str, command: Command, stamp):
         command: positions (and for trajectories velocities and time) in output order.
         stamp: builtin_interfaces/Time for a JointState's header.
     """
-    positions = [float(v) for v in command.positions]
+    if kind == "trajectory":
+        positions = []
+    else:
+        positions = [float(v) for v in command.positions]
     if kind == "joint_state":
         msg = JointState(name=list(command.names), position=positions)
         msg.header.stamp = stamp
         return msg
     if kind == "trajectory":
-        point = JointTrajectoryPoint(positions=positions,
-                                     velocities=[float(v) for v in command.velocities],
-                                     time_from_start=duration(command.time_from_start))
-        return JointTrajectory(joint_names=list(command.names), points=[point])
+        points = [JointTrajectoryPoint(positions=[float(x) for x in p],
+                                       velocities=[float(x) for x in v],
+                                       time_from_start=duration(t))
+                  for p, v, t in zip(command.positions, command.velocities, command.times)]
+        return JointTrajectory(joint_names=list(command.names), points=points)
     if kind == "multi_array":
         return Float64MultiArray(data=positions)
     raise ValueError(f"unknown command_out_type {kind!r}")

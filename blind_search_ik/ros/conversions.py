@@ -78,6 +78,20 @@ def joint_positions(msg: JointState, required, known=None) -> tuple:
     return positions, ""
 
 
+def joint_velocities(msg: JointState, positions: dict) -> dict:
+    """name -> measured velocity of the names in ``positions`` (empty when the message has
+    no velocities, or not one per name, or a NaN)."""
+    if len(msg.velocity) != len(msg.name):
+        return {}
+    out = {n: float(v) for n, v in zip(msg.name, msg.velocity) if n in positions}
+    return out if all(math.isfinite(v) for v in out.values()) else {}
+
+
+def stamp_seconds(stamp) -> float:
+    """A builtin_interfaces/Time in seconds (0.0 for an unset stamp)."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
 def stamp_text(stamp) -> str:
     """``sec.nanosec`` text of a builtin_interfaces/Time."""
     return f"{stamp.sec}.{stamp.nanosec:09d}"

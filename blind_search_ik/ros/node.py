@@ -14,6 +14,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 from geometry_msgs.msg import PoseStamped
@@ -27,7 +28,7 @@ from .diagnostics import DiagnosticsTask
 from .executor import make_executor, tune_interpreter
 from .node_inputs import TARGET_DEPTH, TARGET_QOS, NodeInputs
 from .node_outputs import NodeOutputs
-from .node_params import LATCHED, TOPIC_SOURCES, NodeParameters
+from .node_params import LATCHED, OUTPUT_DEPTH, TOPIC_SOURCES, NodeParameters
 
 __all__ = ["BlindSearchIkNode", "main", "make_executor", "LATCHED", "TARGET_DEPTH",
            "TARGET_QOS", "TOPIC_SOURCES"]
@@ -113,10 +114,10 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
         self._results = None
         if result_type is not None:
             self._result_type = result_type
-            self._results = self.create_publisher(result_type, "ik_result", 10)
+            self._results = self.create_publisher(result_type, "ik_result", OUTPUT_DEPTH)
         setup = load_robot_setup(**self._model_args(values))
         if setup is not None:
-            command_order(setup.chain.joint_names, values["command_joints"])
+            command_order(setup.chain.joint_names, values["command_joints"], setup.model.joints)
         self._wake = self.create_guard_condition(self._work, callback_group=self._motion)
         self.ik = IkController(setup, params.node_settings(values), params.search_config(values),
                                self._emit_setpoint, self._emit_outcome, self._log,
@@ -127,23 +128,39 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
             self.ik.results_wanted = self._results_wanted
         self.compute_ik = None
         if result_type is not None:
-            self.compute_ik = service.ComputeIkServer(self, self.ik, srv_type, self._questions)
+            self.compute_ik = service.ComputeIkServer(self, self.ik, srv_type, self._questions,
+                                                      name=service.SERVICE_NAME)
         else:
             self.get_logger().warning(
                 f"the interface package {service.INTERFACE_PACKAGE} does not import "
                 f"({srv_type}): the compute_ik service and the ik_result topic are off")
-        self._target_sub = self.create_subscription(PoseStamped, "target_pose",
-                                                    self._on_target, TARGET_QOS,
-                                                    callback_group=self._inputs)
+        self._target_sub = self.create_subscription(
+            PoseStamped, "target_pose", self._on_target, TARGET_QOS,
+            callback_group=self._inputs,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)
+        self.create_service(Trigger, "~/start", self._on_start, callback_group=self._inputs)
+        self.ready = False
         self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)
         self._apply(values)
-        self._warn_if_uncapped(values)
+        self._log_joint_state_use(values)
+        self.warm_up()
         self.add_pre_set_parameters_callback(params.mirror_aliases)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
         if aliased:
             self.set_parameters([Parameter(k, value=v) for k, v in aliased.items()])
+
+    def warm_up(self) -> None:
+        """Warm the solver for the robot (kernels compiled or loaded from the cache), then
+        report ready: the status turns OK and a log line gives the time it took."""
+        self.ready = False
+        if self.ik.setup is None:
+            return
+        seconds = self.ik.warm_up()
+        self.ready = True
+        self.get_logger().info(f"solver warmed up for robot {self.ik.setup.label} in "
+                               f"{seconds:.2f} s: ready")
 
     @property
     def worker_groups(self) -> tuple:

@@ -16,11 +16,15 @@ from ..core.text import cut
 from ..core.urdf import MAX_URDF_CHARS
 from . import conversions as conv
 
-# target_pose queue: deep enough that a burst is received whole, so that every
-# message gets its ik_result (the newest still wins: older ones are superseded).
-TARGET_DEPTH = 10
-# Best effort accepts both best-effort and reliable publishers (teleop often uses best effort).
-TARGET_QOS = QoSProfile(depth=TARGET_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)
+# target_pose queue: reliable and deep enough that a burst of 100 targets published at once
+# is received whole, so that every message gets its ik_result (the newest still wins: older
+# ones are superseded). Best effort is one standard QoS override away
+# (qos_overrides./target_pose.subscription.reliability, and .depth).
+TARGET_DEPTH = 100
+TARGET_QOS = QoSProfile(depth=TARGET_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+# At most this many queued targets are taken in one callback, then the thread goes back to
+# the executor (parameters and ~/stop are served between batches).
+TAKE_BATCH = 10
 
 
 class NodeInputs:
@@ -51,6 +55,7 @@ class NodeInputs:
             return
         self._topic_xml = msg.data
         self.ik.install(setup)
+        self.warm_up()
 
     def _on_joint_states(self, msg: JointState) -> None:
         with self.ik.lock:  # the robot must not change between the check and the update
@@ -59,7 +64,8 @@ class NodeInputs:
             positions, problem = conv.joint_positions(msg, self.ik.setup.chain.joint_names,
                                                       self.ik.setup.model.joints)
             if not problem:
-                self.ik.set_measured(positions)
+                self.ik.set_measured(positions, conv.joint_velocities(msg, positions),
+                                     conv.stamp_seconds(msg.header.stamp))
         if problem:
             self.get_logger().warning(f"joint_states message ignored: {problem}",
                                       throttle_duration_sec=2.0)
@@ -71,7 +77,7 @@ class NodeInputs:
         would otherwise hold up the parameter services and ``~/stop`` for as long as they
         come."""
         self._submit_target(msg)
-        for _ in range(TARGET_DEPTH - 1):  # the controller wakes _work when it queues one
+        for _ in range(TAKE_BATCH - 1):  # the controller wakes _work when it queues one
             msg = self._take_queued(self._target_sub)
             if msg is None:
                 return
@@ -80,7 +86,8 @@ class NodeInputs:
     def _submit_target(self, msg: PoseStamped) -> None:
         T, problem = conv.target_matrix(msg)
         info = {"frame_id": cut(msg.header.frame_id),  # a long one is cut in logs
-                "target_stamp": conv.stamp_text(msg.header.stamp)}
+                "target_stamp": conv.stamp_text(msg.header.stamp),
+                "stamp_s": conv.stamp_seconds(msg.header.stamp)}
         self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
 
     @staticmethod
@@ -94,7 +101,7 @@ class NodeInputs:
         return None if got is None else got[0]
 
     def _work(self) -> None:
-        if self.ik.work():
+        if self.ik.work() and self.ik.start_timer:  # a motion from rest: ticks from now on
             with self._timer_lock:
                 self._timer.reset()
 
@@ -116,15 +123,26 @@ class NodeInputs:
         self.get_logger().info(f"~/stop: {response.message}")
         return response
 
+    def _on_start(self, request, response):
+        """``~/start``: release the latch of ``~/stop``; targets are taken again."""
+        response.message = self.ik.start()
+        response.success = True
+        self.get_logger().info(f"~/start: {response.message}")
+        return response
+
     def _problem(self) -> str:
         """Why the node cannot work now (for the periodic status), or ``""``."""
         with self.ik.lock:
             if self.ik.setup is None:
                 return f"{NO_MODEL}: waiting for robot_description"
-            if self.ik.settings.use_joint_states and self.ik.measured is None:
+            if not self.ready:
+                return "warming up the solver"
+            if self.ik.settings.measured_required and self.ik.measured is None:
                 return ("no joint_states yet: targets are refused until a complete message "
                         "arrives")
-            return self.ik.joint_states_problem()
+            if self.ik.stopped:
+                return "stopped: targets are refused until ~/start"
+            return self.ik.joint_states_problem() or self.ik.command_problem()
 
 
-__all__ = ["TARGET_DEPTH", "TARGET_QOS", "NodeInputs"]
+__all__ = ["TARGET_DEPTH", "TARGET_QOS", "TAKE_BATCH", "NodeInputs"]

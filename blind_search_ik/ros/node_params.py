@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -16,8 +17,10 @@ from .commands import MESSAGE_TYPES
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
 TOPIC_SOURCES = ("robot", "robot_description", "urdf_path")
-NO_CAP_WARNING = ("velocity_limit_scale 0: every velocity cap is off; never with hardware "
-                  "attached")
+OPEN_LOOP_WARNING = ("use_joint_states false: the measured joints are never read, every motion "
+                     "starts from the last command; for simulation with no controller only")
+# Depth of the command and result publishers: a burst of targets is answered whole.
+OUTPUT_DEPTH = 100
 
 
 class NodeParameters:
@@ -45,33 +48,46 @@ class NodeParameters:
             if setup is not None and "initial_positions" in names:
                 initial_joints(setup.chain, values["initial_positions"])
             if setup is not None and (candidate or "command_joints" in names):
-                command_order(setup.chain.joint_names, values["command_joints"])
+                command_order(setup.chain.joint_names, values["command_joints"], setup.model.joints)
         except ValueError as exc:
             self.get_logger().warning(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
+        if "use_joint_states" in names and params.node_settings(values).use_joint_states \
+                == "false":
+            self.get_logger().warning(OPEN_LOOP_WARNING)
         self._candidate = candidate
         return SetParametersResult(successful=True)
 
     def _post_set(self, changed: list) -> None:
         candidate, self._candidate = self._candidate, None
-        self._warn_if_uncapped({p.name: p.value for p in changed})
         self._apply(dict(self._values, **{p.name: p.value for p in changed}))
         if candidate is not None:
             self.ik.install(candidate[0])
+            self.warm_up()
 
-    def _warn_if_uncapped(self, values: dict) -> None:
-        """Log NO_CAP_WARNING when ``values`` (all, at start-up; the changed ones, at run time)
-        set velocity_limit_scale to 0: one unbounded jump per target (accepted, documented)."""
-        if values.get("velocity_limit_scale", 1.0) == 0.0:
-            self.get_logger().warning(NO_CAP_WARNING)
+    def _log_joint_state_use(self, values: dict) -> None:
+        """Say at start which use of the measured joints is in force (and WARN if none)."""
+        v = params.node_settings(values)
+        if v.use_joint_states == "false":
+            self.get_logger().warning(OPEN_LOOP_WARNING)
+        elif v.measured_required:
+            self.get_logger().info(f"use_joint_states {v.use_joint_states}: targets are "
+                                   "refused until joint_states give every chain joint")
+        else:
+            self.get_logger().info(f"use_joint_states {v.use_joint_states}: open loop from "
+                                   "initial_positions until joint_states arrive, then "
+                                   "following them")
 
     def _apply(self, values: dict) -> None:
         """Take accepted parameter values: controller, timer and optional subscriptions."""
         self._values = values
         self.ik.configure(params.node_settings(values), params.search_config(values))
-        if self._commands is None:  # command_out_type and _topic are read-only
+        if self._command_kind is None:  # command_out_type and _topic are read-only
             kind = (values["command_out_type"], values["command_out_topic"].strip())
-            self._commands = self.create_publisher(MESSAGE_TYPES[kind[0]], kind[1], 10)
+            if kind[0] != "none":
+                self._commands = self.create_publisher(
+                    MESSAGE_TYPES[kind[0]], kind[1], OUTPUT_DEPTH,
+                    qos_overriding_options=QoSOverridingOptions.with_default_policies())
             self._command_kind = kind
         with self._timer_lock:
             if self._rate != values["control_rate"]:
@@ -82,7 +98,8 @@ class NodeParameters:
                                                 callback_group=self._motion)
                 if self.ik.motion is None:
                     self._timer.cancel()
-        self._js_sub = self._toggle(self._js_sub, values["use_joint_states"], JointState,
+        reads = params.node_settings(values).reads_joint_states
+        self._js_sub = self._toggle(self._js_sub, reads, JointState,
                                     "joint_states", self._on_joint_states, qos_profile_sensor_data,
                                     self._inputs)
         if self._js_sub is None:
@@ -105,4 +122,4 @@ class NodeParameters:
         return sub
 
 
-__all__ = ["LATCHED", "TOPIC_SOURCES", "NodeParameters"]
+__all__ = ["LATCHED", "TOPIC_SOURCES", "OUTPUT_DEPTH", "OPEN_LOOP_WARNING", "NodeParameters"]

@@ -17,7 +17,8 @@ from rclpy.parameter import Parameter
 from rclpy.validate_topic_name import validate_topic_name
 
 from ..app.commands import COMMAND_TYPES
-from ..app.settings import DOUBLE_ARRAY, MODEL_PARAMS, MODES, NODE_SPEC, STRING_ARRAY, NodeSettings
+from ..app.settings import (DOUBLE_ARRAY, JOINT_STATE_USES, MODEL_PARAMS, MODES, NODE_SPEC,
+                            STRING_ARRAY, NodeSettings, joint_state_use)
 from ..core.config import CHOICES, SPEC, SearchConfig
 from ..core.robots import ROBOTS
 
@@ -30,7 +31,8 @@ __all__ = ["NODE_SPEC", "MODEL_PARAMS", "MODES", "ALIASES", "all_specs", "declar
 ALIASES = {"kinematics_solver_timeout": "timeout", "position_only_ik": "position_only"}
 CONFIG_DEFAULTS = {f.name: f.default for f in fields(SearchConfig)}
 ARRAY_TYPES = {DOUBLE_ARRAY: Parameter.Type.DOUBLE_ARRAY, STRING_ARRAY: Parameter.Type.STRING_ARRAY}
-CHOICE_PARAMS = {"mode": MODES, "command_out_type": COMMAND_TYPES}
+CHOICE_PARAMS = {"mode": MODES, "command_out_type": COMMAND_TYPES,
+                 "use_joint_states": JOINT_STATE_USES}
 # Fixed at startup (as in moveit_servo): the publisher's type and topic.
 READ_ONLY = ("command_out_type", "command_out_topic")
 
@@ -72,10 +74,15 @@ def descriptor(name: str, default, lower, upper, unit: str, text: str,
     return d
 
 
+# Parameters that take more than one type: use_joint_states is "auto", "true", "false" or a bool.
+DYNAMIC = ("use_joint_states",)
+
+
 def declare(node) -> None:
     """Declare every parameter on ``node`` (overrides and --params-file apply)."""
     for name, (default, lo, hi, unit, text, choices) in all_specs().items():
         d = descriptor(name, default, lo, hi, unit, text, choices)
+        d.dynamic_typing = name in DYNAMIC
         if default is Parameter.Type.DOUBLE_ARRAY:
             d.type = ParameterType.PARAMETER_DOUBLE_ARRAY
         elif default is Parameter.Type.STRING_ARRAY:
@@ -146,7 +153,8 @@ def search_config(values: dict) -> SearchConfig:
 def node_settings(values: dict) -> NodeSettings:
     """Build the node's NodeSettings from parameter values (raises ValueError naming it)."""
     return NodeSettings.from_values(dict(values, initial_positions=values["initial_positions"]
-                                         or (), command_joints=values["command_joints"] or ()))
+                                         or (), command_joints=values["command_joints"] or (),
+                                         velocity_limits=values["velocity_limits"] or ()))
 
 
 def check_node_values(values: dict) -> None:
@@ -155,8 +163,9 @@ def check_node_values(values: dict) -> None:
     Raises:
         ValueError: naming the parameter and what is allowed.
     """
+    joint_state_use(values["use_joint_states"])
     for name, choices in CHOICE_PARAMS.items():
-        if values[name] not in choices:
+        if name != "use_joint_states" and values[name] not in choices:
             raise ValueError(f"{name} must be one of {choices}, got {values[name]!r}")
     try:
         validate_topic_name(values["command_out_topic"].strip())

@@ -14,6 +14,8 @@ from ..app.query import IkQuery, QueryAnswerer
 from .conversions import pose_arrays
 
 INTERFACE_PACKAGE = "blind_search_ik_interfaces"
+# Private to the node (/<node>/compute_ik): /compute_ik is move_group's GetPositionIK.
+SERVICE_NAME = "~/compute_ik"
 
 
 def load_interfaces():
@@ -69,7 +71,7 @@ class ComputeIkServer:
     the answerer's solver is not shared across threads).
     """
 
-    def __init__(self, node, controller, srv_type, callback_group, name: str = "compute_ik"):
+    def __init__(self, node, controller, srv_type, callback_group, name: str = "~/compute_ik"):
         self.controller = controller
         self.answerer = QueryAnswerer()
         self.log = lambda level, text: getattr(node.get_logger(), level)(text)

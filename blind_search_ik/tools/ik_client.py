@@ -34,8 +34,10 @@ def _parser() -> argparse.ArgumentParser:
                    "(default: the node's current joints)")
     p.add_argument("--timeout", type=float, default=0.0,
                    help="time budget of the solve [s] (default 0: the node's own)")
-    p.add_argument("--service", default="compute_ik", help="service name (default: "
-                   "compute_ik; e.g. /arm/compute_ik for a node in namespace /arm)")
+    p.add_argument("--service", default="/blind_search_ik/compute_ik",
+                   help="service name (default: /blind_search_ik/compute_ik, the node's "
+                   "private ~/compute_ik; e.g. /arm/blind_search_ik/compute_ik for a node in "
+                   "namespace /arm)")
     p.add_argument("--wait", type=float, default=10.0,
                    help="how long to wait for the service to appear [s] (default 10); the "
                    "answer may take the solve's time budget on top (--timeout, or 60 s for "

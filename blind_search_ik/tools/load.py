@@ -1,8 +1,8 @@
 """``blind-search-ik load``: mixed load across processes at a node, with pass marks.
 
 The node (``blind_search_ik_node``, ``robot:=ur5``, direct mode,
-``velocity_limit_scale:=0.0``: each answer is one command, so the load
-measures the IK) runs as a separate process on a domain of its own. Around it,
+``command_out_type:=none``: pure IK, answers on ``ik_result`` and the flag only, so the
+load measures the IK) runs as a separate process on a domain of its own. Around it,
 each in a process of its own (:mod:`.load_roles`): a publisher of targets at
 ``--rate`` Hz, a listener of ``ik_result`` and ``ik_error``, and a
 ``compute_ik`` caller at ``--call-rate`` Hz; this process changes a harmless
@@ -50,9 +50,9 @@ def _start_node(env: dict, executor: str = "node"):
     exe = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
     cmd = [exe] if executor == "node" else [  # for comparison: one of rclpy's executors
         sys.executable, "-m", "blind_search_ik.tools.load_roles", "node", executor]
-    # Caps off: each answer is one command. Never on hardware: a far solution is one jump.
+    # Pure IK: answers on ik_result and ik_error, no commands.
     cmd += ["--ros-args", "-p", "robot:=ur5", "-p", "mode:=direct", "-p",
-            "velocity_limit_scale:=0.0", "-p", f"initial_positions:={list(HOME)}"]
+            "command_out_type:=none", "-p", f"initial_positions:={list(HOME)}"]
     return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True)
 

@@ -160,7 +160,7 @@ def run_calls(rate: float, first: int) -> None:
     if isinstance(srv_type, str):
         sys.exit(f"load calls: the interface package does not import ({srv_type})")
     node = rclpy.create_node(f"load_calls_{os.getpid()}")
-    client = node.create_client(srv_type, "compute_ik")
+    client = node.create_client(srv_type, "blind_search_ik/compute_ik")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     poses = circle_poses(97, phase=0.01)

@@ -23,9 +23,9 @@ from .solver import BlindSearchSolver
 from .tracker import Tracker
 
 
-def _solves(solver: BlindSearchSolver) -> None:
+def warm_solves(solver: BlindSearchSolver, batch: bool = True) -> None:
     """A met seed, a short tracking path, two far targets (one beyond a waypoint segment)
-    and a batch on one and two threads."""
+    and (``batch``) a batch on one and two threads."""
     chain = solver.chain
     mid = np.asarray(chain.mid, dtype=float)
     solver.solve(chain.fk(mid), mid)
@@ -35,7 +35,7 @@ def _solves(solver: BlindSearchSolver) -> None:
     T_far = chain.fk(np.clip(mid + 0.5, chain.lower, chain.upper))
     solver.solve(T_far, mid)
     solver.solve(chain.fk(np.clip(mid - 1.5, chain.lower, chain.upper)), mid)  # waypoints
-    for threads in (1, 2):
+    for threads in (1, 2) if batch else ():
         solver.solve_batch(np.stack([T_far, chain.fk(mid)]), mid, threads=threads)
 
 
@@ -52,7 +52,7 @@ def warm_up(robots=("ur5", "snake12")) -> None:
         chain = load_robot(robot)[0]
         for cfg in (SearchConfig(kernel="numba", timeout=UNTIMED),
                     SearchConfig(kernel="numba", timeout=UNTIMED, cmax=1, restarts=2)):
-            _solves(BlindSearchSolver(chain, cfg))
+            warm_solves(BlindSearchSolver(chain, cfg))
 
 
 if __name__ == "__main__":
