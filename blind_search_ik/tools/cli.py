@@ -1,4 +1,4 @@
-"""``blind-search-ik``: solve from the shell, and the ROS tools (ik, demo, echo, load).
+"""``blind-search-ik``: solve from the shell, and the ROS tools (ik, demo, echo, load, ...).
 
 Exit status of ``solve`` and ``batch`` (and of ``ik``, which asks a running node): 0
 solved (every pose), 1 error flag raised (for some pose) or a failure code (reason on
@@ -24,6 +24,9 @@ ROS_TOOLS = {
               "(ros2 param get/set without ros2cli)"),
     "load": ("blind_search_ik.tools.load", "stream targets at a high rate at a node and report "
              "latency, drops and memory"),
+    "mock-controller": ("blind_search_ik.tools.mock_controller", "a stock Jazzy controller's "
+                        "acceptance rules and motion on perfect hardware (publishes "
+                        "joint_states)"),
 }
 
 
