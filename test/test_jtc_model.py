@@ -349,3 +349,13 @@ def test_joint_state_model_takes_whole_named_setpoints():
     assert model.receive(("a", "b"), (1.5, 2.0), 1.5) == ""
     q, v, _ = model.state(1.5)
     assert np.all(q == [1.5, 2.0]) and np.allclose(v, [1.0, 0.0])
+
+
+def test_continuous_joint_takes_the_short_way_round():
+    """wraparound_joint: from 3.0 to -3.0 rad a wrapping joint moves +0.283 rad through pi
+    (the state before is shifted by a turn), a plain joint moves -6 rad through 0."""
+    msg = traj(P((-3.0, -3.0), time_from_start=1.0))
+    model = started(msg, q0=(3.0, 3.0), angle_wraparound=(True, False))
+    q, v, _ = model.state(0.5)
+    assert np.allclose(q, [-np.pi, 0.0]) and np.allclose(v, [2 * np.pi - 6.0, -6.0])
+    assert np.allclose(model.state(1.0)[0], [-3.0, -3.0])

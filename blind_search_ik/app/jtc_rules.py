@@ -205,15 +205,16 @@ def fill_partial_goal(traj: JointTrajectory, joints: tuple, hold) -> JointTrajec
     if len(traj.joint_names) == len(joints):
         return traj
     missing = [j for j, name in enumerate(joints) if name not in traj.joint_names]
-    points = []
-    for p in traj.points:
-        pad = lambda values, fill: values + tuple(fill) if values else values  # noqa: E731
-        points.append(replace(p, positions=pad(p.positions, [hold[j] for j in missing]),
-                              velocities=pad(p.velocities, [0.0] * len(missing)),
-                              accelerations=pad(p.accelerations, [0.0] * len(missing)),
-                              effort=pad(p.effort, [0.0] * len(missing))))
+    held, zeros = tuple(float(hold[j]) for j in missing), (0.0,) * len(missing)
+
+    def pad(values: tuple, tail: tuple) -> tuple:  # only fields the point has
+        return values + tail if values else values
+
+    points = tuple(replace(p, positions=pad(p.positions, held), velocities=pad(p.velocities, zeros),
+                           accelerations=pad(p.accelerations, zeros), effort=pad(p.effort, zeros))
+                   for p in traj.points)
     return replace(traj, joint_names=traj.joint_names + tuple(joints[j] for j in missing),
-                   points=tuple(points))
+                   points=points)
 
 
 def _mapping(names: tuple, joints: tuple) -> list:
