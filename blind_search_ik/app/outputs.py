@@ -191,7 +191,7 @@ class CommandOutputs:
         follows = (lambda q: True) if not handover else self._tracking
         if self._trajectory_out() and self._sent is not None:
             t = self._sent.times
-            ahead = np.nonzero(t > now)[0]
+            ahead = np.nonzero(t > now + 1e-6)[0]  # a point within 1 us of now: reached
             if ahead.size and follows(self._curve_at(now)[0]):
                 later = np.nonzero(t > now + dt / 2)[0]
                 c = int(later[0]) if later.size else int(ahead[-1])

@@ -22,10 +22,6 @@ from .commands import BrakeRun, JointRun
 from .jobs import Job
 from .motion import ServoRun, ServoStep, setpoint_problem
 
-# Most steps one direct run may take (a bound on a loop, far above any real move).
-MAX_RUN_STEPS = 1_000_000
-
-
 def solver_error(exc: Exception) -> str:
     """The reason of a target whose solve raised ``exc``."""
     return f"solver error: {type(exc).__name__}: {exc}"
@@ -115,8 +111,9 @@ class MotionWork:
         return self.motion is not None and (not was_moving or self._trajectory_out())
 
     def _move_to(self, job: Job, result) -> bool:
-        """Command a direct answer: refused if it moves a joint too far, else one trajectory
-        of the whole ramped run, or capped position steps at ``control_rate``."""
+        """Command a direct answer: refused if it moves a joint too far, else a ramped joint
+        run at ``control_rate`` (capped position steps, or trajectories that each end in a
+        braking tail)."""
         bad = setpoint_problem(self.setup.chain, result.q)
         too_far = f"setpoint failed the checks: {bad}" if bad else self._displacement_problem(
             result.q)
@@ -134,24 +131,7 @@ class MotionWork:
             self.motion.solves.append(result)
             self._motion_job = job
 
-        if not self._trajectory_out():
-            return self._tick_locked() if self._replace_motion(start) else (
-                self.motion is not None)
-        self._drop_motion("superseded by a newer target during {}")
-        plan = self.plan_start()
-        run = JointRun(plan.q, result.q, self.caps(), self._acc(), plan.dq)
-        qs, dqs = [], []
-        for _ in range(MAX_RUN_STEPS):
-            step = run.step()
-            qs.append(step.q)
-            dqs.append(run.dq.copy())
-            if step.done:
-                break
-        problem = self._publish_plan(plan, qs, dqs)
-        self._end(job, "failed" if problem else "solved",
-                  f"setpoint failed the checks: {problem}" if problem else result.reason,
-                  [result])
-        return False
+        return self._tick_locked() if self._replace_motion(start) else self.motion is not None
 
     def _displacement_problem(self, q) -> str:
         """Why a direct answer moves the arm too far from where it is, or ``""``."""
@@ -338,4 +318,4 @@ class MotionWork:
             self._preempt(self._motion_job, why.format(what), run.q, run.solves)
 
 
-__all__ = ["MotionWork", "MAX_RUN_STEPS", "solver_error"]
+__all__ = ["MotionWork", "solver_error"]
