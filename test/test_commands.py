@@ -1,12 +1,16 @@
-"""The ROS-free command logic: joint order, the one pre-publish check, rest-to-rest timing,
-joint runs, stop, the periodic status, and every command of every type against the caps."""
+"""The ROS-free command logic: joint order, velocity limits, the pre-publish checks, braking
+tails, joint and brake runs, stop, and the periodic status (the commands as a controller
+executes them: test_hardware_commands.py)."""
+
+import dataclasses
 
 import numpy as np
 import pytest
 
 from blind_search_ik import load_robot
-from blind_search_ik.app.commands import (CUBIC_PEAK, JointRun, command_order, command_problem,
-                                          rest_to_rest_time, velocity_caps)
+from blind_search_ik.app.commands import (BrakeRun, JointRun, command_order,
+                                          joint_velocity_limits, position_command, velocity_caps)
+from blind_search_ik.app.profile import braking_tail, trajectory_problem
 from blind_search_ik.app.controller import IkController
 from blind_search_ik.app.robot_setup import load_robot_setup
 from blind_search_ik.app.settings import NodeSettings
@@ -29,48 +33,109 @@ def test_command_order_accepts_permutations_and_names_what_is_wrong():
     assert command_order(names, list(reversed(names))) == [5, 4, 3, 2, 1, 0]
     with pytest.raises(ValueError, match=r"unknown joints \['x'\]; missing joints "
                                          r"\['wrist_3_joint'\]"):
-        command_order(names, list(names[:5]) + ["x"])
+        command_order(names, list(names[:5]) + ["x"], known=set(names))
     with pytest.raises(ValueError, match="repeated joints"):
         command_order(names, list(names) + [names[0]])
 
 
-def test_command_problem_checks_every_type_against_the_caps():
-    """One check for all types: limits and NaN; position steps within vcap * period; trajectory
-    point velocities and mean velocity within vcap, and 1.5 x the mean from rest to rest."""
-    vcaps = velocity_caps(UR5, 0.5)
-    assert velocity_caps(UR5, 0.0) is None
-    dt = 0.02
-    step = HOME + vcaps * dt * 0.99
-    assert command_problem(UR5, step, HOME, vcaps, dt, False) == ""
-    assert "faster" in command_problem(UR5, HOME + vcaps * dt * 1.01, HOME, vcaps, dt, False)
-    assert "limits" in command_problem(UR5, np.r_[HOME[:2], 3.5, HOME[3:]], None, vcaps, dt,
-                                       False)
-    far = HOME + 0.3
-    t_min = float(np.max(0.3 / vcaps))
-    assert command_problem(UR5, far, HOME, vcaps, dt, True, np.zeros(6),
-                           CUBIC_PEAK * t_min) == ""
-    assert "faster" in command_problem(UR5, far, HOME, vcaps, dt, True, np.zeros(6), t_min)
-    moving = (far - HOME) / t_min  # a moving point at its mean velocity: the mean rule only
-    assert command_problem(UR5, far, HOME, vcaps, dt, True, moving, t_min * 1.001) == ""
-    assert "point velocities" in command_problem(UR5, far, HOME, vcaps, dt, True, moving * 2,
-                                                 t_min * 2)
-    assert "time_from_start" in command_problem(UR5, far, HOME, vcaps, dt, True, np.zeros(6), 0)
+def test_command_order_adds_joints_outside_the_chain_held_where_measured():
+    """command_joints may list the robot's other joints (a gripper, a torso): they are kept by
+    name; names the robot does not have are refused."""
+    names = UR5.joint_names
+    order = command_order(names, ["gripper"] + list(names), known=set(names) | {"gripper"})
+    assert order == ["gripper", 0, 1, 2, 3, 4, 5]
+    with pytest.raises(ValueError, match=r"unknown joints \['nope'\]"):
+        command_order(names, ["nope"] + list(names), known=set(names))
 
 
-def test_rest_to_rest_time():
-    """rest_to_rest_time is 1.5 x the slowest joint's time, at least one period, one period with
-    the caps off."""
-    vcaps = velocity_caps(UR5, 1.0)
-    d = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
-    assert rest_to_rest_time(HOME, HOME + d, vcaps, 0.02) == pytest.approx(1.5 / vcaps[2])
-    assert rest_to_rest_time(HOME, HOME + d * 1e-6, vcaps, 0.02) == 0.02
-    assert rest_to_rest_time(HOME, HOME + d, None, 0.02) == 0.02
+def test_joint_velocity_limits_are_never_silently_off():
+    """A joint without a URDF velocity limit blocks commanding, naming it, until a default or a
+    per-joint limit is set; a per-joint limit may lower the URDF's, not raise it."""
+    v = np.array(UR5.velocity, float)
+    limits, problem = joint_velocity_limits(UR5, 0.0, {})
+    assert problem == "" and np.array_equal(limits, v)
+    open_joint = dataclasses.replace(UR5, velocity=np.r_[v[:5], np.inf])
+    _, problem = joint_velocity_limits(open_joint, 0.0, {})
+    assert problem.startswith("joints ['wrist_3_joint'] have no velocity limit in the URDF")
+    limits, problem = joint_velocity_limits(open_joint, 0.7, {})
+    assert problem == "" and limits[5] == 0.7
+    limits, problem = joint_velocity_limits(open_joint, 0.0, {"wrist_3_joint": 0.4,
+                                                              "shoulder_pan_joint": 1.0})
+    assert problem == "" and limits[5] == 0.4 and limits[0] == 1.0
+    _, problem = joint_velocity_limits(UR5, 0.0, {"shoulder_pan_joint": v[0] * 2})
+    assert "above the URDF's velocity limits" in problem
+
+
+def test_position_command_checks_limits_nan_and_the_step():
+    """Position commands: limits and NaN, and a step of at most vcap * period; extra joints are
+    filled from their held positions."""
+    vcaps, dt = velocity_caps(UR5.velocity, 0.5), 0.02
+    order = list(range(6))
+    c, problem = position_command(UR5, order, {}, HOME + vcaps * dt * 0.99, HOME, vcaps, dt)
+    assert problem == "" and np.allclose(c.positions, HOME + vcaps * dt * 0.99)
+    assert "faster" in position_command(UR5, order, {}, HOME + vcaps * dt * 1.01, HOME, vcaps,
+                                        dt)[1]
+    assert "limits" in position_command(UR5, order, {}, np.r_[HOME[:2], 3.5, HOME[3:]], None,
+                                        vcaps, dt)[1]
+    c, _ = position_command(UR5, ["gripper"] + order, {"gripper": 0.01}, HOME, None, vcaps, dt)
+    assert c.names[0] == "gripper" and c.positions[0] == 0.01
+
+
+def test_braking_tail_stops_on_one_line_at_the_cap():
+    """braking_tail: every joint slows by one factor, by at most the acceleration cap per
+    period, the last point at rest, positions by the trapezoid rule (constant acceleration
+    between points: exact under JTC's cubic); nothing for a point at rest."""
+    P, W = HOME.copy(), np.array([1.0, -0.5, 0.0, 0.2, 0.0, 0.0])
+    accel, dt = np.full(6, 4.0), 0.02
+    ps, ws = braking_tail(P, W, accel, dt)
+    assert len(ps) == int(np.ceil(1.0 / (4.0 * dt))) == 13
+    assert np.all(ws[-1] == 0.0)
+    ratios = ws[:, 0] / W[0]
+    assert np.allclose(ws, ratios[:, None] * W[None, :])
+    prev_w, prev_p = np.r_[[W], ws[:-1]], np.r_[[P], ps[:-1]]
+    assert np.all(np.abs(ws - prev_w) <= accel * dt * (1 + 1e-12))
+    assert np.allclose(ps - prev_p, (prev_w + ws) / 2 * dt)
+    assert braking_tail(P, np.zeros(6), accel, dt)[0].shape == (0, 6)
+
+
+def test_trajectory_problem_catches_what_jtc_or_the_caps_would_not_take():
+    """trajectory_problem: a moving last point, times that do not increase, and a cubic whose
+    velocity peak or acceleration exceeds the caps; constant-acceleration points pass."""
+    vcaps, accel = np.full(6, 1.0), np.full(6, 5.0)
+    start = (HOME, np.zeros(6))
+    p1, p2 = HOME + 0.004, HOME + 0.008  # 0.2 rad/s after 0.04 s at 5 rad/s^2, then braking
+    ok = trajectory_problem(start, np.array([p1, p2]), np.array([np.full(6, 0.2), np.zeros(6)]),
+                            [0.04, 0.08], vcaps, accel)
+    assert ok == ""
+    assert "not at rest" in trajectory_problem(start, np.array([p1]), np.array([np.ones(6)]),
+                                               [0.04], vcaps, accel)
+    assert "strictly increasing" in trajectory_problem(
+        start, np.array([p1, p2]), np.zeros((2, 6)), [0.04, 0.04], vcaps, accel)
+    assert "velocities" in trajectory_problem(start, np.array([HOME + 0.2]), np.zeros((1, 6)),
+                                              [0.2], vcaps, None)
+    assert "accelerations" in trajectory_problem(start, np.array([p2]), np.zeros((1, 6)),
+                                                 [0.04], vcaps, accel)
+
+
+def test_brake_run_slows_on_one_line_to_rest():
+    """BrakeRun: steps shrink by at most acc per period, one factor for all joints, to rest."""
+    dq, acc = np.array([0.02, -0.01, 0.0, 0.005, 0.0, 0.0]), np.full(6, 0.002)
+    run, steps = BrakeRun(HOME, dq, acc), []
+    for _ in range(100):
+        step = run.step()
+        steps.append(run.dq.copy())
+        if step.done:
+            break
+    steps = np.array(steps)
+    assert step.done and np.all(steps[-1] == 0.0) and len(steps) == 10
+    assert np.all(np.abs(np.diff(np.r_[[dq], steps], axis=0)) <= acc * (1 + 1e-12))
+    assert np.allclose(steps[:, 1] * dq[0], steps[:, 0] * dq[1])
 
 
 def test_joint_run_steps_are_capped_and_end_on_the_goal():
     """A JointRun moves all joints by one factor, never more than the caps, and ends exactly on
     the goal."""
-    caps = velocity_caps(UR5, 1.0) * 0.02
+    caps = velocity_caps(UR5.velocity, 1.0) * 0.02
     goal = HOME + np.array([1.0, -0.5, 0.2, 0.0, 0.3, -2.0])
     run, q, n = JointRun(HOME, goal, caps), HOME, 0
     while True:
@@ -83,40 +148,17 @@ def test_joint_run_steps_are_capped_and_end_on_the_goal():
     assert n == int(np.ceil(np.max(np.abs(goal - HOME) / caps)))
 
 
-@pytest.mark.parametrize("kind", ["joint_state", "trajectory", "multi_array"])
-@pytest.mark.parametrize("mode", ["direct", "servo"])
-def test_every_command_of_every_type_is_within_the_caps(kind, mode):
-    """Every command the controller emits, for a far target and a near one, of each type and
-    mode, passes the limits and velocity caps against the previous command (from the start)."""
-    ctl, out = ur5_controller(mode=mode, command_out_type=kind, initial_positions=list(HOME),
-                           velocity_limit_scale=0.5)
-    vcaps = velocity_caps(UR5, 0.5)
-    for xyz in ([0.45, 0.1, 0.35], [0.45, 0.12, 0.34]):
-        assert ctl.submit(make_transform(TOOL_DOWN, xyz), "", {"frame_id": ""})
-        moving = ctl.work()
-        while moving:
-            moving = ctl.tick()
-    assert [ok for ok, _ in out["outcomes"]] == [True, True]
-    prev, v_prev = HOME, np.zeros(6)
-    for c in out["commands"]:
-        assert c.names == UR5.joint_names
-        assert command_problem(UR5, c.positions, prev, vcaps, 0.02, kind == "trajectory",
-                               c.velocities, c.time_from_start, v_prev) == ""
-        prev, v_prev = c.positions, (c.velocities if c.velocities is not None else v_prev)
-    expect_one = mode == "direct" and kind == "trajectory"
-    assert (len(out["commands"]) == 2) == expect_one
-
-
 def test_controller_stop_and_no_model():
     """stop() ends a run with the flag and "stopped", and says when there is nothing to stop;
     a controller with no robot refuses a target with "no robot model yet"."""
     ctl, out = ur5_controller(mode="servo", initial_positions=list(HOME), velocity_limit_scale=0.1)
-    assert ctl.stop() == "nothing to stop" and out["outcomes"] == []
+    assert ctl.stop() == "nothing to stop; targets are refused until ~/start"
+    assert ctl.start() == "targets are taken again"
+    assert out["outcomes"] == []
     assert ctl.submit(make_transform(TOOL_DOWN, UR5.fk(HOME)[:3, 3] + [0, -0.1, 0]), "", {})
     assert ctl.work() and ctl.tick() and ctl.tick()
-    n = len(out["commands"])
-    assert ctl.stop() == "stopped the motion in progress"
-    assert not ctl.tick() and len(out["commands"]) == n
+    assert ctl.stop() == ("stopped the motion in progress and the arm (braking to rest); "
+                          "targets are refused until ~/start")
     assert out["outcomes"] == [(False, "stopped")] and ctl.stats["stopped"] == 1
     empty = IkController(None, NodeSettings(), SearchConfig(), out["commands"].append,
                          lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
@@ -158,8 +200,8 @@ def test_alias_conflicts():
 
 def test_command_joints_that_do_not_fit_a_new_robot_block_every_command():
     """command_joints checked against a robot that arrives later (robot_description topic):
-    when they do not fit, no command goes out and each solved target is flagged with the
-    reason; a fitting order is used."""
+    when they do not fit, no command goes out and each target is refused with the reason; a
+    fitting order is used."""
     out = {"commands": [], "outcomes": []}
     ctl = IkController(None, NodeSettings(command_joints=("a", "b")), SearchConfig(),
                        out["commands"].append,
@@ -167,10 +209,7 @@ def test_command_joints_that_do_not_fit_a_new_robot_block_every_command():
                        lambda level, text: None)
     ctl.install(load_robot_setup(robot="ur5"))
     T = UR5.fk(UR5.mid + 0.01)
-    assert ctl.submit(T, "", {})
-    moving = ctl.work()
-    while moving:
-        moving = ctl.tick()
+    assert not ctl.submit(T, "", {})
     assert out["commands"] == [] and out["outcomes"][-1][0] is False
     assert "command_joints: unknown joints ['a', 'b']" in out["outcomes"][-1][1]
     order = tuple(reversed(UR5.joint_names))
@@ -181,38 +220,3 @@ def test_command_joints_that_do_not_fit_a_new_robot_block_every_command():
         moving = ctl.tick()
     assert out["outcomes"][-1][0] is True and out["commands"][-1].names == order
     assert np.allclose(out["commands"][-1].positions[::-1], ctl.q)
-
-
-def test_stop_cuts_a_direct_trajectory_short_where_it_is():
-    """~/stop while a direct trajectory is still being followed (node clock) sends one point at
-    rest ahead of the estimated position on the controller's cubic, reached by slowing down
-    within the caps; after the trajectory's time there is nothing to stop."""
-    now = [0.0]
-    out = {"commands": [], "outcomes": []}
-    ctl = IkController(load_robot_setup(robot="ur5"),
-                       NodeSettings(command_out_type="trajectory", initial_positions=list(HOME),
-                                    velocity_limit_scale=0.5), SearchConfig(),
-                       out["commands"].append,
-                       lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
-                       lambda level, text: None, clock=lambda: now[0])
-    assert ctl.submit(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35]), "", {}) and not ctl.work()
-    first = out["commands"][0]
-    T = first.time_from_start
-    assert T > 0.2 and out["outcomes"] == [(True, "converged")]
-    now[0] = T / 2
-    assert ctl.stop() == "stopped the trajectory in progress, holding where it is"
-    assert len(out["commands"]) == 2 and len(out["outcomes"]) == 1
-    hold = out["commands"][1]
-    q_mid = (HOME + first.positions) / 2  # the rest-to-rest cubic at half time
-    v_mid = 1.5 * (first.positions - HOME) / T
-    vcaps = velocity_caps(UR5, 0.5)
-    t_hold = max(0.02, 0.2 * float(np.max(np.abs(v_mid) / vcaps)))
-    assert hold.time_from_start == pytest.approx(t_hold)
-    assert np.allclose(hold.positions, q_mid + v_mid * t_hold / 2)
-    assert np.all(hold.velocities == 0.0)
-    assert command_problem(UR5, hold.positions, q_mid, vcaps, 0.02, True, hold.velocities,
-                           hold.time_from_start, v_mid) == ""
-    assert ctl.stop() == "nothing to stop"
-    assert ctl.submit(make_transform(TOOL_DOWN, [0.4, 0.1, 0.35]), "", {}) and not ctl.work()
-    now[0] += 100.0  # long after its time: the controller is there
-    assert ctl.stop() == "nothing to stop" and len(out["commands"]) == 3
