@@ -39,7 +39,7 @@ from trajectory_msgs.msg import JointTrajectory
 from blind_search_ik.ros.conversions import diagnostic_values, pose_stamped, stamp_text
 from blind_search_ik.ros.node import BlindSearchIkNode, make_executor
 from blind_search_ik.ros.service import load_interfaces
-from setpoint_checks import bundled_chains, command_problems
+from setpoint_checks import bundled_chains, command_problems, trajectory_problems
 
 MODEL_PARAMS = ("robot", "robot_description", "urdf_path")
 
@@ -196,9 +196,11 @@ class Rig:
         if self.result_type is not None:
             self.subs.append(self.client.create_subscription(
                 self.result_type, "ik_result", self.results.append, 100))
-            self.ik_client = self.client.create_client(self.srv_type, "compute_ik")
+            self.ik_client = self.client.create_client(self.srv_type,
+                                                       "blind_search_ik/compute_ik")
         self.params = AsyncParameterClient(self.client, f"{namespace}/blind_search_ik")
         self.stop_client = self.client.create_client(Trigger, "blind_search_ik/stop")
+        self.start_client = self.client.create_client(Trigger, "blind_search_ik/start")
         self.node_executor = self.node_thread = None
         if threaded:
             self.node_executor = make_executor(self.node, context=harness.context)
@@ -226,10 +228,12 @@ class Rig:
             names = tuple(msg.joint_names)
             if msg.header.stamp.sec or msg.header.stamp.nanosec:
                 self.problems.append("trajectory header stamp is not zero")
-            if len(msg.points) != 1:
-                self.problems.append(f"trajectory with {len(msg.points)} points, not 1")
+            self.problems += trajectory_problems(msg, self.h.chain_for(names),
+                                                 get("velocity_limit_scale"),
+                                                 get("acceleration_time"))
+            if not msg.points:
                 return
-            point = msg.points[0]
+            point = msg.points[-1]  # where this message brings the arm to rest
             positions, velocity = list(point.positions), list(point.velocities)
             tfs = point.time_from_start.sec + point.time_from_start.nanosec * 1e-9
         else:
@@ -246,13 +250,13 @@ class Rig:
         q = [positions[i] for i in index]
         v = None if velocity is None else [velocity[i] for i in index]
         scale = get("velocity_limit_scale")
-        vcaps = np.asarray(chain.velocity) * scale if scale > 0 else None
+        vcaps = np.asarray(chain.velocity) * scale
         key = tuple(chain.joint_names)
         prev = self._last.get(key)
-        if prev is None and not get("use_joint_states"):  # the node's start: initial or mid
+        if prev is None and self.node.ik.measured is None:  # the start: initial or mid
             prev = (np.array(get("initial_positions") or chain.mid), np.zeros(chain.n))
-        self.problems += command_problems(chain, q, prev, vcaps, 1.0 / get("control_rate"),
-                                          v, tfs)
+        if kind != "trajectory":  # a trajectory's checks are trajectory_problems
+            self.problems += command_problems(chain, q, prev, vcaps, 1.0 / get("control_rate"))
         self._last[key] = (np.array(q), np.zeros(chain.n) if v is None else np.array(v))
         self.setpoints.append(Command(key, q, v, tfs, msg))
 
@@ -361,6 +365,14 @@ class Rig:
         assert self.stop_client.wait_for_service(timeout_sec=TIMEOUT)
         future = self.stop_client.call_async(Trigger.Request())
         assert self.spin_until(future.done), "~/stop did not answer"
+        assert future.result().success
+        return future.result().message
+
+    def start_targets(self) -> str:
+        """Call ``~/start`` (release a latched stop); returns the response's message."""
+        assert self.start_client.wait_for_service(timeout_sec=TIMEOUT)
+        future = self.start_client.call_async(Trigger.Request())
+        assert self.spin_until(future.done), "~/start did not answer"
         assert future.result().success
         return future.result().message
 

@@ -48,42 +48,58 @@ def assert_reaches(chain, q, T, position_tolerance, orientation_tolerance=None):
         assert o_err <= orientation_tolerance * (1 + 1e-6), f"orientation error {o_err} rad"
 
 
-def command_problems(chain, q, prev, vcaps, period, velocity=None, time_from_start=None) -> list:
-    """What is wrong with one command (chain order) of any type, or ``[]``.
-
-    Args:
-        chain: the chain.
-        q: positions.
-        prev: ``(positions, velocities)`` of the previous command, or None.
-        vcaps: ``(n,)`` velocity caps [rad/s or m/s] (scale x URDF), or None (caps off).
-        period: the control period [s].
-        velocity: a trajectory point's velocities, or None for position commands.
-        time_from_start: a trajectory point's time [s], or None.
-
-    Position commands may move each joint by at most ``vcap * period`` from the
-    previous command. A trajectory point's velocities are within the caps, its
-    mean velocity from the previous command is too, and between two points at
-    rest the cubic that joint_trajectory_controller fits (peak 1.5 x the mean)
-    stays within them as well.
-    """
+def command_problems(chain, q, prev, vcaps, period) -> list:
+    """What is wrong with one position command (chain order), or ``[]``: finite, within the
+    limits, and (with ``prev``, the previous command's ``(positions, velocities)``) each joint
+    at most ``vcap * period`` from the previous command."""
     out = setpoint_problems(chain, q)
-    if out or vcaps is None or prev is None:
+    if out or prev is None:
         return out
-    q, q_prev = np.asarray(q, float), np.asarray(prev[0], float)
-    step = np.abs(q - q_prev)
-    slack = 1 + 1e-9
-    if velocity is None:
-        if np.any(step > vcaps * period * slack + 1e-12):
-            out.append(f"step {step.tolist()} exceeds velocity * dt = {(vcaps * period).tolist()}")
-        return out
-    v = np.abs(np.asarray(velocity, float))
-    if not time_from_start or time_from_start <= 0:
-        return out + [f"time_from_start {time_from_start} is not positive"]
-    mean = step / time_from_start
-    if np.any(v > vcaps * slack):
-        out.append(f"point velocities {v.tolist()} exceed the caps {vcaps.tolist()}")
-    if np.any(mean > vcaps * slack + 1e-12):
-        out.append(f"mean velocity {mean.tolist()} exceeds the caps {vcaps.tolist()}")
-    if not np.any(v) and not np.any(prev[1]) and np.any(1.5 * mean > vcaps * slack + 1e-12):
-        out.append(f"rest-to-rest cubic peak {(1.5 * mean).tolist()} exceeds the caps")
+    step = np.abs(np.asarray(q, float) - np.asarray(prev[0], float))
+    if np.any(step > vcaps * period * (1 + 1e-9) + 1e-12):
+        out.append(f"step {step.tolist()} exceeds velocity * dt = {(vcaps * period).tolist()}")
+    return out
+
+
+def trajectory_problems(msg, chain, scale: float, acceleration_time: float) -> list:
+    """What is wrong with one JointTrajectory message, or ``[]``.
+
+    Independent of the node's own checks: JTC's validation with Jazzy's defaults (every joint
+    of the chain, the last point at rest, strictly increasing times, sizes; the mock
+    controller's rules), a zero stamp, every point within the limits and its velocities
+    within ``scale`` x the URDF limits, and every cubic JTC samples between two of the
+    message's points within the velocity and acceleration caps (the first segment starts
+    from the controller's state, which only the controller knows: the mock controller's
+    tests check that one).
+    """
+    from blind_search_ik.app.jtc import JointTrajectory, JtcRules, validate_trajectory
+    from blind_search_ik.app.jtc_rules import TrajectoryPoint
+    from blind_search_ik.app.jtc_spline import interpolate_between_points
+
+    if chain is None:
+        return [f"trajectory with unknown joint names {list(msg.joint_names)}"]
+    out = []
+    if msg.header.stamp.sec or msg.header.stamp.nanosec:
+        out.append("trajectory header stamp is not zero")
+    points = [TrajectoryPoint(p.positions, p.velocities, p.accelerations, p.effort,
+                              p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec)
+              for p in msg.points]
+    error = validate_trajectory(JtcRules(joints=tuple(chain.joint_names)),
+                                JointTrajectory(tuple(msg.joint_names), tuple(points)), 0.0)
+    if error:
+        return out + [f"JTC rejects it: {error}"]
+    index = [list(msg.joint_names).index(n) for n in chain.joint_names]
+    vcaps = np.asarray(chain.velocity, float) * scale
+    acaps = vcaps / acceleration_time if acceleration_time > 0 else None
+    for p in points:
+        out += setpoint_problems(chain, np.asarray(p.positions)[index])
+        if np.any(np.abs(np.asarray(p.velocities)[index]) > vcaps * (1 + 1e-9)):
+            out.append(f"point velocities {list(p.velocities)} above the caps")
+    for a, b in zip(points, points[1:]):
+        for t in np.linspace(a.time_from_start, b.time_from_start, 9):
+            _, v, acc = interpolate_between_points(a.time_from_start, a, b.time_from_start, b, t)
+            if np.any(np.abs(np.asarray(v)[index]) > vcaps * (1 + 1e-9)):
+                out.append(f"the cubic between two points exceeds the velocity caps at {t}")
+            if acaps is not None and np.any(np.abs(np.asarray(acc)[index]) > acaps * (1 + 1e-6)):
+                out.append(f"the cubic between two points exceeds the acceleration caps at {t}")
     return out
