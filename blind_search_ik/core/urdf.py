@@ -10,6 +10,7 @@ import numpy as np
 from . import kinematics as kin
 from .chain import ROTARY, SLIDING, Chain
 from .text import short, short_list
+from .urdf_joints import URDFError, joint_axis, joint_limits, joint_origin, narrow_by_mimics
 
 _MOVING = {"revolute": ROTARY, "continuous": ROTARY, "prismatic": SLIDING}
 
@@ -34,10 +35,6 @@ def load_chain(urdf, base_link: str, tip_link: str) -> Chain:
             link, a floating or planar joint in the chain, or bad limits.
     """
     return RobotModel.load(urdf).chain(base_link, tip_link)
-
-
-class URDFError(ValueError):
-    """The URDF cannot be used: empty, malformed, or a chain that cannot be cut."""
 
 
 class RobotModel:
@@ -106,11 +103,11 @@ class RobotModel:
 
     def joint_transform(self, joint, value: float) -> np.ndarray:
         """``(4, 4)`` parent->child transform of one URDF joint at ``value``."""
-        T = _origin(joint)
+        T = joint_origin(joint)
         kind = _MOVING.get(joint.type)
         if kind is None or value == 0.0:
             return T
-        axis = _axis(joint)
+        axis = joint_axis(joint)
         if kind == ROTARY:
             J = kin.joint_transforms(np.array([value]), kin.skew(axis[None]),
                                      kin.skew(axis[None]) @ kin.skew(axis[None]),
@@ -175,7 +172,7 @@ class RobotModel:
                                 "prismatic, fixed and mimic joints can be in the chain")
             if j.type not in _MOVING and j.type != "fixed":
                 raise URDFError(f"joint {j.name!r} has unknown type {j.type!r}")
-            T = T @ _origin(j)
+            T = T @ joint_origin(j)
             if j.type == "fixed":
                 continue
             leader, k, c = j.name, 1.0, 0.0
@@ -188,7 +185,7 @@ class RobotModel:
                                     f"independent joint of this chain ({', '.join(names)})")
             F.append(T)
             T = np.eye(4)
-            axes.append(_axis(j))
+            axes.append(joint_axis(j))
             prism.append(j.type == "prismatic")
             src.append(index[leader])
             mult.append(k)
@@ -200,8 +197,8 @@ class RobotModel:
         if len(names) > MAX_CHAIN_JOINTS:
             raise URDFError(f"chain {short(base_link)} -> {short(tip_link)} has {len(names)} "
                             f"movable joints; at most {MAX_CHAIN_JOINTS} are accepted")
-        lower, upper, vel = _limits(independent)
-        _narrow_by_mimics(joints, index, lower, upper)
+        lower, upper, vel = joint_limits(independent)
+        narrow_by_mimics(joints, index, lower, upper)
         return Chain(tuple(names), tuple(_MOVING[j.type] for j in independent), lower, upper,
                      vel, np.array(F), np.array(axes), np.array(prism), np.array(src),
                      np.array(mult), np.array(offs), T, tuple(elem), base_link, tip_link)
@@ -240,61 +237,3 @@ def _check_xml(text: str, etree) -> None:
             seen.add(name)
         if repeated:
             raise URDFError(f"URDF has duplicate {kind} names {short_list(repeated)}")
-
-
-def _origin(joint) -> np.ndarray:
-    T = np.eye(4) if joint.origin is None else np.array(joint.origin, dtype=float)
-    if not np.all(np.isfinite(T)):
-        raise URDFError(f"joint {joint.name!r} has a NaN or inf in its <origin>")
-    return T
-
-
-def _axis(joint) -> np.ndarray:
-    axis = np.array([1.0, 0.0, 0.0] if joint.axis is None else joint.axis, dtype=float)
-    norm = np.linalg.norm(axis)
-    if not np.isfinite(norm) or norm < 1e-9:
-        raise URDFError(f"joint {joint.name!r} has an invalid axis {axis.tolist()}")
-    return axis / norm
-
-
-def _limits(joints: list):
-    lower, upper, vel = [], [], []
-    for j in joints:
-        lim = j.limit
-        if j.type == "continuous":
-            lo, hi = -np.inf, np.inf
-        elif lim is None or lim.lower is None or lim.upper is None:
-            raise URDFError(f"{j.type} joint {j.name!r} needs <limit lower= upper=>")
-        else:
-            lo, hi = float(lim.lower), float(lim.upper)
-            if not (np.isfinite(lo) and np.isfinite(hi)):
-                raise URDFError(f"{j.type} joint {j.name!r}: limits must be finite, got lower "
-                                f"{lo} and upper {hi} (a joint without limits is continuous)")
-        if not lo <= hi:
-            raise URDFError(f"joint {j.name!r}: lower limit {lo} is above upper limit {hi}")
-        v = float(lim.velocity) if lim is not None and lim.velocity else np.inf
-        if not v > 0:
-            raise URDFError(f"joint {j.name!r}: velocity limit must be > 0, got {v}")
-        lower.append(lo)
-        upper.append(hi)
-        vel.append(v)
-    return np.array(lower), np.array(upper), np.array(vel)
-
-
-def _narrow_by_mimics(joints, index, lower, upper) -> None:
-    """Shrink a leader's limits so that each of its mimic joints stays inside its own."""
-    for j in joints:
-        if j.mimic is None or j.type == "continuous" or j.limit is None:
-            continue
-        if j.limit.lower is None or j.limit.upper is None:
-            continue
-        k = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
-        c = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
-        if k == 0.0:
-            continue
-        a, b = sorted(((j.limit.lower - c) / k, (j.limit.upper - c) / k))
-        i = index[j.mimic.joint]
-        lower[i], upper[i] = max(lower[i], a), min(upper[i], b)
-        if not lower[i] <= upper[i]:
-            raise URDFError(f"mimic joint {j.name!r}: its limits leave no valid range for "
-                            f"its leader {j.mimic.joint!r}")
