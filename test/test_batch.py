@@ -97,7 +97,7 @@ def test_the_compiled_kernels_release_the_gil():
     pytest.importorskip("numba")
     from blind_search_ik.core.search import fast_kernels, fast_solve
 
-    for module, count in ((fast_kernels, 20), (fast_solve, 23)):
+    for module, count in ((fast_kernels, 20), (fast_solve, 24)):
         kernels = [getattr(module, name) for name in dir(module)]
         kernels = [k for k in kernels if hasattr(k, "targetoptions")
                    and k.__module__ == module.__name__]

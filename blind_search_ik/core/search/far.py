@@ -1,6 +1,7 @@
 """Far targets: the attempts of a solve after its seed (the approach, the resume of a
 stall just above the tolerances, one more descent through a limit, the restarts from random
-starts), and which joints turn whole turns.
+starts), and which joints turn whole turns (and how an answer's joints are turned to the
+seed: :func:`nearest_turn`).
 
 The Python reference: ``fast_solve`` compiles the same rules, and tests compare the
 outcomes. :class:`FarTargets` is a part of ``BlindSearchSolver``, whose ``_descend``,
@@ -33,6 +34,44 @@ def continuous_joints(chain: Chain) -> np.ndarray:
     unbounded both ways, driving only rotary elements with integer multipliers."""
     return _rotary_only(chain, np.isneginf(chain.lower) & np.isposinf(chain.upper),
                         lambda m: m == round(m))
+
+
+def turn_joints(chain: Chain) -> np.ndarray:
+    """``(n,)`` True for the joints an answer turns by whole turns to the seed
+    (:func:`nearest_turn`): the continuous joints, and the joints whose finite range
+    exceeds a whole turn (such as +-2 pi), rotary and driving only rotary elements with
+    integer multipliers (a whole turn leaves the pose unchanged)."""
+    span = chain.upper - chain.lower
+    wide = _rotary_only(chain, np.isfinite(span) & (span > 2.0 * np.pi),
+                        lambda m: m == round(m))
+    return continuous_joints(chain) | wide
+
+
+def nearest_turn(q: float, seed: float, lo: float, hi: float) -> float:
+    """``q`` [rad] turned by whole turns to the one nearest ``seed`` [rad] within the
+    limits ``[lo, hi]`` [rad]: within pi of it where the limits allow.
+
+    The Python twin of ``fast_solve.nearest_turn`` (numba), operation for operation: tests
+    compare the two bit for bit. Unbounded both ways (a continuous joint): ``seed`` plus
+    the remainder of ``q - seed + pi`` modulo a turn, minus pi. Bounded: ``q + k 2 pi``
+    for the integer ``k`` nearest ``(seed - q) / 2 pi``, ``k`` clamped to the turns that
+    stay within the limits (the nearest allowed one), ``q`` itself if that rounds outside
+    them; ``q`` outside the limits is returned as it is.
+    """
+    if lo == -np.inf and hi == np.inf:
+        return seed + np.remainder(q - seed + np.pi, 2.0 * np.pi) - np.pi
+    if not (lo <= q and q <= hi):
+        return q
+    turn = 2.0 * np.pi
+    k = np.floor((seed - q) / turn + 0.5)
+    k = min(max(k, np.ceil((lo - q) / turn)), np.floor((hi - q) / turn))
+    c = q + k * turn
+    if c < lo or c > hi:  # rounding at a limit: one turn less
+        k -= np.sign(k)
+        c = q + k * turn
+    if c < lo or c > hi:
+        return q
+    return c
 
 # A descent that ends within RESUME_BAND times the tolerances (a stall just
 # above them, in a flat or degenerate valley) resumes from its best point with

@@ -9,7 +9,8 @@ target, descent, resume from a stall just above the tolerances, one
 more descent through a limit that holds a joint whose range covers a turn)
 in one call;
 :func:`solve_restarts` runs further attempts from given random starts;
-:func:`finish` turns continuous joints to within pi of the seed. The Python
+:func:`finish` turns the turn joints (continuous, or with a range over a whole turn) by
+whole turns to the seed (:func:`nearest_turn`). The Python
 methods of the solver (``_approach``, ``_resume``, ``_through_limits``,
 ``_search_with_restarts``)
 stay the readable reference; tests compare the outcomes.
@@ -44,7 +45,7 @@ class SolveStructure(NamedTuple):
     """Everything the solve kernels need that is fixed per solver.
 
     ``st``: the whole chain's :class:`~.fast_kernels.BlockStructure`; ``lo,
-    hi, sliding, turns (n,)``: limits, sliding joints, continuous joints;
+    hi, sliding, turns (n,)``: limits, sliding joints, turn joints (``far.turn_joints``);
     ``rule``: as ``fast_kernels.descend``; ``lags, gains``: pattern moves;
     ``origin (3,)``: the first joint's origin [m]; ``f, i, b``: the settings
     at the indices named in this module; ``sweeps``: as ``fast_kernels.descend``
@@ -284,7 +285,7 @@ def _resume(ss, q, err, u0, T, left):
 
 @numba.njit(cache=True, nogil=True)
 def _first_meeting(ss, q0, extra, T):
-    """The first row of ``extra`` that meets the target (clamped, continuous joints within
+    """The first row of ``extra`` that meets the target (clamped, turn joints within
     pi of ``q0``), as ``solver._seed_that_meets`` after the seed ``q0`` did not:
     ``(row or -1, q, p, o, met)``."""
     st, f = ss.st, ss.f
@@ -467,9 +468,30 @@ def solve_restarts(fb, ib, starts, T, q_best, best_err, left, first):
 
 @numba.njit(cache=True, nogil=True)
 def finish(fb, ib, q, seed, T):
-    """``q`` with continuous joints turned to within pi of ``seed`` (as
-    ``solver._nearest_turn``), its pose errors and whether it meets the target."""
+    """``q`` with the turn joints (``far.turn_joints``) turned by whole turns to the ones
+    nearest ``seed`` within the limits (as ``solver._nearest_turn``), its pose errors and
+    whether it meets the target."""
     return _finish(_unpack(fb, ib), q, seed, T)
+
+
+@numba.njit(cache=True, nogil=True)
+def nearest_turn(q, seed, lo, hi):
+    """``far.nearest_turn``, operation for operation (tests compare them bit for bit):
+    ``q`` [rad] turned by whole turns to the one nearest ``seed`` within ``[lo, hi]``."""
+    if lo == -np.inf and hi == np.inf:
+        return seed + np.remainder(q - seed + np.pi, 2.0 * np.pi) - np.pi
+    if not (lo <= q and q <= hi):
+        return q
+    turn = 2.0 * np.pi
+    k = np.floor((seed - q) / turn + 0.5)
+    k = min(max(k, np.ceil((lo - q) / turn)), np.floor((hi - q) / turn))
+    c = q + k * turn
+    if c < lo or c > hi:  # rounding at a limit: one turn less
+        k -= np.sign(k)
+        c = q + k * turn
+    if c < lo or c > hi:
+        return q
+    return c
 
 
 @numba.njit(cache=True, nogil=True)
@@ -477,6 +499,6 @@ def _finish(ss, q, seed, T):
     q = q.copy()
     for j in range(q.shape[0]):
         if ss.turns[j]:
-            q[j] = seed[j] + np.remainder(q[j] - seed[j] + np.pi, 2.0 * np.pi) - np.pi
+            q[j] = nearest_turn(q[j], seed[j], ss.lo[j], ss.hi[j])
     p, o = _errors(ss, q, T)
     return q, p, o, _meets(ss, p, o, ss.f[ETOL], ss.f[OTOL])

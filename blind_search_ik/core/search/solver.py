@@ -18,7 +18,7 @@ from .batch import BatchResult, solve_batch
 from .grid import BlockGrid
 from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 from .far import (DIRECT_RESTARTS, FALLBACK_ROTATION, RESUME_BAND, RESUMES, FarTargets,
-                  continuous_joints, wrap_turns)
+                  nearest_turn, turn_joints, wrap_turns)
 from .problem import Budget, Problem
 
 # Pattern moves: extrapolate along the move since the 1st, 2nd, 4th and 8th
@@ -70,7 +70,7 @@ class BlindSearchSolver(FarTargets):
         self.joint_scale = np.where(self._sliding, self.length, 1.0)
         self._sweeps = self._make_sweeps(self.config.block_size)
         self._restart_box = chain.finite_box()
-        self._turns = continuous_joints(chain)
+        self._turns = turn_joints(chain)  # answers turned to the seed; extra seeds near it
         self._wrap = wrap_turns(chain)
         self._mid = chain.mid
         cfg = self.config
@@ -349,7 +349,7 @@ class BlindSearchSolver(FarTargets):
     def _seed_that_meets(self, q0, p_err, o_err, extra, T):
         """``(q, position error, orientation error)`` of the first start that already meets
         the target: the (clamped) seed ``q0`` with its errors, else the first such row of
-        ``extra`` (clamped; only if its continuous joints are within pi of ``q0``); None."""
+        ``extra`` (clamped; only if its turn joints are within pi of ``q0``); None."""
         pos_tol, ori_tol = self._tols
         if p_err <= pos_tol and o_err <= ori_tol:
             return q0, p_err, o_err
@@ -361,7 +361,9 @@ class BlindSearchSolver(FarTargets):
         return None
 
     def _nearest_turn(self, q, seed) -> np.ndarray:
-        """``q`` with each continuous joint turned by whole turns to within pi of ``seed``.
+        """``q`` with each turn joint (``far.turn_joints``: continuous, or with a range over
+        a whole turn) turned by whole turns to the one nearest ``seed`` within the limits
+        (``far.nearest_turn``: within pi of it where the limits allow).
 
         The same pose (FK is unchanged up to rounding): a robot commanded to
         ``q`` then never spins extra turns. Other joints are left as they are.
@@ -369,8 +371,9 @@ class BlindSearchSolver(FarTargets):
         if not self._turns.any():
             return q
         q = np.array(q, dtype=float)
-        i = self._turns
-        q[i] = seed[i] + np.remainder(q[i] - seed[i] + np.pi, 2.0 * np.pi) - np.pi
+        lo, hi = self.chain.lower, self.chain.upper
+        for j in np.flatnonzero(self._turns):
+            q[j] = nearest_turn(q[j], seed[j], lo[j], hi[j])
         return q
 
     def _meets(self, prob: Problem, q, pos_tol, ori_tol) -> bool:
