@@ -109,6 +109,7 @@ class IkController(MotionWork, CommandOutputs):
         self._solving = None  # the job of a direct solve running outside the lock
         self._order_problem, self._vlimits, self._measured_v = "", None, {}
         self._clock, self._js_time, self._paused = clock, None, False
+        self._epoch = clock() if clock is not None else 0.0  # origin of the plans' times
         self._sent = None  # (time, start, positions, velocities, times) of the last trajectory
         self.stopped = False  # latched by stop(), released by start()
         self.start_timer = False  # work() started a motion from rest: (re)start the timer

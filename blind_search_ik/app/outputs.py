@@ -160,7 +160,10 @@ class CommandOutputs:
 
     # ------------------------------------------------------------ where the arm is
     def _now(self) -> float:
-        return 0.0 if self._clock is None else self._clock()
+        """Node time [s] since the controller started: trajectories are timed in it (the
+        node clock's seconds since 1970 have a resolution of 0.2 us, too coarse for the
+        cubics' accelerations)."""
+        return 0.0 if self._clock is None else self._clock() - self._epoch
 
     def _measured_state(self) -> tuple:
         """``(q, v)`` measured, extrapolated to now by at most one period (chain order)."""
@@ -285,11 +288,10 @@ class CommandOutputs:
         P, W = np.vstack([P, tail_p]), np.vstack([W, tail_w])
         RQ = np.vstack([RQ, tail_p + 0.5 * tail_w * dt])
         RD = np.vstack([RD, tail_w * dt])
-        if old is not None and np.any(old.times > plan.now):
+        if keep:  # the controller is on the committed curve now
             start = self._curve_at(plan.now)
-        else:
-            start = point_state(self.q, np.zeros(n), dt) if self.measured is None else (
-                self._measured_state()[0], np.zeros(n))
+        else:  # it is where the plan starts (measured, or the last command)
+            start = point_state(plan.q, plan.dq, dt)
         chain = self.setup.chain
         problem = self._emit(lambda ex: trajectory_command(
             chain, self._order, ex, start, P, W, t - plan.now, self._vcaps(), self._accel()))

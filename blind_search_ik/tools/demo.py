@@ -1,14 +1,19 @@
-"""``blind-search-ik demo``: the node on the bundled ur5 plus a client, in one process.
+"""``blind-search-ik demo``: the node on the bundled ur5, a mock controller and a client, in
+one process.
 
-The node is started with ``robot: ur5`` (it has no default robot). The client
-streams a circle of targets with the tool pointing down (reachable for ur5)
-and one target out of reach, one target at a time: it sends a target, waits
-for its error flag, checks the setpoints itself with forward kinematics, and
-prints them as they arrive; the reason of a raised flag comes from the node's
-log on ``/rosout``. At the end it prints a summary (targets sent and solved,
-worst errors, percentiles of the time from a target to its flag). Exit status
-0 when every reachable target was solved within tolerance and the unreachable
-one was flagged with no setpoint, 1 otherwise.
+The node is started with ``robot: ur5`` (it has no default robot) and drives a mock
+joint_trajectory_controller (``ros.mock_controller``: Jazzy's acceptance rules, executed
+as JTC samples them) with ``command_out_type: trajectory``; the controller's
+``joint_states`` are the node's measured joints (``use_joint_states: auto``), as on a
+real arm. ``--controller multi_array`` uses a forward_position_controller instead. The
+client streams a circle of targets with the tool pointing down (reachable for ur5) and
+one target out of reach, one target at a time: it sends a target, waits for its error
+flag, checks where the controller brought the arm with forward kinematics, and prints
+the joints as they arrive; the reason of a raised flag comes from the node's log on
+``/rosout``. At the end it prints a summary (targets sent and solved, worst errors, the
+controller's rejections, percentiles of the time from a target to its flag). Exit
+status 0 when every reachable target was reached within tolerance, the unreachable one
+was flagged with no motion, and the controller rejected nothing; 1 otherwise.
 """
 
 from __future__ import annotations
@@ -48,6 +53,9 @@ def _parser() -> argparse.ArgumentParser:
                                 "the bundled ur5 and a client that streams targets to it.")
     p.add_argument("--mode", choices=("direct", "servo"), default="direct",
                    help="node mode (servo streams velocity-limited steps)")
+    p.add_argument("--controller", choices=("trajectory", "multi_array"), default="trajectory",
+                   help="the mock controller: joint_trajectory_controller (trajectory) or "
+                   "forward_position_controller (multi_array)")
     p.add_argument("--points", type=int, default=16, help="targets on the circle")
     p.add_argument("--radius", type=float, default=0.1, help="circle radius [m]")
     p.add_argument("--rate", type=float, default=10.0,
@@ -62,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
 class _Client:
     """Publishes targets, records setpoints, flags and the node's warnings (thread-safe)."""
 
-    def __init__(self, node, namespace: str, quiet: bool):
+    def __init__(self, node, namespace: str, quiet: bool, states_topic: str = "joint_states"):
         from geometry_msgs.msg import PoseStamped
         from rcl_interfaces.msg import Log
         from sensor_msgs.msg import JointState
@@ -73,7 +81,7 @@ class _Client:
         self.logger = f"{namespace.strip('/').replace('/', '.')}.blind_search_ik"
         self.pub = node.create_publisher(PoseStamped, f"{namespace}/target_pose", 10)
         self.subs = [
-            node.create_subscription(JointState, f"{namespace}/joint_setpoints", self._on_sp, 100),
+            node.create_subscription(JointState, f"{namespace}/{states_topic}", self._on_sp, 100),
             node.create_subscription(Bool, f"{namespace}/ik_error", self._on_flag, 10)]
         self.log_sub = node.create_subscription(Log, "/rosout", self._on_log, 100)
 
@@ -84,7 +92,10 @@ class _Client:
 
     def _on_sp(self, msg):
         with self.lock:
-            self.setpoints.append(np.array(msg.position))
+            q = np.array(msg.position)
+            if self.setpoints and np.array_equal(q, self.setpoints[-1]):
+                return  # the controller holds: nothing new to print
+            self.setpoints.append(q)
             if not self.quiet:
                 print(f"    setpoint {len(self.setpoints):4d}: "
                       f"{np.array2string(self.setpoints[-1], precision=4)}", flush=True)
@@ -122,6 +133,7 @@ def main(argv=None) -> int:
     from rclpy.parameter import Parameter
 
     from ..ros.conversions import pose_stamped
+    from ..ros.mock_controller import DEFAULT_NAMES, MockControllerNode
     from ..ros.node import BlindSearchIkNode
     from ..ros.spinning import SpinThread, close
 
@@ -129,21 +141,26 @@ def main(argv=None) -> int:
     spec = ROBOTS[ROBOT]
     namespace = f"/blind_search_ik_demo_{os.getpid()}"
     rclpy.init(domain_id=args.domain_id)
+    controller = MockControllerNode(args.controller, chain.joint_names, HOME, update_rate=250.0,
+                                    namespace=namespace)
+    suffix = "joint_trajectory" if args.controller == "trajectory" else "commands"
     ik = BlindSearchIkNode(namespace=namespace, parameter_overrides=[
         Parameter("robot", value=ROBOT), Parameter("mode", value=args.mode),
+        Parameter("command_out_type", value=args.controller),
+        Parameter("command_out_topic", value=f"{DEFAULT_NAMES[args.controller]}/{suffix}"),
         Parameter("initial_positions", value=HOME)])
     client_node = rclpy.create_node(f"blind_search_ik_demo_client_{os.getpid()}")
     client = _Client(client_node, namespace, args.quiet)
     executor = SingleThreadedExecutor()  # one target at a time: the client only waits
-    executor.add_node(ik)
-    executor.add_node(client_node)
+    for node in (controller, ik, client_node):
+        executor.add_node(node)
     spinner = SpinThread(executor).start()
     etol, otol = ik.ik.config.etol, ik.ik.config.orientation_tolerance
     problems, worst_p, worst_o, solved, times = [], 0.0, 0.0, 0, []
     targets = trajectory(args.points, args.radius)
     try:
         deadline = time.monotonic() + 15.0
-        while not client.connected():
+        while not (client.connected() and ik.ik.measured is not None):  # joint_states too
             if time.monotonic() > deadline:
                 print("demo: the client and the node did not connect", file=sys.stderr)
                 return 1
@@ -172,7 +189,7 @@ def main(argv=None) -> int:
                 if reachable:
                     problems.append(f"{label}: reachable but flagged ({reason})")
                 elif len(client.setpoints) > n_sp:
-                    problems.append(f"{label}: flagged but setpoints were published")
+                    problems.append(f"{label}: flagged but the arm moved")
                 continue
             if not reachable:
                 problems.append(f"{label}: out of reach but not flagged")
@@ -189,27 +206,37 @@ def main(argv=None) -> int:
                 p, o = tip_error()
                 return p <= etol * (1 + 1e-6) and o <= otol * (1 + 1e-6)
 
-            client.wait(arrived, args.timeout)
+            def at_rest():  # the controller has played the motion out, and the client saw it
+                now = controller.get_clock().now().nanoseconds * 1e-9
+                q, v, _ = controller.model.state(now)
+                return arrived() and not np.any(v) and np.array_equal(client.setpoints[-1], q)
+
+            client.wait(at_rest, args.timeout)
             if len(client.setpoints) <= n_sp:
-                problems.append(f"{label}: solved but no setpoint arrived")
+                problems.append(f"{label}: solved but the arm did not move")
                 continue
             with client.lock:
                 p_err, o_err = tip_error()
                 count = len(client.setpoints) - n_sp
             worst_p, worst_o, solved = max(worst_p, p_err), max(worst_o, o_err), solved + 1
             if p_err > etol * (1 + 1e-6) or o_err > otol * (1 + 1e-6):
-                problems.append(f"{label}: setpoint misses by {p_err:.3g} m, {o_err:.3g} rad")
-            print(f"{label} -> solved, {count} setpoint(s), error {p_err:.2e} m "
+                problems.append(f"{label}: the arm misses by {p_err:.3g} m, {o_err:.3g} rad")
+            print(f"{label} -> solved, {count} joint_states on the way, error {p_err:.2e} m "
                   f"{o_err:.2e} rad, flag after {times[-1] * 1e3:.1f} ms", flush=True)
             time.sleep(max(0.0, 1.0 / args.rate - (time.monotonic() - started)))
     finally:
         # Stop and join the spin thread before the nodes and the context go (see ros.spinning).
-        close([ik, client_node], spinner=spinner)
+        close([ik, controller, client_node], spinner=spinner)
+    if controller.rejections:
+        problems.append(f"the controller rejected {len(controller.rejections)} messages, first: "
+                        f"{controller.rejections[0]}")
     reachable = sum(r for _, r in targets)
     print(f"\nsummary: {len(targets)} targets sent, {solved} solved of {reachable} reachable, "
           f"{len(targets) - reachable} out of reach")
-    print(f"  worst errors (forward kinematics of the setpoints): {worst_p:.3g} m, {worst_o:.3g} "
-          f"rad (tolerances {etol:g} m, {otol:g} rad)")
+    print(f"  worst errors (forward kinematics of where the controller stopped): {worst_p:.3g} "
+          f"m, {worst_o:.3g} rad (tolerances {etol:g} m, {otol:g} rad)")
+    print(f"  controller ({args.controller}): {len(controller.accepted)} messages accepted, "
+          f"{len(controller.rejections)} rejected")
     print(f"  time from a target to its flag: {_percentiles(times)}")
     for p in problems:
         print(f"  PROBLEM: {p}")
