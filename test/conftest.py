@@ -34,7 +34,8 @@ def rig(ros):
 
     Unless the test sets a timeout (or ``untimed=False`` to keep every default), the node's
     ``timeout`` is ``core_helpers.UNTIMED``: its solves are bounded by iterations, so a loaded
-    machine cannot change their outcome.
+    machine cannot change their outcome. ``max_joint_displacement`` is 0 (no bound) unless
+    the test sets it.
     """
     from core_helpers import UNTIMED
 
@@ -43,6 +44,9 @@ def rig(ros):
     def start(namespace=None, untimed=True, **parameters):
         if untimed and not {"timeout", "kinematics_solver_timeout"} & set(parameters):
             parameters["timeout"] = UNTIMED
+        # Most tests start from mid-limits and move far: no displacement bound unless a test
+        # sets one (test_hardware_commands and test_node_hardware test the bound itself).
+        parameters.setdefault("max_joint_displacement", 0.0)
         made.append(ros.start(namespace, **parameters))
         return made[-1]
 

@@ -177,16 +177,17 @@ class Rig:
         self.node.ik._emit_outcome = record
         self.logs = []  # (level, text, stamp [s]) of the node's log lines, from /rosout
         self.logger_name = self.node.get_logger().name
-        self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 10)
+        self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 100)
         self.joint_pub = self.client.create_publisher(JointState, "joint_states", 10)
         self.description_pub = self.client.create_publisher(String, "robot_description", LATCHED)
         get = lambda name: self.node.get_parameter_or(name).value  # noqa: E731
-        kind = get("command_out_type")
+        kind = self.kind = get("command_out_type")
         msg_type = {"joint_state": JointState, "trajectory": JointTrajectory,
-                    "multi_array": Float64MultiArray}[kind]
-        self.subs = [
+                    "multi_array": Float64MultiArray}.get(kind)
+        self.subs = [] if msg_type is None else [  # command_out_type none: no commands
             self.client.create_subscription(msg_type, get("command_out_topic"),
-                                            lambda m: self._on_command(kind, m), 1000),
+                                            lambda m: self._on_command(kind, m), 1000)]
+        self.subs += [
             self.client.create_subscription(Bool, "ik_error", lambda m: self.flags.append(m.data),
                                             100),
             self.client.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100),
@@ -195,7 +196,7 @@ class Rig:
         self.ik_client = None
         if self.result_type is not None:
             self.subs.append(self.client.create_subscription(
-                self.result_type, "ik_result", self.results.append, 100))
+                self.result_type, "ik_result", self.results.append, 1000))
             self.ik_client = self.client.create_client(self.srv_type,
                                                        "blind_search_ik/compute_ik")
         self.params = AsyncParameterClient(self.client, f"{namespace}/blind_search_ik")
@@ -347,7 +348,7 @@ class Rig:
         if self.result_type is not None:
             assert self.spin_until(lambda: any(stamp_text(m.header.stamp) == stamp
                                                for m in self.results)), "no ik_result"
-        if not flag:
+        if not flag and self.kind != "none":
             assert self.spin_until(lambda: len(self.setpoints) > n_sp), "solved but no setpoint"
         else:
             self.h.spin_briefly()

@@ -57,7 +57,7 @@ def test_ik_client_success_prints_the_joints(ros, node_process):
     chain = ros.chains[("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
                         "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")]
     proc = ik(ros, "--xyz", 0.45, 0.1, 0.35, "--rpy", np.pi, 0, 0, "--frame", "base_link",
-              "--service", f"{NS}/compute_ik", "--json")
+              "--service", f"{NS}/blind_search_ik/compute_ik", "--json")
     assert node_process.poll() is None, node_process.communicate()[1]
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
@@ -75,7 +75,7 @@ def test_ik_client_text_output_and_seed(ros, node_process):
              "wrist_2_joint", "wrist_3_joint"]
     seed = [f"{n}={v}" for n, v in zip(names[::-1], [0.2, -1.5, -1.6, 1.4, -1.2, 0.3])]
     proc = ik(ros, "--xyz", 0.35, -0.2, 0.3, "--rpy", np.pi, 0, 0, "--seed", *seed,
-              "--service", f"{NS}/compute_ik")
+              "--service", f"{NS}/blind_search_ik/compute_ik")
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert [line.split(":")[0] for line in lines[:6]] == names
@@ -85,7 +85,7 @@ def test_ik_client_text_output_and_seed(ros, node_process):
 def test_ik_client_failure_code_exits_1(ros, node_process):
     """Out of reach: exit 1 with NO_IK_SOLUTION and the reason; a short --timeout on an
     unreachable pose: TIMED_OUT; a bad seed: INVALID_ROBOT_STATE."""
-    service = ["--service", f"{NS}/compute_ik"]
+    service = ["--service", f"{NS}/blind_search_ik/compute_ik"]
     proc = ik(ros, "--xyz", 2.0, 0, 0, "--rpy", 0, 0, 0, "--json", *service)
     assert proc.returncode == 1, proc.stderr
     assert json.loads(proc.stdout)["error_name"] == "NO_IK_SOLUTION"
@@ -105,7 +105,7 @@ def test_ik_client_failure_prints_no_joints(ros, node_process):
     object has none), the code and message on stderr, exit 1: out of reach, a zero
     quaternion, an unknown frame and a bad seed; the bad seed (INVALID_ROBOT_STATE) reports
     no errors of the unsolved pose either."""
-    service = ["--service", f"{NS}/compute_ik"]
+    service = ["--service", f"{NS}/blind_search_ik/compute_ik"]
     cases = [(["--xyz", 2.0, 0, 0, "--rpy", 0, 0, 0], "NO_IK_SOLUTION"),
              (["--xyz", 0.4, 0, 0.3, "--quat", 0, 0, 0, 0], "INVALID_GOAL_CONSTRAINTS"),
              (["--xyz", 0.4, 0, 0.3, "--rpy", np.pi, 0, 0, "--frame", "world"],

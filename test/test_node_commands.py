@@ -1,99 +1,90 @@
-"""Controller-ready commands: command_out_type, command_out_topic, command_joints, and the
-velocity caps on every command of every type (the harness checks each one it sees)."""
+"""Controller-ready commands over ROS: the node in process against the mock controllers
+(``ros.mock_controller``: Jazzy's acceptance rules, executed as the controller samples them),
+command_out_type, command_joints, the limits that can never be silently off, the latched
+stop, and the target queue (the harness checks every message it sees, see ros_harness)."""
 
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 
+from blind_search_ik import load_robot
 from blind_search_ik.core.kinematics import make_transform
-from blind_search_ik.core.robots import TOOL_DOWN
+from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
+from blind_search_ik.ros.mock_controller import MockControllerNode
 from blind_search_ik.ros.node import BlindSearchIkNode
-from setpoint_checks import assert_reaches
 
 UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
        "wrist_2_joint", "wrist_3_joint")
 HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
-ETOL, OTOL = 2e-5, 1e-4
+ETOL = 2e-5
+TOPICS = {"trajectory": "joint_trajectory_controller/joint_trajectory",
+          "multi_array": "forward_position_controller/commands"}
 
 
-def reached(r, chain, T):
-    """True once the newest command's tip is within the position tolerance of ``T``."""
-    return bool(r.setpoints) and bool(np.linalg.norm(
-        chain.fk(np.array(r.setpoints[-1].position))[:3, 3] - T[:3, 3]) <= ETOL)
+def with_controller(rig, ros, kind, joints=UR5, q0=HOME, **params):
+    """The node driving a mock controller of ``kind`` in the same namespace, once the node
+    has the controller's joint_states."""
+    ns = ros.namespace()
+    controller = MockControllerNode(kind, joints, q0, update_rate=250.0, context=ros.context,
+                                    namespace=ns)
+    ros.executor.add_node(controller)
+    r = rig(namespace=ns, command_out_type=kind, command_out_topic=TOPICS[kind], **params)
+    assert r.spin_until(lambda: r.node.ik.measured is not None), "no joint_states"
+    return r, controller
 
 
-def test_direct_trajectory_is_one_point_whose_time_covers_the_move(rig, ros):
-    """In direct mode a far solution goes out as one JointTrajectory on command_out_topic: stamp
-    zero, the chain's joint names, one point at rest whose time_from_start is 1.5 x the slowest
-    joint's time at velocity_limit_scale x its URDF velocity (the cubic peak stays at the cap)."""
-    r = rig(command_out_type="trajectory", command_out_topic="arm_controller/joint_trajectory",
-            velocity_limit_scale=0.5)
+def at_rest_at(r, controller, chain, T) -> bool:
+    """True once the controller's joints are at rest with the tip within the tolerance."""
+    def check():
+        now = controller.get_clock().now().nanoseconds * 1e-9
+        q, v, _ = controller.model.state(now)
+        q = dict(zip(controller.joints, q))
+        q = np.array([q[n] for n in chain.joint_names])
+        return not np.any(v) and np.linalg.norm(chain.fk(q)[:3, 3] - T[:3, 3]) <= ETOL
+    return r.spin_until(check)
+
+
+@pytest.mark.parametrize("mode", ["direct", "servo"])
+@pytest.mark.parametrize("robot, q0", [("ur5", HOME), ("panda", None)])
+def test_jtc_with_jazzy_defaults_takes_every_message(rig, ros, mode, robot, q0):
+    """A 6- and a 7-joint arm, direct and servo: the mock JTC (Jazzy's defaults) rejects
+    nothing, and the arm ends at rest, FK-true, at each of two targets."""
+    chain = load_robot(robot)[0]
+    q0 = list(chain.mid if q0 is None else q0)
+    r, controller = with_controller(rig, ros, "trajectory", chain.joint_names, q0, robot=robot,
+                                    mode=mode, initial_positions=q0, velocity_limit_scale=0.5)
+    rng = np.random.default_rng(3)
+    for _ in range(2):
+        T = chain.fk(chain.clamp(np.array(q0) + rng.uniform(-0.3, 0.3, chain.n)))
+        assert r.solve(T).flag is False
+        assert at_rest_at(r, controller, chain, T)
+    assert controller.rejections == [] and len(controller.accepted) > 0
+    r.assert_setpoints_ok()
+
+
+def test_forward_position_controller_gets_its_joints_in_its_order(rig, ros):
+    """multi_array: Float64MultiArray in command_joints order (reversed here), one period's
+    cap apart; the mock forward_position_controller rejects nothing and the arm ends FK-true."""
+    order = tuple(reversed(UR5))
+    r, controller = with_controller(rig, ros, "multi_array", order,
+                                    list(reversed(HOME)), command_joints=list(order),
+                                    initial_positions=HOME)
     chain = ros.chains[UR5]
     T = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35])
-    out = r.solve(T)
-    assert out.flag is False and len(out.setpoints) == 1
-    cmd = out.setpoints[0]
-    msg = cmd.msg
-    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (0, 0)
-    assert tuple(msg.joint_names) == UR5 and len(msg.points) == 1
-    assert list(msg.points[0].velocities) == [0.0] * 6
-    expected = 1.5 * np.max(np.abs(np.array(cmd.position) - chain.mid) / (chain.velocity * 0.5))
-    assert expected > 0.1 and cmd.time_from_start == pytest.approx(expected, abs=1e-9)
-    assert_reaches(chain, cmd.position, T, ETOL, OTOL)
-    T2 = make_transform(TOOL_DOWN, [0.45, 0.1, 0.349])  # a 1 mm move: at least one period
-    out = r.solve(T2)
-    assert out.flag is False and len(out.setpoints) == 1
-    assert out.setpoints[0].time_from_start >= 1.0 / 50.0 - 1e-9
-
-
-def test_servo_trajectory_points_carry_the_step_velocity(rig, ros):
-    """In servo mode each command is one trajectory point one control period ahead, with the
-    step's velocity (zero on the last), all within the caps; the last reaches the target."""
-    r = rig(mode="servo", command_out_type="trajectory", velocity_limit_scale=0.1,
-            initial_positions=HOME)
-    chain = ros.chains[UR5]
-    T = make_transform(TOOL_DOWN, chain.fk(np.array(HOME))[:3, 3] + [0.0, -0.04, -0.02])
     assert r.solve(T).flag is False
-    assert r.spin_until(lambda: reached(r, chain, T))
-    cmds = r.setpoints
-    assert len(cmds) >= 5
-    prev = np.array(HOME)
-    for i, cmd in enumerate(cmds):
-        q = np.array(cmd.position)
-        assert cmd.time_from_start == pytest.approx(0.02, abs=1e-9)
-        expected = np.zeros(6) if i == len(cmds) - 1 else (q - prev) / 0.02
-        assert np.allclose(cmd.velocity, expected, atol=1e-9), i
-        prev = q
-    assert_reaches(chain, cmds[-1].position, T, ETOL, OTOL)
-
-
-def test_multi_array_in_command_joints_order(rig, ros):
-    """multi_array sends Float64MultiArray positions in command_joints order (here reversed), in
-    capped steps for a far target; the last one, put back in chain order, reaches the target."""
-    order = list(reversed(UR5))
-    r = rig(command_out_type="multi_array", command_out_topic="forward_position_controller/"
-            "commands", command_joints=order)
-    chain = ros.chains[UR5]
-    T = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35])
-    out = r.solve(T)
-    assert out.flag is False
-    assert len(out.setpoints) > 2  # far from mid-limits: several capped steps
-    last = out.setpoints[-1]
+    assert at_rest_at(r, controller, chain, T)
+    assert controller.rejections == []
+    last = r.setpoints[-1]
     assert list(last.msg.data) == list(reversed(last.position))
-    assert_reaches(chain, last.position, T, ETOL, OTOL)
 
 
-@pytest.mark.parametrize("kind", ["joint_state", "trajectory", "multi_array"])
-def test_caps_off_sends_one_command_per_direct_target(rig, ros, kind):
-    """velocity_limit_scale 0 turns the caps off: a far direct solution is one command of any
-    type (trajectory: one period ahead)."""
-    r = rig(command_out_type=kind, velocity_limit_scale=0.0)
-    T = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35])
-    out = r.solve(T)
-    assert out.flag is False and len(out.setpoints) == 1
-    if kind == "trajectory":
-        assert out.setpoints[0].time_from_start == pytest.approx(0.02, abs=1e-9)
-    assert_reaches(ros.chains[UR5], out.setpoints[0].position, T, ETOL, OTOL)
+def test_pure_ik_publishes_no_commands(rig, ros):
+    """command_out_type none: answers on ik_error (and ik_result), no command topic at all."""
+    r = rig(command_out_type="none")
+    out = r.solve(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35]))
+    assert out.flag is False and out.setpoints == [] and r.commands_sent == 0
+    names = dict(r.client.get_topic_names_and_types())
+    assert r.ns + "/joint_setpoints" not in names
 
 
 @pytest.mark.parametrize("names, words", [
@@ -104,7 +95,7 @@ def test_caps_off_sends_one_command_per_direct_target(rig, ros, kind):
 def test_bad_command_joints_are_rejected_when_set(rig, ros, names, words):
     """command_joints with a missing, unknown or repeated name is refused at set time with the
     reason; the old order stays and the node still solves."""
-    r = rig(command_out_type="multi_array")
+    r = rig(command_out_type="multi_array", use_joint_states=False)
     results = r.set_params(command_joints=names)
     assert len(results) == 1 and results[0].successful is False
     for word in words:
@@ -116,12 +107,68 @@ def test_bad_command_joints_are_rejected_when_set(rig, ros, names, words):
                                                Parameter("command_joints", value=names)])
 
 
-def test_command_out_type_and_topic_are_read_only(rig, ros):
-    """command_out_type and command_out_topic are fixed at startup (as in moveit_servo): a
-    change is refused with the reason, and the commands keep their type."""
-    r = rig(velocity_limit_scale=0.0)
+def test_command_out_type_and_topic_are_read_only_and_caps_cannot_be_turned_off(rig, ros):
+    """command_out_type and command_out_topic are fixed at startup; velocity_limit_scale 0 is
+    refused at run time and at start."""
+    r = rig()
     for name, value in (("command_out_type", "trajectory"), ("command_out_topic", "other")):
         results = r.set_params(**{name: value})
         assert results[0].successful is False and "read-only" in results[0].reason
+    results = r.set_params(velocity_limit_scale=0.0)
+    assert results[0].successful is False and "(0, 1]" in results[0].reason
     out = r.solve(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35]))
     assert out.flag is False and type(out.setpoints[-1].msg).__name__ == "JointState"
+    with pytest.raises(ValueError, match=r"velocity_limit_scale must be in \(0, 1\]"):
+        BlindSearchIkNode(context=ros.context, namespace=ros.namespace(),
+                          parameter_overrides=[Parameter("robot", value="ur5"),
+                                               Parameter("velocity_limit_scale", value=0.0)])
+
+
+def test_a_joint_without_a_velocity_limit_is_refused_until_one_is_set(rig, ros):
+    """A URDF joint with velocity="0" has no cap: every target is refused, naming the joint,
+    until default_velocity_limit gives it one; then targets are solved within it."""
+    xml = robot_urdf("ur5").replace('velocity="3.2"', 'velocity="0"', 1)
+    assert xml != robot_urdf("ur5")
+    r = rig(robot="", robot_description=xml, base_link="base_link", tip_link="tool0")
+    out = r.solve(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35]))
+    assert out.flag is True and "have no velocity limit in the URDF" in out.diag["reason"]
+    assert out.setpoints == []
+    assert r.set_params(default_velocity_limit=1.0)[0].successful
+    assert r.solve(make_transform(TOOL_DOWN, [0.45, 0.1, 0.34])).flag is False
+
+
+def test_stop_latches_until_start(rig, ros):
+    """~/stop latches: the next target is refused ("stopped"), with its flag; ~/start takes
+    targets again."""
+    r = rig(initial_positions=HOME)
+    assert r.stop().endswith("targets are refused until ~/start")
+    out = r.solve(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35]))
+    assert out.flag is True and out.diag["reason"].startswith("stopped")
+    assert r.start_targets() == "targets are taken again"
+    assert r.solve(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35])).flag is False
+
+
+def test_a_burst_of_100_targets_gets_100_results(rig, ros):
+    """target_pose is reliable and 100 deep: 100 targets published at once get 100 ik_result
+    messages (the newest solved, the others PREEMPTED), none lost."""
+    from core_helpers import require_interfaces
+    require_interfaces()
+    r = rig(command_out_type="none", initial_positions=HOME)
+    stamps = [r.send(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35 - 0.0005 * i]))
+              for i in range(100)]
+    assert r.spin_until(lambda: len(r.results) >= 100)
+    from blind_search_ik.ros.conversions import stamp_text
+    got = sorted(stamp_text(m.header.stamp) for m in r.results)
+    assert got == sorted(stamps)
+
+
+def test_qos_of_target_pose_is_one_standard_override_away(rig, ros):
+    """rclpy's QoS overrides reach the target_pose subscription (best effort on request)."""
+    from rclpy.qos import ReliabilityPolicy
+    ns = ros.namespace()
+    key = f"qos_overrides.{ns}/target_pose.subscription.reliability"
+    r = rig(namespace=ns, **{key: "best_effort"})
+    assert r.node._target_sub.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    plain = rig()
+    assert plain.node._target_sub.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+    assert plain.node._target_sub.qos_profile.depth == 100

@@ -457,7 +457,7 @@ assert out.flag is False and out.setpoints  # direct mode: capped steps to the s
 names = dict(r.client.get_topic_names_and_types())
 services = dict(r.client.get_service_names_and_types())
 assert r.ns + "/ik_result" not in names and r.ns + "/joint_setpoints" in names
-assert r.ns + "/compute_ik" not in services and r.ns + "/blind_search_ik/get_parameters" in services
+assert r.ns + "/blind_search_ik/compute_ik" not in services and r.ns + "/blind_search_ik/get_parameters" in services
 r.close()
 h.close()
 print("ok")

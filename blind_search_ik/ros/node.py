@@ -26,7 +26,7 @@ from . import params
 from . import service
 from .diagnostics import DiagnosticsTask
 from .executor import make_executor, tune_interpreter
-from .node_inputs import TARGET_DEPTH, TARGET_QOS, NodeInputs
+from .node_inputs import TARGET_DEPTH, TARGET_QOS, NodeInputs, target_qos
 from .node_outputs import NodeOutputs
 from .node_params import LATCHED, OUTPUT_DEPTH, TOPIC_SOURCES, NodeParameters
 
@@ -135,7 +135,7 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
                 f"the interface package {service.INTERFACE_PACKAGE} does not import "
                 f"({srv_type}): the compute_ik service and the ik_result topic are off")
         self._target_sub = self.create_subscription(
-            PoseStamped, "target_pose", self._on_target, TARGET_QOS,
+            PoseStamped, "target_pose", self._on_target, target_qos(),
             callback_group=self._inputs,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)

@@ -22,6 +22,12 @@ from . import conversions as conv
 # (qos_overrides./target_pose.subscription.reliability, and .depth).
 TARGET_DEPTH = 100
 TARGET_QOS = QoSProfile(depth=TARGET_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def target_qos() -> QoSProfile:
+    """A fresh copy of :data:`TARGET_QOS` (rclpy's QoS overrides change the profile they are
+    given in place)."""
+    return QoSProfile(depth=TARGET_QOS.depth, reliability=TARGET_QOS.reliability)
 # At most this many queued targets are taken in one callback, then the thread goes back to
 # the executor (parameters and ~/stop are served between batches).
 TAKE_BATCH = 10
@@ -145,4 +151,4 @@ class NodeInputs:
             return self.ik.joint_states_problem() or self.ik.command_problem()
 
 
-__all__ = ["TARGET_DEPTH", "TARGET_QOS", "TAKE_BATCH", "NodeInputs"]
+__all__ = ["TARGET_DEPTH", "TARGET_QOS", "TAKE_BATCH", "NodeInputs", "target_qos"]
