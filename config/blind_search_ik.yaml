@@ -71,8 +71,16 @@
     mode: "direct"
     # servo setpoint rate; the period is the dt of the velocity cap [Hz]; range [1, 1000]
     control_rate: 50.0
-    # fraction of the URDF velocity limits no command may exceed, in every mode and output type. WARNING: 0 turns every cap off, so a far solution goes out as one unbounded jump: for pure IK use, never on hardware [-]; range [0, 1]
+    # fraction of the URDF velocity limits no command may exceed, in every mode and output type; in (0, 1] (0 is refused: for pure IK use command_out_type none) [-]; range [0, 1]
     velocity_limit_scale: 1.0
+    # velocity limit of the joints whose URDF gives none (no <limit>, or velocity 0), unless velocity_limits names them; 0: unset, and commanding such a joint is refused [rad/s or m/s]; range [0, 1000]
+    default_velocity_limit: 0.0
+    # per-joint velocity limits 'joint=value' [rad/s or m/s] for joints whose URDF gives none, or to lower a URDF limit (a value above the URDF's is refused) [-]
+    velocity_limits: []
+    # direct mode: an answer that moves any joint further than this from the measured (or last commanded) joints is refused with the flag raised, and nothing moves; 0: no bound (never with hardware) [rad or m]; range [0, 100]
+    max_joint_displacement: 1.0
+    # a target whose header stamp is set and older than this (node clock) is refused as a stale target; a zero stamp means now; 0: no bound [s]; range [0, 3600]
+    max_target_age: 1.0
     # streamed motions (servo, and direct steps) ramp up and down: a joint takes this long to reach its velocity cap from rest, so no step of the commanded velocity exceeds cap / acceleration_time x period (URDF has no acceleration limits); 0 turns the ramp off [s]; range [0, 10]
     acceleration_time: 0.2
     # servo: tip speed along the line [m/s]; range [0.0001, 10]
@@ -81,15 +89,15 @@
     servo_angular_speed: 1.0
     # servo: a run that has not reached its target after this long (counted in control periods; periods paused by stale joint_states do not count) ends with the flag raised (TIMED_OUT), the last command holding; 0: no bound [s]; range [0, 3600]
     servo_timeout: 60.0
-    # seed solves, frame transforms and the start of every motion from the joint_states topic (matched by joint name); targets before the first complete message are refused. With real hardware, always turn this on [-]
-    use_joint_states: false
-    # with use_joint_states: joint states older than this pause the motion (the last command holds) and raise the flag; fresh ones resume it. 0: never stale [s]; range [0, 60]
+    # the measured joints (joint_states topic, matched by name) seed solves and frame transforms and start every motion. 'auto': required for the controller outputs (trajectory, multi_array: targets are refused until a complete message arrives); joint_state and none outputs run open loop from initial_positions until joint states arrive, then follow them. 'true': required for every output. 'false': never read (a WARN at start; simulation with no controller only) [-]; one of auto, true, false
+    use_joint_states: "auto"
+    # joint states older than this (by header.stamp when set, else by arrival) are stale: targets are refused, a motion brakes to rest and holds with the flag raised, and resumes from rest once they are fresh. 0: never stale [s]; range [0, 60]
     joint_states_timeout: 1.0
-    # message type of the commands (moveit_servo's name): 'joint_state' sensor_msgs/JointState, 'trajectory' trajectory_msgs/JointTrajectory (for joint_trajectory_controller), 'multi_array' std_msgs/Float64MultiArray in command_joints order (for forward_position_controller) [-] (read-only: set at startup); one of joint_state, trajectory, multi_array
+    # message type of the commands (moveit_servo's name): 'joint_state' sensor_msgs/JointState, 'trajectory' trajectory_msgs/JointTrajectory (for joint_trajectory_controller), 'multi_array' std_msgs/Float64MultiArray in command_joints order (for forward_position_controller), 'none': no commands (pure IK: answers on ik_result and ik_error only) [-] (read-only: set at startup); one of joint_state, trajectory, multi_array, none
     command_out_type: "joint_state"
     # topic of the commands [-] (read-only: set at startup)
     command_out_topic: "joint_setpoints"
-    # joint order of the commands (the controller's 'joints' parameter); unset or []: chain order. Each chain joint exactly once [-]
+    # joint order of the commands (the controller's 'joints' parameter); unset or []: chain order. Each chain joint exactly once; joints outside the chain (a gripper, a torso) may be listed too and are held at their measured positions [-]
     command_joints: []
     # joints before the first setpoint, base to tip; unset or []: mid-limits [rad or m]
     initial_positions: []

@@ -108,6 +108,7 @@ def ur5_controller(**values):
     from blind_search_ik.app.settings import NodeSettings
 
     out = {"commands": [], "outcomes": []}
+    values.setdefault("max_joint_displacement", 0.0)  # the tests move far from their starts
     ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(**values), SearchConfig(),
                        out["commands"].append,
                        lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),

@@ -7,6 +7,7 @@ import pytest
 from blind_search_ik import SearchResult, load_robot
 from blind_search_ik.app.commands import velocity_caps
 from blind_search_ik.app.controller import IkController
+from blind_search_ik.app.outcomes import NO_JOINT_STATES
 from blind_search_ik.app.robot_setup import load_robot_setup
 from blind_search_ik.app.settings import NodeSettings
 from blind_search_ik.core.config import SearchConfig
@@ -31,25 +32,28 @@ def _js_controller(clock, **values):
 
 def test_joint_states_gate_start_and_staleness():
     """With use_joint_states: a target before the first joint_states is refused; a run starts
-    at the measured joints; stale joint states pause it (no command, the flag raised once) and
-    fresh ones resume it to the target."""
+    at the measured joints; stale joint states pause it (it brakes to rest within the
+    acceleration cap, then no command; the flag raised once) and fresh ones resume it to the
+    target."""
     now = [0.0]
     ctl, out = _js_controller(lambda: now[0], mode="servo", velocity_limit_scale=0.2,
                               joint_states_timeout=0.5)
     T = make_transform(TOOL_DOWN, UR5.fk(HOME)[:3, 3] + [0.0, -0.05, 0.0])
     assert not ctl.submit(T, "", {})
-    assert out["outcomes"] == [(False, "no joint_states yet (use_joint_states is on)")]
+    assert out["outcomes"] == [(False, NO_JOINT_STATES)]
     measured = dict(zip(UR5.joint_names, HOME))
     ctl.set_measured(measured)
     assert ctl.submit(T, "", {}) and ctl.work()
-    caps = velocity_caps(UR5, 0.2) * 0.02
+    caps = velocity_caps(UR5.velocity, 0.2) * 0.02
     for _ in range(3):
         now[0] += 0.02
         ctl.set_measured(measured)
         assert ctl.tick()
     assert np.all(np.abs(out["commands"][0].positions - HOME) <= caps * (1 + 1e-9))
-    n = len(out["commands"])
     now[0] += 0.6  # no joint_states for 0.6 s
+    for _ in range(40):  # brakes to rest, then holds
+        assert ctl.tick()
+    n = len(out["commands"])
     for _ in range(5):
         assert ctl.tick()
     assert len(out["commands"]) == n and len(out["outcomes"]) == 2
@@ -78,7 +82,7 @@ def test_motion_starts_from_the_measured_joints():
     assert ctl.submit(make_transform(TOOL_DOWN, UR5.fk(moved)[:3, 3] + [0.0, 0.0, -0.02]), "",
                       {}) and ctl.work()
     assert ctl.tick()
-    caps = velocity_caps(UR5, 0.2) * 0.02
+    caps = velocity_caps(UR5.velocity, 0.2) * 0.02
     assert np.all(np.abs(out["commands"][n].positions - moved) <= caps * (1 + 1e-9))
     assert np.max(np.abs(out["commands"][n].positions - out["commands"][n - 1].positions)) > 0.04
 
@@ -104,8 +108,8 @@ def test_servo_waypoint_solve_is_bounded_by_the_period_and_overruns_are_counted(
 
     ctl._solvers = (direct, Slow())
     T = make_transform(TOOL_DOWN, UR5.fk(HOME)[:3, 3] + [0.0, -0.02, 0.0])
-    assert ctl.submit(T, "", {}) and ctl.work()
-    assert ctl.tick() and ctl.tick() and out["commands"] == []
+    assert ctl.submit(T, "", {}) and ctl.work()  # its first period at once
+    assert ctl.tick() and out["commands"] == []
     assert ctl.stats["overruns"] == 2
     while ctl.tick():
         pass
@@ -122,15 +126,15 @@ def _steps_of(q0, commands):
 
 
 @pytest.mark.parametrize("mode, kind", [("direct", "joint_state"), ("direct", "multi_array"),
-                                        ("servo", "joint_state"), ("servo", "trajectory"),
-                                        ("servo", "multi_array")])
+                                        ("servo", "joint_state"), ("servo", "multi_array")])
 def test_streamed_steps_ramp_under_the_acceleration_cap(mode, kind):
-    """No change of the commanded joint velocity between two periods exceeds cap /
-    acceleration_time x period: from rest, through a newer target that replaces the run in
-    progress, to rest on the target; with the ramp off the first step is a jump."""
+    """Position commands: no change of the commanded joint velocity between two periods
+    exceeds cap / acceleration_time x period: from rest, through a newer target that replaces
+    the run in progress, to rest on the target; with the ramp off the first step is a jump
+    (trajectories: test_hardware_commands.py, on the controller's spline)."""
     params = dict(mode=mode, command_out_type=kind, initial_positions=list(HOME),
-                  velocity_limit_scale=0.5)
-    caps = velocity_caps(UR5, 0.5) * 0.02
+                  velocity_limit_scale=0.5, use_joint_states="false")
+    caps = velocity_caps(UR5.velocity, 0.5) * 0.02
     acc = caps * 0.02 / 0.3
     far = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35] if mode == "direct" else
                          UR5.fk(HOME)[:3, 3] + [0.0, -0.15, 0.0])

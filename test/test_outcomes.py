@@ -141,9 +141,9 @@ def test_controller_emits_one_result_per_target_in_finishing_order():
     """Rejected, superseded (PREEMPTED, no flag) and solved targets each get one outcome with
     their tag; the error flag sink sees only the finished ones."""
     flags, results = [], []
-    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(), SearchConfig(),
-                       lambda *a: None, lambda ok, *a: flags.append(ok), lambda *a: None,
-                       lambda tag, outcome: results.append((tag, outcome.code)))
+    ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(max_joint_displacement=0.0),
+                       SearchConfig(), lambda *a: None, lambda ok, *a: flags.append(ok),
+                       lambda *a: None, lambda tag, outcome: results.append((tag, outcome.code)))
     T = make_transform(TOOL_DOWN, [0.4, 0.1, 0.3])
     assert ctl.submit(T, "", {}, tag="a")
     assert not ctl.submit(None, "", {}, "the position contains NaN", tag="b")
@@ -207,8 +207,13 @@ def test_stop_and_supersede_are_preempted_once_and_only_stop_raises_the_flag():
     assert out["flags"] == []
     assert ctl.submit(make_transform(TOOL_DOWN, start + [0.0, 0.1, 0.0]), "", {}, tag="c")
     n = len(out["commands"])
-    assert ctl.stop() == "stopped the motion in progress and the pending target"
-    assert not ctl.tick() and len(out["commands"]) == n
+    assert ctl.stop() == ("stopped the motion in progress and the pending target and the arm "
+                          "(braking to rest); targets are refused until ~/start")
+    while ctl.tick():  # the commands brake to rest, each step smaller, then stop
+        pass
+    steps = np.abs(np.diff([c.positions for c in out["commands"][n - 1:]], axis=0)).max(axis=1)
+    assert len(steps) > 1 and np.all(np.diff(steps) <= 1e-15)
+    assert not ctl.tick()
     assert out["results"][1:] == [("b", oc.PREEMPTED, "stopped"), ("c", oc.PREEMPTED, "stopped")]
     assert out["flags"] == [(False, "stopped"), (False, "stopped")]
     assert ctl.stats["stopped"] == 2 and ctl.stats["dropped"] == 1
@@ -256,6 +261,6 @@ def test_stop_during_a_direct_solve_runs_outside_the_lock():
     ctl._solvers = (StoppedMidway(), local)
     assert ctl.submit(make_transform(TOOL_DOWN, [0.4, 0.1, 0.3]), "", {}, tag="a")
     assert not ctl.work()
-    assert answered == ["stopped the solve in progress"]
+    assert answered == ["stopped the solve in progress; targets are refused until ~/start"]
     assert out["results"] == [("a", oc.PREEMPTED, "stopped")]
     assert out["flags"] == [(False, "stopped")] and out["commands"] == []

@@ -88,18 +88,22 @@ def test_servo_run_toward_a_target_a_tenth_of_a_metre_away_finishes(offset):
 
 def test_servo_timeout_ends_a_run_with_the_flag_and_holds_the_last_command():
     """servo_timeout 0.5 s at 50 Hz: a run that needs about 100 periods ends after 25 with
-    the flag raised, TIMED_OUT and a reason naming servo_timeout; nothing is published
-    after the 25th command (it holds), and the next target is served again."""
+    the flag raised, TIMED_OUT and a reason naming servo_timeout, reporting where the run was;
+    then the commands brake to rest under the acceleration cap and hold (nothing more is
+    published), and the next target is served again."""
     ctl, out = _controller(servo_linear_speed=0.05, servo_timeout=0.5)
     ticks = _run(ctl, np.array([-0.1, 0.0, 0.0]))
     assert ctl.motion is None
-    assert ticks == 26  # 25 periods that publish, then the one that ends the run
-    assert len(out["commands"]) == 25
+    n_brake = len(out["commands"]) - 25
+    # work() publishes the first period; 24 ticks the others, one ends the run, then the brake
+    assert ticks == 24 + 1 + n_brake and n_brake > 0
     ok, reason = out["flags"][-1]
-    assert not ok and "servo_timeout" in reason and "holding the last command" in reason
+    assert not ok and "servo_timeout" in reason and "braking to rest and holding" in reason
     result = out["results"][-1]
     assert result.code == oc.TIMED_OUT
-    np.testing.assert_allclose(result.positions, out["commands"][-1].positions)
+    np.testing.assert_allclose(result.positions, out["commands"][24].positions)
+    steps = np.abs(np.diff([c.positions for c in out["commands"][23:]], axis=0)).max(axis=1)
+    assert np.all(np.diff(steps) <= 1e-15) and steps[-1] == 0.0  # slower each period, to rest
     np.testing.assert_array_equal(ctl.q, out["commands"][-1].positions)
     # the controller is ready for the next target: with the bound raised, the same target
     # is reached from where the run held

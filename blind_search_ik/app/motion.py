@@ -193,7 +193,7 @@ def timeout_reason(periods: int) -> str:
     """Why a servo run ended after ``periods`` control periods without reaching its target
     (TIMED_OUT on ``ik_result``, :func:`outcomes.outcome_code`)."""
     return (f"{NOT_CONVERGED}: {TIME_SPENT}: the servo run did not reach the target within "
-            f"servo_timeout ({periods} control periods); holding the last command")
+            f"servo_timeout ({periods} control periods); braking to rest and holding")
 
 
 def outcome_values(ok: bool, rejected: bool, reason: str, info: dict, solves: list,

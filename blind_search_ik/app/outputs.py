@@ -210,8 +210,14 @@ class CommandOutputs:
         return Plan(now, [], self.q.copy(), self.dq.copy(), now)
 
     def start_state(self) -> tuple:
-        """``(q, dq)`` of :meth:`plan_start`: the ramp's position command and step."""
+        """``(q, dq)`` of :meth:`plan_start` at a hand-over: the ramp's position command and
+        step. A start that does not go on from the last trajectory drops it (the controller
+        is not following it)."""
         plan = self.plan_start()
+        if not plan.committed:
+            self._sent = None
+        if not self._trajectory_out():  # the next position command steps from here
+            self.q, self.dq = plan.q.copy(), plan.dq.copy()
         return plan.q, plan.dq
 
     def _curve_at(self, t: float) -> tuple:

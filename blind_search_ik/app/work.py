@@ -21,6 +21,7 @@ from . import outcomes as oc
 from .commands import BrakeRun, JointRun
 from .jobs import Job
 from .motion import ServoRun, ServoStep, setpoint_problem
+from .outputs import Plan
 
 def solver_error(exc: Exception) -> str:
     """The reason of a target whose solve raised ``exc``."""
@@ -118,6 +119,8 @@ class MotionWork:
         too_far = f"setpoint failed the checks: {bad}" if bad else self._displacement_problem(
             result.q)
         if too_far:
+            if bad:
+                self._log("error", f"setpoint not published: {bad}")
             self._end(job, "failed", too_far, [result])
             return self.motion is not None
         if self.settings.command_out_type == "none":
@@ -178,8 +181,11 @@ class MotionWork:
             return False
         if self._hold_if_stale():
             return True
-        plan = self.plan_start(handover=False)
-        run.q, run.dq = plan.q.copy(), plan.dq.copy()
+        plan = self.plan_start(handover=False) if self._trajectory_out() else None
+        if plan is not None and plan.committed:  # go on from the curve the controller follows
+            run.q, run.dq = plan.q.copy(), plan.dq.copy()
+        elif plan is not None:
+            plan = Plan(plan.now, [], run.q.copy(), run.dq.copy(), plan.now)
         wanted = self.steps_wanted(plan)
         if not isinstance(run, ServoRun):  # no solve: all of it under the lock
             return self._advance(run, plan, self._steps(run, wanted))
