@@ -14,10 +14,13 @@ private ROS domain. This process subscribes to ``ik_error``, ``ik_result`` and
 subscription is seen it publishes one reachable target (FK of mid-limits + 0.3 rad
 per joint), and times, from just before ``Popen``:
 
-* ``matched``: the node's ``target_pose`` subscription seen (imports, robot, solver
-  and kernels loaded, DDS discovery);
+* ``ready``: the node's log line "solver warmed up for robot ... ready" (imports, robot,
+  and the solver's kernels compiled or loaded by its warm-up);
+* ``matched``: ready, and the node's ``target_pose`` subscription seen (DDS discovery);
+  the target is sent then;
 * ``first answer``: the first ``ik_result``, ``ik_error`` or setpoint after the target
-  was sent (each is also timed on its own).
+  was sent (each is also timed on its own); ``target_to_answer`` is the first answer
+  after ready, which a warm-up that covers every kernel keeps short in both modes.
 
 Modes: ``warm`` uses the cache that set-up compiled (``NUMBA_CACHE_DIR`` unset);
 ``cold`` gives the node a fresh, empty ``NUMBA_CACHE_DIR``, so numba compiles every
@@ -42,6 +45,7 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+READY = "solver warmed up for robot"  # the node's log line once it is ready
 NODE = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
 
 
@@ -106,7 +110,7 @@ def read_lines(stream, sink):
         sink.append((time.perf_counter(), line))
 
 
-def one_run(robot, mode, domain, debug_cache, timeout=240.0, resend=90.0):
+def one_run(robot, mode, domain, debug_cache, timeout=400.0, resend=150.0):
     """Start the node, send one target, return the times [s] from process start.
 
     The target is sent again (counted in ``resent``) only if no answer came
@@ -128,15 +132,18 @@ def one_run(robot, mode, domain, debug_cache, timeout=240.0, resend=90.0):
     try:
         t0 = time.perf_counter()
         proc = subprocess.Popen([NODE, "--ros-args", "-p", f"robot:={robot}", "--log-level",
-                                 "warn"], env=env, stdout=subprocess.PIPE,
+                                 "info"], env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
         threading.Thread(target=read_lines, args=(proc.stdout, lines), daemon=True).start()
         sent = None
         while time.perf_counter() - t0 < timeout and proc.poll() is None:
             probe.executor.spin_once(timeout_sec=0.005)
             now = time.perf_counter()
-            if sent is None and probe.pub.get_subscription_count() > 0 and \
-                    probe.node.count_publishers("/ik_result") > 0:  # discovered both ways
+            ready = next((t for t, ln in list(lines) if READY in ln), None)
+            if ready is not None and "ready" not in out:
+                out["ready"] = ready - t0
+            if sent is None and ready is not None and probe.pub.get_subscription_count() > 0 \
+                    and probe.node.count_publishers("/ik_result") > 0:  # ready, discovered
                 out["matched"], sent = now - t0, now
                 probe.times.clear()  # anything before the target is not its answer
                 probe.send(T)
@@ -230,8 +237,9 @@ def main(argv=None) -> int:
                 print("    numba cache: " + cache_summary(r))
     print(f"load average {os.getloadavg()} at end")
     for mode, rs in results.items():
-        print(f"{mode}: first answer {stats([r['first_answer'] for r in rs])}; target_pose "
-              f"matched {stats([r.get('matched') for r in rs])}; last target sent to the answer "
+        print(f"{mode}: ready {stats([r.get('ready') for r in rs])}; first answer "
+              f"{stats([r['first_answer'] for r in rs])}; target_pose "
+              f"matched {stats([r.get('matched') for r in rs])}; ready target sent to the answer "
               f"{stats([r.get('target_to_answer') for r in rs])}; node CPU to the answer "
               f"{stats([r['node_cpu'] for r in rs])}; resent {sum(r['resent'] for r in rs)}")
     missing = [r for rs in results.values() for r in rs if r["first_answer"] is None]
