@@ -44,9 +44,8 @@ def rig(ros):
     def start(namespace=None, untimed=True, **parameters):
         if untimed and not {"timeout", "kinematics_solver_timeout"} & set(parameters):
             parameters["timeout"] = UNTIMED
-        # Most tests start from mid-limits and move far: no displacement bound unless a test
-        # sets one (test_hardware_commands and test_node_hardware test the bound itself).
-        parameters.setdefault("max_joint_displacement", 0.0)
+        if untimed:  # most tests start from mid-limits and move far: no displacement bound
+            parameters.setdefault("max_joint_displacement", 0.0)  # (test_hardware_commands)
         made.append(ros.start(namespace, **parameters))
         return made[-1]
 

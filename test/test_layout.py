@@ -101,7 +101,8 @@ from blind_search_ik import SearchConfig
 from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.core.kinematics import make_transform
 out = []
-ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(), SearchConfig(timeout=60.0),
+ctl = IkController(load_robot_setup(robot="ur5"), NodeSettings(max_joint_displacement=0.0),
+                   SearchConfig(timeout=60.0),
                    lambda cmd: out.append(cmd), lambda *a: out.append(a), lambda *a: None)
 T = make_transform(TOOL_DOWN, [0.4, 0.1, 0.3])
 assert ctl.submit(T, "", {{}})

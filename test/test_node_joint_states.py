@@ -77,11 +77,14 @@ def test_bad_joint_states_are_ignored(rig, ros, case):
     assert_reaches(chain, out.setpoints[-1].position, T, 2e-5, 1e-4)
 
 
-def test_joint_states_off_by_default(rig, ros):
-    """Without use_joint_states the node does not subscribe to joint_states."""
-    r = rig()
+def test_joint_states_read_unless_turned_off(rig, ros):
+    """use_joint_states auto (the default) reads joint_states; false does not subscribe (its
+    WARN: test_node_safety); true reads them again."""
+    r = rig(use_joint_states="false")
     topics = lambda: {s.topic_name for s in r.node.subscriptions}  # noqa: E731
     assert f"{r.ns}/target_pose" in topics() and f"{r.ns}/joint_states" not in topics()
     assert r.joint_pub.get_subscription_count() == 0
+    default = rig()
+    assert f"{default.ns}/joint_states" in {s.topic_name for s in default.node.subscriptions}
     assert r.set_params(use_joint_states=True)[0].successful
     assert r.spin_until(lambda: r.joint_pub.get_subscription_count() > 0)

@@ -38,9 +38,11 @@ def start_node(ros, *ros_args):
 @pytest.fixture
 def node_process(ros):
     """blind_search_ik_node --ros-args --params-file config/blind_search_ik.yaml -p robot:=ur5
-    on the module's domain."""
+    (from its home pose, within max_joint_displacement of the test's target) on the module's
+    domain."""
     proc = start_node(ros, "--params-file", os.path.join(REPO, "config", "blind_search_ik.yaml"),
-                      "-p", "robot:=ur5")
+                      "-p", "robot:=ur5", "-p",
+                      "initial_positions:=[0.0, -1.57, 1.57, -1.57, -1.57, 0.0]")
     yield proc
     if proc.poll() is None:
         proc.kill()

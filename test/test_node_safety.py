@@ -1,5 +1,6 @@
-"""Safe defaults and fitting in: no robot until one is named, ~/stop, the 1 Hz status on
-/diagnostics, best-effort target publishers, alias pairs set to different values."""
+"""Safe defaults and fitting in: no robot until one is named, the braking and latched ~/stop,
+the 1 Hz status on /diagnostics, best-effort target publishers through QoS overrides, alias
+pairs set to different values, the open-loop warning."""
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -8,6 +9,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
+from blind_search_ik.app.outcomes import NO_JOINT_STATES
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
 from blind_search_ik.ros.conversions import pose_stamped
@@ -18,6 +20,8 @@ UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_join
        "wrist_2_joint", "wrist_3_joint")
 HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
 ETOL, OTOL = 2e-5, 1e-4
+STOPPED_MOVING = ("stopped the motion in progress and the arm (braking to rest); targets are "
+                  "refused until ~/start")
 OK, WARN, ERROR = b"\x00", b"\x01", b"\x02"
 
 
@@ -32,10 +36,15 @@ def next_status(r):
     return r.statuses[n]
 
 
-def assert_nothing_sent_after_the_stop(r):
-    """From the first status that counts the stop (sent after it) to the next one, a second
-    later, no command arrives (50 would at 50 Hz)."""
-    assert r.spin_until(lambda: any(st["targets_stopped"] == "1" for st in r.statuses))
+def assert_braked_then_nothing_sent(r, n_at_stop: int) -> None:
+    """After ~/stop the commands brake to rest (each step no larger than the one before), and
+    from the first status that counts the stop once the brake is done, to the next one a
+    second later, no command arrives (50 would at 50 Hz)."""
+    assert r.spin_until(lambda: r.node.ik.motion is None and any(
+        st["targets_stopped"] == "1" for st in r.statuses))
+    qs = [np.array(c.position) for c in r.setpoints[max(n_at_stop - 1, 0):]]
+    steps = [float(np.max(np.abs(b - a))) for a, b in zip(qs, qs[1:])]
+    assert all(later <= earlier + 1e-12 for earlier, later in zip(steps, steps[1:])), steps
     n = len(r.setpoints)
     later = next_status(r)
     assert later["targets_stopped"] == "1" and len(r.setpoints) == n
@@ -63,22 +72,22 @@ def test_no_robot_until_one_is_named(rig, ros):
     assert_reaches(chain, out.setpoints[-1].position, T, ETOL, OTOL)
 
 
-def test_stop_during_servo_motion_holds_the_last_command(rig, ros):
+def test_stop_during_servo_motion_brakes_and_holds(rig, ros):
     """~/stop during a servo run ends it at once: the target's flag is raised with "stopped",
-    no command follows (a later status proves it), and the next target starts from the held
-    command."""
+    the commands brake to rest and then stop (a later status proves it); after ~/start the
+    next target starts from the held command."""
     r = rig(mode="servo", velocity_limit_scale=0.1, initial_positions=HOME)
     chain = ros.chains[UR5]
     start = chain.fk(np.array(HOME))
     stamp = r.send(make_transform(TOOL_DOWN, start[:3, 3] + [0.0, -0.2, 0.0]))
     n_flags = len(r.flags)
     assert r.spin_until(lambda: len(r.setpoints) >= 5)
-    assert r.stop() == "stopped the motion in progress"
     n = len(r.setpoints)
+    assert r.stop() == STOPPED_MOVING
     assert r.spin_until(lambda: len(r.flags) > n_flags)
     assert r.flags[n_flags:] == [True] and r.diags[stamp]["reason"] == "stopped"
-    assert_nothing_sent_after_the_stop(r)
-    assert len(r.setpoints) == n
+    assert_braked_then_nothing_sent(r, n)
+    assert r.start_targets() == "targets are taken again"
     held = np.array(r.setpoints[-1].position)
     T = make_transform(TOOL_DOWN, chain.fk(held)[:3, 3] + [0.0, 0.0, -0.02])
     assert r.solve(T).flag is False  # ready; the harness checks the step from the held command
@@ -87,18 +96,18 @@ def test_stop_during_servo_motion_holds_the_last_command(rig, ros):
 
 
 def test_stop_during_a_direct_move_drops_the_target(rig, ros):
-    """~/stop while a direct solution is still going out in capped steps ends the steps, raises
-    the flag with "stopped", and leaves the node ready."""
+    """~/stop while a direct solution is still going out in capped steps brakes them to rest,
+    raises the flag with "stopped", and after ~/start the node is ready."""
     r = rig(velocity_limit_scale=0.05)  # from mid-limits: hundreds of steps at 50 Hz
     stamp = r.send(tool_down([0.45, 0.1, 0.35]))
     assert r.spin_until(lambda: len(r.setpoints) >= 3)
     assert r.flags == []
-    assert r.stop() == "stopped the motion in progress"
     n = len(r.setpoints)
+    assert r.stop() == STOPPED_MOVING
     assert r.spin_until(lambda: len(r.flags) == 1)
     assert r.flags == [True] and r.diags[stamp]["reason"] == "stopped"
-    assert_nothing_sent_after_the_stop(r)
-    assert len(r.setpoints) == n and r.node.ik.motion is None
+    assert_braked_then_nothing_sent(r, n)
+    assert r.start_targets() == "targets are taken again"
     assert r.set_params(velocity_limit_scale=1.0)[0].successful
     T = tool_down([0.4, 0.1, 0.35])
     out = r.solve(T)
@@ -107,12 +116,14 @@ def test_stop_during_a_direct_move_drops_the_target(rig, ros):
 
 
 def test_stop_with_nothing_to_stop(rig, ros):
-    """~/stop with no target in progress says so and raises no flag: the next target's flag is
-    the only new one."""
+    """~/stop with no target in progress says so and raises no flag, but latches all the same:
+    the next target is refused ("stopped"), the one after ~/start solved."""
     r = rig()
-    assert r.stop() == "nothing to stop"
+    assert r.stop() == "nothing to stop; targets are refused until ~/start"
     out = r.solve(tool_down([0.45, 0.1, 0.35]))
-    assert out.flag is False and r.flags == [False]
+    assert out.flag is True and out.diag["reason"].startswith("stopped") and r.flags == [True]
+    assert r.start_targets() == "targets are taken again"
+    assert r.solve(tool_down([0.45, 0.1, 0.35])).flag is False
 
 
 def test_status_once_a_second_with_counters_and_window(rig, ros):
@@ -139,15 +150,21 @@ def test_status_once_a_second_with_counters_and_window(rig, ros):
     assert later["targets_received"] == "2" and "target_stamp" not in later
 
 
-def test_best_effort_target_publisher_connects(rig, ros):
-    """A best-effort target_pose publisher (as teleop tools use) is matched and its target
-    solved."""
-    r = rig()
+def test_best_effort_targets_take_the_standard_qos_override(rig, ros):
+    """target_pose is reliable (no target is lost unseen), so a best-effort publisher does not
+    match it; with rclpy's QoS override of the subscription to best effort it does, and its
+    target is solved."""
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-    pub = r.client.create_publisher(PoseStamped, "target_pose", qos)
-    assert r.spin_until(lambda: pub.get_subscription_count() > 0)
+    plain = rig()
+    pub = plain.client.create_publisher(PoseStamped, "target_pose", qos)
+    ns = ros.namespace()
+    r = rig(namespace=ns, **{f"qos_overrides.{ns}/target_pose.subscription.reliability":
+                             "best_effort"})
+    pub_ok = r.client.create_publisher(PoseStamped, "target_pose", qos)
+    assert r.spin_until(lambda: pub_ok.get_subscription_count() > 0)
+    assert pub.get_subscription_count() == 0  # the default, reliable, never matched it
     T = tool_down([0.45, 0.1, 0.35])
-    pub.publish(pose_stamped(T, "", r.client.get_clock().now().to_msg()))
+    pub_ok.publish(pose_stamped(T, "", r.client.get_clock().now().to_msg()))
     assert r.spin_until(lambda: len(r.flags) == 1)
     assert r.flags == [False]
     assert_reaches(ros.chains[UR5], r.setpoints[-1].position, T, ETOL, OTOL)
@@ -188,7 +205,7 @@ def test_use_joint_states_refuses_targets_before_the_first_joint_states(rig, ros
     T = chain.fk(np.array(HOME))
     out = r.solve(T)
     assert out.flag is True and out.setpoints == []
-    assert out.diag["reason"] == "no joint_states yet (use_joint_states is on)"
+    assert out.diag["reason"] == NO_JOINT_STATES
     status = next_status(r)
     assert status["level"] == ERROR and "no joint_states yet" in status["message"]
     r.publish_joints(UR5, HOME)
@@ -198,15 +215,16 @@ def test_use_joint_states_refuses_targets_before_the_first_joint_states(rig, ros
     assert np.allclose(out.setpoints[0].position, HOME, atol=1e-3)
 
 
-def _uncapped_warnings(logs, name) -> int:
-    from blind_search_ik.ros.node_params import NO_CAP_WARNING
-    return sum(1 for m in logs if m.name == name and m.msg == NO_CAP_WARNING
+def _open_loop_warnings(logs, name) -> int:
+    from blind_search_ik.ros.node_params import OPEN_LOOP_WARNING
+    return sum(1 for m in logs if m.name == name and m.msg == OPEN_LOOP_WARNING
                and m.level == Log.WARN)
 
 
-def test_velocity_limit_scale_zero_warns_at_start_and_when_set(ros):
-    """velocity_limit_scale 0 (every cap off) is accepted, with a WARN at start-up and again
-    each time it is set to 0 at run time; a node started with caps on warns only then."""
+def test_open_loop_warns_at_start_and_when_set(ros):
+    """use_joint_states false (the measured joints never read) is accepted with a WARN at
+    start-up and again each time it is set at run time; a node started with the default
+    (auto) warns only then."""
     listener = ros.plain_node("rosout_listener", ros.namespace())
     logs = []
     latched = QoSProfile(depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -214,23 +232,22 @@ def test_velocity_limit_scale_zero_warns_at_start_and_when_set(ros):
     listener.create_subscription(Log, "/rosout", logs.append, latched)
     nodes = []
     try:
-        for scale in (0.0, 1.0):
+        for use in ("false", "auto"):
             ns = ros.namespace()
             node = BlindSearchIkNode(context=ros.context, namespace=ns, parameter_overrides=[
-                Parameter("robot", value="ur5"), Parameter("velocity_limit_scale", value=scale)])
+                Parameter("robot", value="ur5"), Parameter("use_joint_states", value=use)])
             nodes.append(node)
             ros.executor.add_node(node)
             name = f"{ns.strip('/')}.blind_search_ik"
-            assert node.get_parameter("velocity_limit_scale").value == scale
-            # start-up (warns when 0), then 0.5 (no warning), 0 and 0 again (a warning each)
-            for value in (0.5, 0.0, 0.0):
-                ok = node.set_parameters([Parameter("velocity_limit_scale", value=value)])
+            # start-up (warns when false), then auto (no warning), false and false (one each)
+            for value in ("auto", "false", "false"):
+                ok = node.set_parameters([Parameter("use_joint_states", value=value)])
                 assert ok[0].successful
-            want = 3 if scale == 0.0 else 2
-            assert ros.spin_until(lambda: _uncapped_warnings(logs, name) >= want), (
-                scale, [m.msg for m in logs if m.name == name])
+            want = 3 if use == "false" else 2
+            assert ros.spin_until(lambda: _open_loop_warnings(logs, name) >= want), (
+                use, [m.msg for m in logs if m.name == name])
             ros.spin_briefly()
-            assert _uncapped_warnings(logs, name) == want
+            assert _open_loop_warnings(logs, name) == want
     finally:
         for node in nodes:
             ros.executor.remove_node(node)

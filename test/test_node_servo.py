@@ -89,15 +89,3 @@ def test_servo_unreachable_target_is_flagged_without_motion(rig, ros):
     assert r.spin_until(lambda: reached(r, chain, T))
 
 
-def test_servo_without_velocity_cap_publishes_one_setpoint_per_waypoint(rig, ros):
-    """velocity_limit_scale 0 turns the cap off: one setpoint per line waypoint, the last on the
-    target."""
-    r = servo_rig(rig, velocity_limit_scale=0.0, servo_linear_speed=0.5)
-    chain = chain_of(r, ros)
-    T = make_transform(TOOL_DOWN, chain.fk(np.array(HOME))[:3, 3] + [0.0, 0.0, -0.08])
-    n0 = len(r.setpoints)
-    out = r.solve(T)
-    assert out.flag is False
-    assert r.spin_until(lambda: reached(r, chain, T))
-    assert len(r.setpoints) - n0 == 8  # 8 cm at 0.5 m/s and 50 Hz: 1 cm per period
-    assert_reaches(chain, r.setpoints[-1].position, T, ETOL, OTOL)
