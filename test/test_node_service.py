@@ -180,13 +180,13 @@ def test_service_moves_nothing(rig, ros):
     chain = ur5(ros)
     first = r.solve(tool_down(GOOD))
     assert first.flag is False
-    q_before, last_before = r.node.ik.q.copy(), r.node.ik.last_pub.copy()
+    q_before, last_before = r.node.ik.q.copy(), r.node.ik.dq.copy()
     n_sp, n_flags, n_res = len(r.setpoints), len(r.flags), len(r.results)
     a = r.ask(tool_down([0.3, -0.25, 0.25]))
     assert a.error_code == oc.SUCCESS
     assert not np.allclose(a.solution.position, q_before)
     ros.spin_briefly()
-    assert np.array_equal(r.node.ik.q, q_before) and np.array_equal(r.node.ik.last_pub,
+    assert np.array_equal(r.node.ik.q, q_before) and np.array_equal(r.node.ik.dq,
                                                                     last_before)
     # the seed of the node's next solve is still the last setpoint: an empty-seed question
     # about the last target answers with its own joints in no iterations
@@ -402,7 +402,7 @@ def test_stop_during_a_long_topic_solve_answers_at_once_and_preempts_it(rig, ros
     r.send(tool_down(SLOW), stamp=_stamp(7))
     assert r.spin_until(lambda: r.node.ik._solving is not None), "the solve did not start"
     t0 = time.monotonic()
-    assert r.stop() == "stopped the solve in progress"
+    assert r.stop() == "stopped the solve in progress; targets are refused until ~/start"
     assert r.spin_until(lambda: len(r.results) == n_res + 1 and len(r.flags) == n_flags + 1)
     assert time.monotonic() - t0 < 1.5  # the 2 s solve is still running
     res = r.results[-1]
@@ -450,7 +450,7 @@ from ros_harness import RosHarness
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN
 h = RosHarness({ros.domain_id})
-r = h.start()
+r = h.start(max_joint_displacement=0.0)
 assert r.node.compute_ik is None and r.ik_client is None
 out = r.solve(make_transform(TOOL_DOWN, [0.45, 0.1, 0.35]))
 assert out.flag is False and out.setpoints  # direct mode: capped steps to the solution

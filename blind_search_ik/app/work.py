@@ -235,6 +235,7 @@ class MotionWork:
             self._brake()
         elif last.done:
             self.motion = None
+            self.dq = np.zeros(self.setup.chain.n)  # arrived at rest: the next step is none
             if job is not None:
                 self._end(job, "solved", run.solves[-1].reason, run.solves, q=last.q)
         return self.motion is not None
