@@ -18,7 +18,29 @@ LEG = ("theta1", "theta2", "theta3")
 REGENERATE = ("config/blind_search_ik.yaml is out of date; regenerate it with: python -c \"from "
               "blind_search_ik.ros.params import default_yaml as y; print(y(), end='')\" > "
               "config/blind_search_ik.yaml")
+MARKDOWN_PATH = os.path.join(HERE, "..", "docs", "parameters.md")
+REGENERATE_MD = ("docs/parameters.md is out of date; regenerate it with: python -c \"from "
+                 "blind_search_ik.ros.params import parameters_markdown as m; print(m(), end='')\" "
+                 "> docs/parameters.md")
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
+
+
+def test_yaml_file_is_the_generated_text():
+    """config/blind_search_ik.yaml is exactly default_yaml()'s text."""
+    from blind_search_ik.ros.params import default_yaml
+    with open(YAML_PATH, encoding="utf-8") as f:
+        assert f.read() == default_yaml(), REGENERATE
+
+
+def test_parameters_markdown_is_current():
+    """docs/parameters.md is exactly parameters_markdown()'s text (the same table as the YAML),
+    and it names every parameter of the YAML file."""
+    from blind_search_ik.ros.params import parameters_markdown
+    with open(MARKDOWN_PATH, encoding="utf-8") as f:
+        text = f.read()
+    assert text == parameters_markdown(), REGENERATE_MD
+    for name in _yaml_params():
+        assert f"| `{name}` |" in text, name
 
 
 def _yaml_params():
