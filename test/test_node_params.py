@@ -67,14 +67,16 @@ def test_yaml_lists_every_parameter_at_its_default(rig, ros):
     """config/blind_search_ik.yaml (key /**) holds every declared parameter but the MoveIt alias
     names, each with the node's default value (the node runs with robot:=ur5; the file has
     robot: "")."""
-    node = rig(untimed=False).node
+    # The rig lifts max_joint_displacement for the other tests; here it keeps its default.
+    node = rig(untimed=False, max_joint_displacement=1.0).node
     plain = ros.plain_node("plain", ros.namespace())  # rclpy's own parameters, to leave out
     builtin = set(plain.list_parameters([], 0).names)
-    declared = set(node.list_parameters([], 0).names) - builtin
+    declared = {n for n in set(node.list_parameters([], 0).names) - builtin
+                if not n.startswith("qos_overrides.")}  # rclpy's QoS override parameters
     params = _yaml_params()
     assert set(params) == declared - {"kinematics_solver_timeout", "position_only_ik"}, REGENERATE
     for name, value in params.items():
-        if name in ("initial_positions", "command_joints"):
+        if name in ("initial_positions", "command_joints", "velocity_limits"):
             kind = "DOUBLE" if name == "initial_positions" else "STRING"
             assert value == [] and node.describe_parameter(name).type == \
                 getattr(ParameterType, f"PARAMETER_{kind}_ARRAY")
