@@ -6,12 +6,27 @@ import sys
 import numpy as np
 import pytest
 
+import blind_search_ik
 from blind_search_ik import SearchConfig, chain_from_dh, load_robot
 from blind_search_ik.core.config import UNTIMED  # noqa: F401 (the tests import it from here)
 from blind_search_ik.core.kinematics import make_transform
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
+# The package these tests exercise is the one that IMPORTED, wherever it came from (the source
+# tree, a pip install, a colcon install/): tests that look at the package's files, or start
+# a subprocess that must run the same code, go through these, never through this file's
+# location (test_layout.py checks that no test builds a path to the package itself).
+PACKAGE_DIR = os.path.dirname(os.path.abspath(blind_search_ik.__file__))
+IMPORT_ROOT = os.path.dirname(PACKAGE_DIR)  # the sys.path entry the package came from
+
+
+def package_env(**extra) -> dict:
+    """os.environ for a subprocess that must import the same blind_search_ik as this one:
+    PYTHONPATH starts with IMPORT_ROOT (run it with ``cwd=IMPORT_ROOT`` too, so that
+    ``python -c``/``-m`` do not put another tree first)."""
+    path = [IMPORT_ROOT] + [p for p in [os.environ.get("PYTHONPATH")] if p]
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(path), **extra)
 MIMIC_ARM = os.path.join(HERE, "urdf", "mimic_arm.urdf")
 POS_TOL, ORI_TOL = 2e-5, 1e-4
 

@@ -11,18 +11,15 @@ import pytest
 
 from blind_search_ik.core.kinematics import make_transform, rpy_to_matrix
 from setpoint_checks import assert_reaches, setpoint_problems
-from core_helpers import require_interfaces, skip_or_fail
+from core_helpers import IMPORT_ROOT, package_env, require_interfaces, skip_or_fail
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.dirname(sys.executable)
 NODE = os.path.join(BIN, "blind_search_ik_node")
 NS = "/cli_arm"
 
 
 def _env(ros):
-    return dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id),
-                PYTHONPATH=os.pathsep.join([REPO] + [p for p in [os.environ.get("PYTHONPATH")]
-                                                    if p]))  # run this tree's code
+    return package_env(ROS_DOMAIN_ID=str(ros.domain_id))  # the imported package's code
 
 
 @pytest.fixture(scope="module")
@@ -44,11 +41,11 @@ def node_process(ros):
 
 
 def ik(ros, *args, wait="20"):
-    """Run ``python -m blind_search_ik.tools.cli ik ARGS`` (this tree) and return it done."""
+    """Run ``python -m blind_search_ik.tools.cli ik ARGS`` (the imported package) and return it done."""
     cmd = [sys.executable, "-m", "blind_search_ik.tools.cli", "ik", *map(str, args)]
     if wait is not None:
         cmd += ["--wait", wait]
-    return subprocess.run(cmd, env=_env(ros), cwd=REPO, capture_output=True, text=True,
+    return subprocess.run(cmd, env=_env(ros), cwd=IMPORT_ROOT, capture_output=True, text=True,
                           timeout=120)
 
 

@@ -6,7 +6,13 @@ import pathlib
 import subprocess
 import sys
 
-PKG = pathlib.Path(__file__).resolve().parent.parent / "blind_search_ik"
+import blind_search_ik
+
+# The IMPORTED package (the source tree, a pip install or a colcon install/), never a path
+# taken relative to this file: under `colcon test` or from an installed tree that can be
+# another copy, or nothing.
+PKG = pathlib.Path(blind_search_ik.__file__).resolve().parent
+TESTS = pathlib.Path(__file__).resolve().parent
 ROS_MODULES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_msgs",
                "rcl_interfaces", "trajectory_msgs", "std_srvs", "builtin_interfaces",
                "blind_search_ik_interfaces")
@@ -38,8 +44,16 @@ def _imports(path: pathlib.Path) -> set:
     return out
 
 
+def _sources() -> list:
+    """Every module of the imported package; a walk that finds (nearly) none is a broken
+    walk, not a clean package."""
+    found = sorted(PKG.rglob("*.py"))
+    assert len(found) >= 30, f"only {len(found)} modules under {PKG}"
+    return found
+
+
 def _graph() -> dict:
-    modules = {_module_name(p): p for p in PKG.rglob("*.py")}
+    modules = {_module_name(p): p for p in _sources()}
     return {name: {m for m in _imports(path) if m in modules and m != name}
             for name, path in modules.items()}
 
@@ -74,7 +88,7 @@ def test_layers_import_only_downward_and_only_ros_tools_import_ros():
     """core imports no app/ros/tools, app no ros/tools, ros no tools; only ros and tools
     import rclpy or a message package."""
     bad = []
-    for path in PKG.rglob("*.py"):
+    for path in _sources():
         name = _module_name(path)
         layer = name.split(".")[1] if name.count(".") else ""
         imports = _imports(path)
@@ -119,3 +133,47 @@ except ImportError:
                           timeout=300, cwd=str(PKG.parent))
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "blocked"
+
+
+# Names the tests give to their own location (and __file__ itself).
+_HERE_NAMES = {"REPO", "ROOT", "HERE", "TESTS", "__file__"}
+
+
+def _names(node: ast.AST) -> set:
+    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+
+
+def _package_paths_from_the_test_tree(tree: ast.AST) -> list:
+    """Places where a test module builds a path to the package out of its own location: a
+    path join (os.path.join, pathlib's ``/``) of a name for the test tree's location and a
+    "blind_search_ik..." component, or a
+    PYTHONPATH set to the repository (REPO, ROOT, HERE...) instead of the imported package."""
+    out = []
+    for node in ast.walk(tree):
+        parts = []
+        if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "join":
+            parts = node.args
+        elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
+            parts = [node.left, node.right]
+        if any(isinstance(p, ast.Constant) and isinstance(p.value, str)
+               and p.value.split("/")[0] == "blind_search_ik" for p in parts) \
+                and _names(node) & _HERE_NAMES:
+            out.append(node.lineno)
+        if isinstance(node, ast.keyword) and node.arg == "PYTHONPATH" \
+                and _names(node.value) & _HERE_NAMES:
+            out.append(node.value.lineno)
+    return out
+
+
+def test_tests_find_the_imported_package_not_the_source_tree():
+    """No test finds the package's code relative to the test files (that works only from a
+    source tree): they use ``blind_search_ik.__file__`` (core_helpers.PACKAGE_DIR,
+    IMPORT_ROOT, package_env). A planted offender is caught, so the check itself works."""
+    bad = {path.name: lines for path in sorted(TESTS.glob("*.py"))
+           if (lines := _package_paths_from_the_test_tree(
+               ast.parse(path.read_text(encoding="utf-8"))))}
+    assert bad == {}
+    planted = ast.parse('PKG = pathlib.Path(__file__).parent.parent / "blind_search_ik"\n'
+                        'p = os.path.join(REPO, "blind_search_ik", "core")\n'
+                        'env = dict(os.environ, PYTHONPATH=REPO)\n')
+    assert _package_paths_from_the_test_tree(planted) == [1, 2, 3]

@@ -18,7 +18,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from blind_search_ik.core.robots import load_robot
 from blind_search_ik.ros.mock_controller import MockControllerNode, seconds
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from core_helpers import IMPORT_ROOT, package_env  # noqa: E402
 JOINTS = ("j1", "j2", "j3")
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -142,7 +142,7 @@ def test_joint_state_type_follows_setpoints_by_name(rig):
 
 def test_mock_controller_help_lists_its_options():
     proc = subprocess.run([sys.executable, "-m", "blind_search_ik.tools.cli", "mock-controller",
-                           "--help"], cwd=REPO, env=dict(os.environ, PYTHONPATH=REPO),
+                           "--help"], cwd=IMPORT_ROOT, env=package_env(),
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     for option in ("--type", "trajectory,multi_array,joint_state", "--robot", "--urdf", "--base",
@@ -157,10 +157,10 @@ def test_the_tool_runs_a_bundled_robot_and_stops_cleanly_on_ctrl_c(ros):
     ~/rejections across processes, exit status 0 on SIGINT."""
     chain, _ = load_robot("paper_leg")
     ns = ros.namespace()
-    env = dict(os.environ, PYTHONPATH=REPO, ROS_DOMAIN_ID=str(ros.domain_id))
+    env = package_env(ROS_DOMAIN_ID=str(ros.domain_id))
     proc = subprocess.Popen([sys.executable, "-m", "blind_search_ik.tools.cli", "mock-controller",
                              "--robot", "paper_leg", "--namespace", ns, "--rate", "50"],
-                            cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            cwd=IMPORT_ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     client = ros.plain_node("tool_client", ns)
     try:

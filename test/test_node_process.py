@@ -16,21 +16,19 @@ from blind_search_ik.ros.conversions import pose_stamped
 from blind_search_ik.core.kinematics import make_transform
 from setpoint_checks import assert_reaches, setpoint_problems
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
-from core_helpers import skip_or_fail
+from core_helpers import REPO, package_env, skip_or_fail
 
 
 def start_node(ros, *ros_args):
-    """blind_search_ik_node --ros-args ROS_ARGS on the module's domain (this tree's code)."""
+    """blind_search_ik_node --ros-args ROS_ARGS on the module's domain (the imported package's code)."""
     if not os.path.exists(SCRIPT):
         message = (f"console script {SCRIPT} is missing; install the package first: "
                    f"{sys.executable} -m pip install {REPO}")
         skip_or_fail("the script must be there", message)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros.domain_id), PYTHONFAULTHANDLER="1",
-               PYTHONPATH=os.pathsep.join([REPO] + [p for p in [os.environ.get("PYTHONPATH")]
-                                                   if p]))  # run this tree's code
+    env = package_env(ROS_DOMAIN_ID=str(ros.domain_id),
+                      PYTHONFAULTHANDLER="1")  # run the imported package's code
     return subprocess.Popen([SCRIPT, "--ros-args", *ros_args], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 

@@ -23,7 +23,7 @@ from ros_harness import TIMEOUT
 from setpoint_checks import assert_reaches, setpoint_problems
 from core_helpers import require_interfaces
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from core_helpers import IMPORT_ROOT, package_env  # noqa: E402
 UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
               "wrist_2_joint", "wrist_3_joint")
 ETOL, OTOL = 2e-5, 1e-4
@@ -463,7 +463,7 @@ h.close()
 print("ok")
 """
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, cwd=REPO, env=dict(os.environ, PYTHONPATH=REPO))
+                          timeout=120, cwd=IMPORT_ROOT, env=package_env())
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.strip().endswith("ok")
     logs = proc.stdout + proc.stderr

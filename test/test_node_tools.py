@@ -12,14 +12,14 @@ from sensor_msgs.msg import JointState
 from blind_search_ik.tools import echo
 from blind_search_ik.core.kinematics import make_transform
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from core_helpers import IMPORT_ROOT, package_env  # noqa: E402
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 
 
 def tool(args, domain_id, **kwargs):
     """Start ``python -m blind_search_ik.tools.cli ARGS`` on the given domain (this tree's code)."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONPATH=REPO)
-    return subprocess.Popen([sys.executable, "-m", "blind_search_ik.tools.cli"] + args, cwd=REPO,
+    env = package_env(ROS_DOMAIN_ID=str(domain_id))
+    return subprocess.Popen([sys.executable, "-m", "blind_search_ik.tools.cli"] + args, cwd=IMPORT_ROOT,
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             **kwargs)
 
@@ -110,9 +110,9 @@ def test_spin_thread_stops_and_joins_before_the_context_goes(ros):
 
 def param_tool(domain_id, *args):
     """Run ``blind-search-ik param ARGS`` (this tree) to its end; returns the CompletedProcess."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONPATH=REPO)
+    env = package_env(ROS_DOMAIN_ID=str(domain_id))
     return subprocess.run([sys.executable, "-m", "blind_search_ik.tools.cli", "param",
-                           *map(str, args)], cwd=REPO, env=env, capture_output=True, text=True,
+                           *map(str, args)], cwd=IMPORT_ROOT, env=env, capture_output=True, text=True,
                           timeout=120)
 
 
