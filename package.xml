@@ -21,10 +21,18 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <!-- IkResult and ComputeIK (interfaces/): without it the node runs with no compute_ik
+       service and no ik_result topic -->
+  <exec_depend>blind_search_ik_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- yourdfpy (URDF parsing) through rosdep's pip key -->
   <exec_depend>python3-yourdfpy-pip</exec_depend>
   <exec_depend>python3-lxml</exec_depend>
+  <!-- PyYAML: `blind-search-ik param set` reads values as YAML -->
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- numba (the compiled kernels, optional: the numpy backend runs without it) is not
+       declared: rosdep's python3-numba key has no Ubuntu noble (Jazzy) definition, and an
+       unresolvable key makes `rosdep install` fail; see README (pip install numba). -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -1,10 +1,22 @@
 """package.xml as rosdep and catkin_pkg read it, and the LICENSE that matches it."""
 
+import ast
 import pathlib
 import re
+import sys
 import xml.etree.ElementTree as ET
 
+import blind_search_ik
+
+# package.xml and LICENSE are the repository's (what rosdep and colcon read), beside test/;
+# the code whose imports they must cover is the IMPORTED package.
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+PKG = pathlib.Path(blind_search_ik.__file__).resolve().parent
+# Python modules the package imports, and the rosdep key that installs each.
+PYTHON_KEYS = {"numpy": "python3-numpy", "yourdfpy": "python3-yourdfpy-pip",
+               "lxml": "python3-lxml", "yaml": "python3-yaml"}
+# Imported only when present, with a fallback, and not declared (package.xml says why).
+OPTIONAL = {"numba"}
 # catkin_pkg's test of a maintainer email (an address like a@b.c makes it reject package.xml)
 EMAIL = re.compile(r"^[-a-zA-Z0-9_%+]+(\.[-a-zA-Z0-9_%+]+)*@[-a-zA-Z0-9%]+"
                    r"(\.[-a-zA-Z0-9%]+)*\.[a-zA-Z]{2,}$")
@@ -27,3 +39,42 @@ def test_package_xml_declares_what_the_code_and_tests_use():
     text = (ROOT / "LICENSE").read_text(encoding="utf-8")
     assert "Apache License" in text and "Version 2.0, January 2004" in text
     assert "END OF TERMS AND CONDITIONS" in text and len(text) > 10000
+
+
+def _top_level_imports(folder: pathlib.Path) -> set:
+    """Top-level names of every module the files under ``folder`` import (absolute imports,
+    at any depth of a file), without the standard library and the package itself."""
+    out = set()
+    for path in folder.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                out.update(a.name.split(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                out.add(node.module.split(".")[0])
+    return out - set(sys.stdlib_module_names) - {"blind_search_ik"}
+
+
+def _interface_package() -> str:
+    """ros/service.py imports the interface package by name (importlib, so that the node
+    runs without it): the INTERFACE_PACKAGE constant, read without importing rclpy."""
+    tree = ast.parse((PKG / "ros" / "service.py").read_text(encoding="utf-8"))
+    return next(node.value.value for node in ast.walk(tree) if isinstance(node, ast.Assign)
+                and [getattr(t, "id", "") for t in node.targets] == ["INTERFACE_PACKAGE"])
+
+
+def test_exec_depends_cover_every_import():
+    """Every ROS package that ros/ and tools/ import (and the interface package ros/service
+    loads by name) is an exec_depend of package.xml, and every third-party Python module the
+    package imports has its rosdep key there, so that a rosdep install runs every feature."""
+    root = ET.parse(ROOT / "package.xml").getroot()
+    exec_deps = {e.text.strip() for e in root.iter("exec_depend")}
+    ros_side = _top_level_imports(PKG / "ros") | _top_level_imports(PKG / "tools")
+    ros_packages = {m for m in ros_side if m not in PYTHON_KEYS and m not in OPTIONAL}
+    ros_packages.add(_interface_package())
+    assert {"rclpy", "std_msgs", "blind_search_ik_interfaces"} <= ros_packages  # the walk works
+    assert sorted(ros_packages - exec_deps) == []
+    python_modules = _top_level_imports(PKG) - ros_packages - OPTIONAL
+    unknown = python_modules - set(PYTHON_KEYS)
+    assert unknown == set(), f"add the rosdep key of {sorted(unknown)} to PYTHON_KEYS and package.xml"
+    assert sorted({PYTHON_KEYS[m] for m in python_modules} - exec_deps) == []
+    assert not OPTIONAL & {e.split("-")[1] for e in exec_deps if e.startswith("python3-")}
