@@ -177,3 +177,18 @@ def test_tests_find_the_imported_package_not_the_source_tree():
                         'p = os.path.join(REPO, "blind_search_ik", "core")\n'
                         'env = dict(os.environ, PYTHONPATH=REPO)\n')
     assert _package_paths_from_the_test_tree(planted) == [1, 2, 3]
+
+
+def test_ros_free_selection_for_other_pythons():
+    """test/ros_free.py (scripts/core_py312.sh's selection) keeps the core and app tests and
+    leaves out every file that imports ROS, directly, through a helper or a ros/ module, or
+    asks for a ROS fixture."""
+    import ros_free
+
+    files = {f.split("/")[-1] for f in ros_free.ros_free_test_files()}
+    assert {"test_search.py", "test_grid.py", "test_chain.py", "test_properties.py",
+            "test_motion_limits.py", "test_fast_kernels.py"} <= files
+    assert not files & {"test_node.py", "test_node_process.py", "test_commands.py",
+                        "test_mock_controller.py", "test_colcon.py", "test_docs.py"}
+    assert pathlib.Path(ros_free.PKG).resolve() == PKG
+    assert len(files) >= 20
