@@ -35,5 +35,7 @@ setup(
             "blind_search_ik_node = blind_search_ik.ros.node:run",
             "blind-search-ik = blind_search_ik.tools.cli:main",
         ],
+        # the test kit's fixtures (ik_ros, ik_rig) for users' launch-free tests
+        "pytest11": ["blind_search_ik = blind_search_ik.testing.plugin"],
     },
 )

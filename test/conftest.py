@@ -1,7 +1,9 @@
-"""Shared test setup: environment defaults for ROS, and the ROS fixtures (lazy imports).
+"""Shared test setup: environment defaults for ROS, and this suite's ROS fixtures on top of
+the test kit's (``blind_search_ik.testing.plugin``, which pytest loads as the installed
+package's ``pytest11`` entry point).
 
-The ROS-free tests never import rclpy: the fixtures below import the harness
-only when a test asks for them.
+The ROS-free tests never import rclpy: the fixtures import the harness only when a test
+asks for them.
 """
 
 import os
@@ -19,18 +21,17 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
 @pytest.fixture(scope="module")
-def ros(request):
-    """An rclpy Context and executor for one test module, on its own ROS domain id."""
-    from ros_harness import RosHarness, domain_id_for
-
-    harness = RosHarness(domain_id_for(request.module.__name__))
-    yield harness
-    harness.close()
+def ros(ik_ros):
+    """The test kit's ``ik_ros`` (``blind_search_ik.testing.plugin``): an rclpy Context and
+    executor for one test module, on its own ROS domain id."""
+    return ik_ros
 
 
 @pytest.fixture
-def rig(ros):
-    """Factory: ``rig(**parameters)`` starts a node plus a client in a fresh namespace.
+def rig(ros, ik_rig):
+    """Factory: ``rig(**parameters)`` starts a node plus a client in a fresh namespace (the
+    test kit's ``ik_rig``, with this suite's defaults; ``controller="trajectory"`` adds a mock
+    controller).
 
     Unless the test sets a timeout (or ``untimed=False`` to keep every default), the node's
     ``timeout`` is ``core_helpers.UNTIMED``: its solves are bounded by iterations, so a loaded
@@ -39,8 +40,6 @@ def rig(ros):
     """
     from core_helpers import UNTIMED
 
-    made = []
-
     def start(namespace=None, untimed=True, **parameters):
         if untimed and not {"timeout", "kinematics_solver_timeout"} & set(parameters):
             parameters["timeout"] = UNTIMED
@@ -48,11 +47,6 @@ def rig(ros):
             parameters.setdefault("max_joint_displacement", 0.0)  # (test_hardware_commands)
             # and many pair results with synthetic stamps (sec=1000...): no age bound
             parameters.setdefault("max_target_age", 0.0)  # (test_hardware_commands)
-        made.append(ros.start(namespace, **parameters))
-        return made[-1]
+        return ik_rig(namespace, **parameters)
 
     yield start
-    for r in made:
-        r.close()
-    for r in made:
-        r.assert_setpoints_ok()

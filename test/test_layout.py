@@ -11,7 +11,9 @@ ROS_MODULES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_
                "rcl_interfaces", "trajectory_msgs", "std_srvs", "builtin_interfaces",
                "blind_search_ik_interfaces")
 # Each layer may import itself and the layers after it in this list, never those before.
-LAYERS = ("tools", "ros", "app", "core")
+LAYERS = ("testing", "tools", "ros", "app", "core")
+# The layers that may import rclpy and the message packages (testing: the users' test kit).
+ROS_LAYERS = ("testing", "tools", "ros")
 
 
 def _module_name(path: pathlib.Path) -> str:
@@ -71,8 +73,8 @@ def _is_package(name: str) -> bool:
 
 
 def test_layers_import_only_downward_and_only_ros_tools_import_ros():
-    """core imports no app/ros/tools, app no ros/tools, ros no tools; only ros and tools
-    import rclpy or a message package."""
+    """core imports no app/ros/tools/testing, app no ros/tools/testing, ros no tools/testing;
+    only ros, tools and testing import rclpy or a message package."""
     bad = []
     for path in PKG.rglob("*.py"):
         name = _module_name(path)
@@ -82,7 +84,7 @@ def test_layers_import_only_downward_and_only_ros_tools_import_ros():
             below = LAYERS[LAYERS.index(layer):]
             bad += [(name, m) for m in imports if m.startswith("blind_search_ik.")
                     and m.split(".")[1] in LAYERS and m.split(".")[1] not in below]
-        if layer not in ("ros", "tools"):
+        if layer not in ROS_LAYERS:
             bad += [(name, m) for m in imports if m.split(".")[0] in ROS_MODULES]
     assert bad == []
 

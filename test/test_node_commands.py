@@ -22,26 +22,13 @@ TOPICS = {"trajectory": "joint_trajectory_controller/joint_trajectory",
 
 
 def with_controller(rig, ros, kind, joints=UR5, q0=HOME, **params):
-    """The node driving a mock controller of ``kind`` in the same namespace, once the node
-    has the controller's joint_states."""
-    ns = ros.namespace()
-    controller = MockControllerNode(kind, joints, q0, update_rate=250.0, context=ros.context,
-                                    namespace=ns)
-    ros.executor.add_node(controller)
-    r = rig(namespace=ns, command_out_type=kind, command_out_topic=TOPICS[kind], **params)
-    assert r.spin_until(lambda: r.node.ik.measured is not None), "no joint_states"
-    return r, controller
-
-
-def at_rest_at(r, controller, chain, T) -> bool:
-    """True once the controller's joints are at rest with the tip within the tolerance."""
-    def check():
-        now = controller.get_clock().now().nanoseconds * 1e-9
-        q, v, _ = controller.model.state(now)
-        q = dict(zip(controller.joints, q))
-        q = np.array([q[n] for n in chain.joint_names])
-        return not np.any(v) and np.linalg.norm(chain.fk(q)[:3, 3] - T[:3, 3]) <= ETOL
-    return r.spin_until(check)
+    """The node driving a mock controller of ``kind`` (the test kit's ``controller=``), once
+    the node has the controller's joint_states."""
+    params.setdefault("initial_positions", list(q0))
+    if tuple(joints) != tuple(load_robot(params.get("robot", "ur5"))[0].joint_names):
+        params["command_joints"] = list(joints)
+    r = rig(controller=kind, **params)
+    return r, r.controller
 
 
 @pytest.mark.parametrize("mode", ["direct", "servo"])
@@ -52,12 +39,12 @@ def test_jtc_with_jazzy_defaults_takes_every_message(rig, ros, mode, robot, q0):
     chain = load_robot(robot)[0]
     q0 = list(chain.mid if q0 is None else q0)
     r, controller = with_controller(rig, ros, "trajectory", chain.joint_names, q0, robot=robot,
-                                    mode=mode, initial_positions=q0, velocity_limit_scale=0.5)
+                                    mode=mode, velocity_limit_scale=0.5)
     rng = np.random.default_rng(3)
     for _ in range(2):
         T = chain.fk(chain.clamp(np.array(q0) + rng.uniform(-0.3, 0.3, chain.n)))
         assert r.solve(T).flag is False
-        assert at_rest_at(r, controller, chain, T)
+        assert r.settle(T)
     assert controller.rejections == [] and len(controller.accepted) > 0
     r.assert_setpoints_ok()
 
@@ -66,13 +53,11 @@ def test_forward_position_controller_gets_its_joints_in_its_order(rig, ros):
     """multi_array: Float64MultiArray in command_joints order (reversed here), one period's
     cap apart; the mock forward_position_controller rejects nothing and the arm ends FK-true."""
     order = tuple(reversed(UR5))
-    r, controller = with_controller(rig, ros, "multi_array", order,
-                                    list(reversed(HOME)), command_joints=list(order),
-                                    initial_positions=HOME)
+    r, controller = with_controller(rig, ros, "multi_array", order, HOME)
     chain = ros.chains[UR5]
     T = make_transform(TOOL_DOWN, [0.45, 0.1, 0.35])
     assert r.solve(T).flag is False
-    assert at_rest_at(r, controller, chain, T)
+    assert r.settle(T)
     assert controller.rejections == []
     last = r.setpoints[-1]
     assert list(last.msg.data) == list(reversed(last.position))
