@@ -312,7 +312,7 @@ class CommandOutputs:
         rest); True if one was sent (False: nothing was moving, or it failed its checks)."""
         if self._sent is None or not np.any(self._sent.times > self._now()):
             return False
-        plan = self.plan_start()
+        plan = self.plan_start(handover=False)  # the curve it follows, whatever was measured
         if not plan.committed:
             return False
         return not self._publish_plan(plan, np.zeros((0, self.setup.chain.n)),
