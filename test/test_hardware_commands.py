@@ -241,3 +241,19 @@ def test_a_stale_target_is_refused():
     assert rig.outcomes[-1][1].startswith("stale target: its stamp is 0.600 s old")
     assert rig.submit(T, stamp=rig.now - 0.4)
     assert rig.submit(T, stamp=0.0)
+
+
+def test_a_target_is_refused_while_a_joint_is_measured_outside_its_limits():
+    """A measured joint beyond its limits (a moved arm, a soft limit) refuses targets with its
+    name and value: a motion from the clamped joints would start with a jump."""
+    rig = ControllerRig("ur5", "trajectory", q0=HOMES["ur5"], measured=False)
+    q = dict(zip(rig.chain.joint_names, HOMES["ur5"]))
+    q["elbow_joint"] = float(rig.chain.upper[2]) + 0.01
+    rig.ctl.set_measured(q)
+    assert not rig.submit(_targets("ur5", 1, 0.1)[0])
+    ok, reason = rig.outcomes[-1]
+    assert not ok and reason.startswith("measured joints outside their limits: elbow_joint at")
+    assert rig.commands == []
+    q["elbow_joint"] = float(rig.chain.upper[2])
+    rig.ctl.set_measured(q)
+    assert rig.submit(_targets("ur5", 1, 0.1)[0])

@@ -44,6 +44,8 @@ from .work import MotionWork
 NO_MODEL = oc.NO_MODEL
 NO_JOINT_STATES = oc.NO_JOINT_STATES
 STOPPED = "stopped: ~/stop is latched; targets are refused until ~/start"
+# [rad or m] a measured joint this far outside its limits (soft limits included) refuses targets
+MEASURED_SLACK = 1e-3
 
 __all__ = ["IkController", "Snapshot", "NO_MODEL", "NO_JOINT_STATES", "STOPPED"]
 
@@ -233,7 +235,7 @@ class IkController(MotionWork, CommandOutputs):
             return STOPPED, oc.PREEMPTED
         if v.measured_required and self.measured is None:
             return NO_JOINT_STATES, oc.INVALID_ROBOT_STATE
-        stale = self.joint_states_problem()
+        stale = self.joint_states_problem() or self._measured_outside()
         if stale:
             return f"{stale}; targets are refused", oc.INVALID_ROBOT_STATE
         if self.command_problem():
@@ -244,6 +246,18 @@ class IkController(MotionWork, CommandOutputs):
                 return (f"stale target: its stamp is {age:.3f} s old (max_target_age "
                         f"{v.max_target_age:g} s)"), oc.INVALID_GOAL_CONSTRAINTS
         return None
+
+    def _measured_outside(self) -> str:
+        """Why the measured joints are outside the chain's limits (beyond MEASURED_SLACK), or
+        ``""``: a motion from there would start with a jump to the limit."""
+        if self.measured is None:
+            return ""
+        chain = self.setup.chain
+        q = np.array([self.measured[n] for n in chain.joint_names])
+        out = [f"{n} at {x:.6g} (limits [{lo:.6g}, {hi:.6g}])" for n, x, lo, hi in zip(
+            chain.joint_names, q, chain.lower, chain.upper)
+            if not lo - MEASURED_SLACK <= x <= hi + MEASURED_SLACK]
+        return f"measured joints outside their limits: {', '.join(out)}" if out else ""
 
     def submit(self, T_frame, frame_id: str, info: dict, problem: str = "",
                tag=None) -> bool:

@@ -250,7 +250,13 @@ class Rig(RigActions):
         if prev is None and self.node.ik.measured is None:  # the start: initial or mid
             prev = (np.array(get("initial_positions") or chain.mid), np.zeros(chain.n))
         if kind != "trajectory":  # a trajectory's checks are trajectory_problems
-            self.problems += command_problems(chain, q, prev, vcaps, 1.0 / get("control_rate"))
+            problems = command_problems(chain, q, prev, vcaps, 1.0 / get("control_rate"))
+            measured = self.node.ik.measured  # a motion starts where the arm is measured
+            if problems and measured is not None and prev is not None:
+                here = (chain.clamp(np.array([measured.get(n, np.nan)
+                                              for n in chain.joint_names])), None)
+                problems = command_problems(chain, q, here, vcaps, 1.0 / get("control_rate"))
+            self.problems += problems
         self._last[key] = (np.array(q), np.zeros(chain.n) if v is None else np.array(v))
         self.setpoints.append(Command(key, q, v, tfs, msg))
 
