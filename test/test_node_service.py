@@ -410,6 +410,7 @@ def test_stop_during_a_long_topic_solve_answers_at_once_and_preempts_it(rig, ros
     assert res.message == "stopped" and r.flags[-1] is True
     # barrier: a next target is worked only after the stopped solve has returned (one motion
     # group); its result and commands are the only ones after the stop
+    assert r.start_targets() == "targets are taken again"  # the stop latched
     T = tool_down([GOOD[0], GOOD[1] + 0.02, GOOD[2]])
     r.send(T, stamp=_stamp(8))
     assert r.spin_until(lambda: len(r.results) == n_res + 2, timeout=TIMEOUT)

@@ -56,6 +56,18 @@ class GroupExecutor(Executor):
             self._running.remove(done)
             done.result()
 
+    def runner(self, group):
+        """``run(fn)``: call ``fn()`` on ``group``'s worker thread at once, without a wait-set
+        cycle (the node hands a target to its solver so; a guard condition would take one
+        more cycle of this executor). The group's callbacks all run on that one thread, so
+        they still run one at a time; an exception of ``fn`` is raised here, as a
+        callback's is."""
+        pool = self._pools[id(group)]
+
+        def run(fn) -> None:
+            self._running.append(pool.submit(fn))
+        return run
+
     def spin_once(self, timeout_sec: float | None = None) -> None:
         self._spin_once_impl(timeout_sec)
 
@@ -87,9 +99,12 @@ def tune_interpreter() -> None:
 
 def make_executor(node, context=None) -> GroupExecutor:
     """The node's executor: parameters, inputs, ``~/stop`` and the status on the spinning
-    thread; solves and control ticks on one worker thread, compute_ik on another."""
+    thread; solves and control ticks on one worker thread, compute_ik on another. A node
+    that takes a runner (``use_runner``) hands its targets to the solve thread directly."""
     executor = GroupExecutor(node.worker_groups, context=context)
     executor.add_node(node)
+    if hasattr(node, "use_runner"):
+        node.use_runner(executor.runner(node.worker_groups[0]))
     return executor
 
 

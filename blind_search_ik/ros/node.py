@@ -162,6 +162,12 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
         self.get_logger().info(f"solver warmed up for robot {self.ik.setup.label} in "
                                f"{seconds:.2f} s: ready")
 
+    def use_runner(self, run) -> None:
+        """Hand each queued target to the solve thread with ``run(fn)`` (the GroupExecutor's
+        :meth:`~.executor.GroupExecutor.runner` for the solves' group) instead of the guard
+        condition: one executor cycle less between a target and its solve."""
+        self.ik._wake = lambda: run(self._work)
+
     @property
     def worker_groups(self) -> tuple:
         """The callback groups that must run off the thread serving parameters and inputs:
