@@ -38,7 +38,7 @@ class ControllerRig:
     """
 
     def __init__(self, robot: str = "ur5", kind: str = "trajectory", q0=None,
-                 measured: bool = True, **settings):
+                 measured: bool = True, tick_jitter: int = 0, **settings):
         setup = load_robot_setup(robot=robot)
         self.chain = chain = setup.chain
         q0 = chain.mid.copy() if q0 is None else np.asarray(q0, float)
@@ -60,6 +60,9 @@ class ControllerRig:
                                 clock=lambda: self.now)
         self.kind, self._ticks, self._k = kind, 0, 0
         self._per_tick = int(round(UPDATE_RATE / self.ctl.settings.control_rate))
+        # the node's timer: each period late or early by up to tick_jitter controller updates
+        self._jitter, self._rng = tick_jitter, np.random.default_rng(7)
+        self._next_tick = self._per_tick
         self.t_start = 0.0
         self._measure()
 
@@ -87,8 +90,10 @@ class ControllerRig:
         self.model.update(self.now)
         if measure:
             self._measure()
-        if tick and self._k % self._per_tick == 0:
+        if tick and self._k >= self._next_tick:
             self.ctl.tick()
+            self._next_tick = self._k + self._per_tick + (
+                int(self._rng.integers(-self._jitter, self._jitter + 1)) if self._jitter else 0)
 
     def submit(self, T, stamp=None) -> bool:
         """Send a target now and let the node work on it (as its wake-up would)."""

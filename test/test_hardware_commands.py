@@ -80,6 +80,21 @@ def test_forward_position_controller_gets_its_joints_in_order_within_the_caps(ro
         prev = q
 
 
+@pytest.mark.parametrize("mode", ["direct", "servo"])
+def test_a_jittery_control_timer_does_not_change_the_executed_curve(mode):
+    """The node's timer late or early by up to 6 ms each 20 ms period: the points are timed in
+    the node's clock and each message repeats the committed ones, so JTC (taking each message
+    at its next update) still executes a curve within the velocity and acceleration caps."""
+    rig = ControllerRig("ur5", "trajectory", q0=HOMES["ur5"], mode=mode, tick_jitter=3)
+    for T in _targets("ur5", 2, 0.3, seed=5):
+        assert rig.submit(T)
+        rig.run_until_idle()
+        _assert_reached(rig, T)
+    assert rig.model.rejections == []
+    v_ratio, a_ratio = rig.excess()
+    assert v_ratio <= 1 + SLACK and a_ratio <= 1 + SLACK and v_ratio > 0.3
+
+
 @pytest.mark.parametrize("rate", [30.0, 50.0, 100.0])
 def test_a_target_stream_hands_over_without_a_sawtooth(rate):
     """Targets streamed at 30-100 Hz along a line (servo): each new target goes on from the
