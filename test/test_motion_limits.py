@@ -10,7 +10,8 @@ from blind_search_ik.app.controller import IkController
 from blind_search_ik.app.outcomes import NO_JOINT_STATES
 from blind_search_ik.app.robot_setup import load_robot_setup
 from blind_search_ik.app.settings import NodeSettings
-from blind_search_ik.core.config import SearchConfig
+from blind_search_ik.app.work import waypoint_timeout
+from blind_search_ik.core.config import UNTIMED, SearchConfig
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN
 from setpoint_checks import assert_reaches
@@ -116,6 +117,31 @@ def test_servo_waypoint_solve_is_bounded_by_the_period_and_overruns_are_counted(
     assert np.allclose(seeds[0], HOME) and np.allclose(seeds[1], HOME + 1e-4)
     assert np.allclose(seeds[2], HOME + 2e-4)  # each retry goes on from the best joints
     assert out["outcomes"][-1][0] is True and len(out["commands"]) >= 2
+
+
+@pytest.mark.parametrize("timeout, waypoint", [(UNTIMED, UNTIMED), (2.0, 0.02), (0.01, 0.01)],
+                         ids=["untimed", "timed", "timeout-under-a-period"])
+def test_servo_waypoint_budget_is_one_period_unless_untimed(timeout, waypoint):
+    """A servo run's waypoint solver gets one control period (20 ms at 50 Hz), or the solve
+    timeout when that is shorter; under UNTIMED (the tests' setting: solves bounded by
+    iterations) its waypoints are untimed too. The run reaches its target either way."""
+    out = {"commands": [], "outcomes": []}
+    ctl = IkController(load_robot_setup(robot="ur5"),
+                       NodeSettings(mode="servo", initial_positions=list(HOME), control_rate=50.0,
+                                    max_joint_displacement=0.0), SearchConfig(timeout=timeout),
+                       out["commands"].append,
+                       lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
+                       lambda level, text: None)
+    T = make_transform(TOOL_DOWN, UR5.fk(HOME)[:3, 3] + [0.0, -0.02, 0.0])
+    assert ctl.submit(T, "", {}) and ctl.work()
+    direct, local = ctl._get_solvers()
+    assert ctl.motion._solve == local.solve  # the run solves its waypoints with the local one
+    assert local.solver.config.timeout == waypoint and direct.solver.config.timeout == timeout
+    assert waypoint_timeout(timeout, 0.02) == waypoint  # the warm-up's waypoint budget
+    while ctl.tick():
+        pass
+    assert out["outcomes"][-1][0] is True, out["outcomes"]
+    assert_reaches(UR5, out["commands"][-1].positions, T, 2e-5, 1e-4)
 
 
 def _steps_of(q0, commands):

@@ -16,12 +16,21 @@ import time
 import numpy as np
 
 from ..core.checks import reach_problem
+from ..core.config import UNTIMED
 from ..core.search import BlindSearchSolver, Tracker
 from . import outcomes as oc
 from .commands import BrakeRun, JointRun
 from .jobs import Job
 from .motion import ServoRun, ServoStep, setpoint_problem
 from .outputs import Plan
+
+def waypoint_timeout(timeout: float, period: float) -> float:
+    """The time budget [s] of a servo waypoint solve: one control ``period``, or less when the
+    solve ``timeout`` is shorter; but an untimed configuration (``timeout >= UNTIMED``, the
+    budget no solve comes near, as the tests set it) keeps its waypoint solves untimed too,
+    so that they are bounded by iterations alone and the machine's load changes nothing."""
+    return timeout if timeout >= UNTIMED else min(timeout, period)
+
 
 def solver_error(exc: Exception) -> str:
     """The reason of a target whose solve raised ``exc``."""
@@ -37,7 +46,7 @@ class MotionWork:
     def _get_solvers(self):
         if self._solvers is None:
             chain, cfg = self.setup.chain, self.config
-            local = cfg.replace(restarts=0, timeout=min(cfg.timeout, self._period()))
+            local = cfg.replace(restarts=0, timeout=waypoint_timeout(cfg.timeout, self._period()))
             self._solvers = (Tracker(BlindSearchSolver(chain, cfg)),
                              Tracker(BlindSearchSolver(chain, local)))
         return self._solvers
@@ -55,7 +64,8 @@ class MotionWork:
                 return 0.0
             chain, cfg = self.setup.chain, self.config
         t0 = time.perf_counter()
-        for config in (cfg, cfg.replace(restarts=0, timeout=min(cfg.timeout, self._period()))):
+        waypoint = waypoint_timeout(cfg.timeout, self._period())
+        for config in (cfg, cfg.replace(restarts=0, timeout=waypoint)):
             warm_solves(BlindSearchSolver(chain, config), batch=False)
         return time.perf_counter() - t0
 
