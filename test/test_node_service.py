@@ -5,7 +5,6 @@ import math
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -162,14 +161,16 @@ def test_service_seed_outside_the_limits_is_clamped(rig, ros):
 
 
 def test_service_timeout_is_honoured(rig, ros):
-    """timeout > 0 is the solve's budget; 0 means the node's own timeout parameter."""
+    """timeout > 0 is the solve's budget; 0 means the node's own timeout parameter. TIMED_OUT
+    says the budget ended the solve: at least that budget was spent (how soon after it the
+    solve ends is a speed, measured in bench/timing_marks.py)."""
     r = rig(timeout=0.6, **SLOW_PARAMS)
     a = r.ask(tool_down(SLOW), timeout=0.15)
     assert a.error_code == oc.TIMED_OUT
-    assert 0.15 <= a.solve_time < 0.15 + 0.3
+    assert a.solve_time >= 0.15
     a = r.ask(tool_down(SLOW))
     assert a.error_code == oc.TIMED_OUT
-    assert 0.6 <= a.solve_time < 0.6 + 0.3
+    assert a.solve_time >= 0.6
 
 
 def test_service_moves_nothing(rig, ros):
@@ -351,18 +352,19 @@ def _get_param(r, name):
 
 def test_service_and_parameters_answer_during_a_long_topic_solve(rig, ros):
     """While a 2 s topic solve runs, compute_ik answers a quick question and get_parameters
-    answers; the topic target's result comes after both."""
+    answers; the topic target's result comes after both. Proven by order: the topic solve has
+    started before the questions and is still running when both answers are in."""
     r = rig(threaded=True, timeout=2.0, **SLOW_PARAMS)
     assert r.params.wait_for_services(timeout_sec=TIMEOUT)
     r.ask(tool_down(GOOD))  # warm up the service's solver
-    t0 = time.monotonic()
     r.send(tool_down(SLOW), stamp=_stamp(1))
-    assert r.spin_until(lambda: r.node.ik.stats["received"] == 1 and r.node.ik._pending is None)
+    assert r.spin_until(lambda: r.node.ik._solving is not None), "the solve did not start"
     a = r.ask(tool_down([0.4, -0.1, 0.3]))
     assert a.error_code == oc.SUCCESS
     value = _get_param(r, "timeout")
     assert value.double_value == 2.0
-    assert r.results == [] and time.monotonic() - t0 < 1.5  # the long solve is still running
+    assert r.node.ik._solving is not None, "the topic solve ended before both answers came"
+    assert r.results == []
     assert r.spin_until(lambda: len(r.results) == 1)
     assert r.results[0].error_code == oc.TIMED_OUT and r.results[0].solve_time >= 2.0
 
@@ -374,8 +376,10 @@ def test_topic_and_parameters_answer_during_a_long_service_solve(rig, ros):
     assert r.params.wait_for_services(timeout_sec=TIMEOUT)
     r.solve(tool_down(GOOD))  # warm up the node's solvers
     n_sp = len(r.setpoints)
-    t0 = time.monotonic()
+    started = r.node.compute_ik.answerer.solves_started
     future = r.ask_async(tool_down(SLOW), timeout=2.0)
+    assert r.spin_until(lambda: r.node.compute_ik.answerer.solves_started == started + 1), \
+        "the service's solve did not start"
     # a short move: direct mode streams capped steps at control_rate, and the target's
     # result comes after the last one, well within the service's 2 s
     T = tool_down([GOOD[0], GOOD[1] + 0.02, GOOD[2]])
@@ -385,7 +389,7 @@ def test_topic_and_parameters_answer_during_a_long_service_solve(rig, ros):
     assert_reaches(ur5(ros), r.setpoints[-1].position, T, ETOL, OTOL)
     assert _get_param(r, "mode").string_value == "direct"
     assert all(x.successful for x in r.set_params(etol=3e-5))
-    assert not future.done() and time.monotonic() - t0 < 1.5
+    assert not future.done(), "the service answered before the topic target and parameters"
     assert r.spin_until(future.done)
     a = future.result()
     assert a.error_code == oc.TIMED_OUT and a.solve_time >= 2.0
@@ -401,11 +405,9 @@ def test_stop_during_a_long_topic_solve_answers_at_once_and_preempts_it(rig, ros
     n_sp, n_flags, n_res = len(r.setpoints), len(r.flags), len(r.results)
     r.send(tool_down(SLOW), stamp=_stamp(7))
     assert r.spin_until(lambda: r.node.ik._solving is not None), "the solve did not start"
-    t0 = time.monotonic()
     assert r.stop() == "stopped the solve in progress; targets are refused until ~/start"
     assert r.spin_until(lambda: len(r.results) == n_res + 1 and len(r.flags) == n_flags + 1)
-    assert time.monotonic() - t0 < 1.5  # the 2 s solve is still running
-    res = r.results[-1]
+    res = r.results[-1]  # PREEMPTED "stopped", not TIMED_OUT: answered before the solve ended
     assert res.header.stamp == _stamp(7) and res.error_code == oc.PREEMPTED
     assert res.message == "stopped" and r.flags[-1] is True
     # barrier: a next target is worked only after the stopped solve has returned (one motion
@@ -423,11 +425,12 @@ def test_robot_replaced_during_a_service_solve_is_preempted(rig, ros):
     """Switching robots (a parameter change, answered at once) during a long compute_ik solve
     makes the answer PREEMPTED; the next question is answered for the new robot."""
     r = rig(threaded=True, **SLOW_PARAMS)
+    started = r.node.compute_ik.answerer.solves_started
     future = r.ask_async(tool_down(SLOW), timeout=1.5)
-    time.sleep(0.2)
-    t0 = time.monotonic()
+    assert r.spin_until(lambda: r.node.compute_ik.answerer.solves_started == started + 1), \
+        "the service's solve did not start"
     assert all(x.successful for x in r.set_params(robot="panda"))
-    assert not future.done() and time.monotonic() - t0 < 1.0
+    assert not future.done(), "the service answered before the parameter change"
     assert r.spin_until(future.done)
     a = future.result()
     assert a.error_code == oc.PREEMPTED and "robot model replaced during the solve" in a.message

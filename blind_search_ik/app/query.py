@@ -85,7 +85,9 @@ class QueryAnswerer:
     """Answers IK questions with solvers of its own (one thread at a time).
 
     The solver is rebuilt when the robot or the configuration changes; one is
-    kept per time budget asked for (at most a few).
+    kept per time budget asked for (at most a few). ``solves_started`` counts the
+    solves begun (a question's solve is running once it has grown and the answer is
+    not back yet).
     """
 
     _KEEP = 4
@@ -93,6 +95,7 @@ class QueryAnswerer:
     def __init__(self):
         self._setup = None
         self._solvers: dict = {}
+        self.solves_started = 0
 
     def _solver(self, setup, config: SearchConfig) -> BlindSearchSolver:
         if setup is not self._setup:
@@ -144,7 +147,9 @@ class QueryAnswerer:
                                            snapshot.q)
         if problem:
             return refuse(oc.INVALID_ROBOT_STATE, f"invalid seed: {problem}", T)
-        result = self._solver(snapshot.setup, config).solve(T, q0)
+        solver = self._solver(snapshot.setup, config)
+        self.solves_started += 1
+        result = solver.solve(T, q0)
         code, message = oc.outcome_code(result.success, result.reason), result.reason
         problem = setpoint_problem(chain, result.q)
         if problem:
