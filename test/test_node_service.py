@@ -399,7 +399,7 @@ def test_stop_during_a_long_topic_solve_answers_at_once_and_preempts_it(rig, ros
     """On the multi-threaded executor, ~/stop during a 2 s direct solve of a topic target
     answers while the solve still runs: the target is finished with the flag raised
     ("stopped") and PREEMPTED on ik_result, its answer is never published, and the next
-    target is solved as usual."""
+    target after ~/start (the stop is latched) is solved as usual."""
     r = rig(threaded=True, timeout=2.0, **SLOW_PARAMS)
     r.solve(tool_down(GOOD))  # warm up
     n_sp, n_flags, n_res = len(r.setpoints), len(r.flags), len(r.results)
@@ -410,8 +410,10 @@ def test_stop_during_a_long_topic_solve_answers_at_once_and_preempts_it(rig, ros
     res = r.results[-1]  # PREEMPTED "stopped", not TIMED_OUT: answered before the solve ended
     assert res.header.stamp == _stamp(7) and res.error_code == oc.PREEMPTED
     assert res.message == "stopped" and r.flags[-1] is True
-    # barrier: a next target is worked only after the stopped solve has returned (one motion
-    # group); its result and commands are the only ones after the stop
+    # the stop is latched: ~/start takes targets again. Barrier: a next target is worked only
+    # after the stopped solve has returned (one motion group); its result and commands are
+    # the only ones after the stop
+    assert r.start_targets() == "targets are taken again"
     T = tool_down([GOOD[0], GOOD[1] + 0.02, GOOD[2]])
     r.send(T, stamp=_stamp(8))
     assert r.spin_until(lambda: len(r.results) == n_res + 2, timeout=TIMEOUT)
