@@ -63,7 +63,7 @@ def test_line_pieces_bounds_both_steps():
     assert line_pieces(a, a, 0.01, 0.01) == 1
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=12, deadline=None, derandomize=True, database=None)
 @given(st.lists(st.floats(-0.08, 0.08), min_size=3, max_size=3), st.floats(0.05, 1.0))
 def test_servo_run_is_velocity_limited_and_ends_on_target(offset, scale):
     """ServoRun setpoints never exceed velocity * scale * dt per joint and the last meets the
