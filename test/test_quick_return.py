@@ -40,7 +40,10 @@ def test_quick_return_equals_the_full_search(kernel, extra):
         a, b = fast.solve(T, seed), slow.solve(T, seed)
         np.testing.assert_array_equal(a.q, b.q)
         assert [getattr(a, f) for f in FIELDS] == [getattr(b, f) for f in FIELDS]
-        assert a.iterations == (0 if i != 4 else a.iterations)
+        if i == 4:  # the clamped seed does not meet the target: the search ran from it
+            assert a.seed_clamped and a.iterations > 0
+        else:  # met by the seed: returned at once
+            assert a.iterations == 0 and not a.seed_clamped
         assert not a.q.flags.writeable
     assert a.success
 
