@@ -1,12 +1,12 @@
 """Hostile input at the ROS boundary (the 13 cases of issue 12), in process.
 
 Each case runs while a servo run is in progress. The input must be refused (or, for
-numbers that are merely extreme, answered) with a clear reason in the node's log,
-found within REJECT_BOUND of sending it, while that run is still going; the run
-must then end solved on its target, the robot must be the same, and the process'
-RSS must not have grown by more than RSS_BOUND. The node's log is read back from
-/rosout (the harness' ``wait_for_log``), so every "it was refused" is positive
-evidence, never a silence.
+numbers that are merely extreme, answered) with a clear reason in the node's log while
+that run is still going; the run must then end solved on its target, the robot must be
+the same, and the process' RSS must not have grown by more than RSS_BOUND. The node's log
+is read back from /rosout (the harness' ``wait_for_log``), so every "it was refused" is
+positive evidence, never a silence. The inputs and the run are in hostile_cases.py; how
+soon each is refused (within 1 s) is a pass mark of bench/timing_marks.py, not a test.
 """
 
 import gc
@@ -26,152 +26,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from blind_search_ik.core.kinematics import make_transform
-from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
-from blind_search_ik.core.urdf import MAX_LINKS, MAX_URDF_CHARS
+from blind_search_ik.core.robots import TOOL_DOWN
+from blind_search_ik.core.urdf import MAX_URDF_CHARS
+from hostile_cases import (DESCRIPTIONS, ENTITIES, ETOL, FIFTY_MB, HUGE_QUATERNION,
+                           HUGE_QUATERNION_WORDS, JOINT_STATES_PARAMS, KEPT, MANY_NAMES,
+                           MANY_NAMES_WORDS, MEGABYTE_FRAME, MEGABYTE_FRAME_TARGET,
+                           MEGABYTE_FRAME_WORDS, NO_LINKS, OTOL, RSS_BOUND, UR5, RunInProgress,
+                           external_entity, pose, rss_kib)
 from setpoint_checks import assert_reaches
-from ros_harness import pose_msg
-
-HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
-UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
-       "wrist_2_joint", "wrist_3_joint")
-REJECT_BOUND = 1.0  # [s] from sending the input to the node's log line about it
-RSS_BOUND = 50 * 1024  # [KiB]
-ETOL, OTOL = 2e-5, 1e-4
-
-
-def rss_kib() -> int:
-    with open("/proc/self/status", encoding="ascii") as f:
-        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
-
-
-class RunInProgress:
-    """A servo run of about 2 s toward a target, started before the hostile input."""
-
-    def __init__(self, rig, ros, **params):
-        # The robot comes from the robot_description topic, so that hostile descriptions on
-        # that topic reach the node (a robot named by a parameter closes the topic).
-        self.r = rig(mode="servo", servo_linear_speed=0.05, initial_positions=HOME, robot="",
-                     **params)
-        self.r.description_pub.publish(String(data=robot_urdf("ur5")))
-        assert self.r.spin_until(lambda: self.r.node.ik.setup is not None), "no robot"
-        self.chain = self.r.node.ik.setup.chain  # the topic's ur5, cut where the URDF branches
-        assert self.chain.joint_names == UR5
-        start = self.chain.fk(np.array(HOME))  # the tip's pose at HOME, moved 0.1 m along -y
-        self.T = make_transform(start[:3, :3], start[:3, 3] + [0.0, -0.1, 0.0])
-        self.label = self.r.node.ik.setup.label
-        if params.get("use_joint_states"):  # targets wait for the first complete joint_states
-            assert self.r.spin_until(lambda: self.r.joint_pub.get_subscription_count() > 0)
-            self.r.joint_pub.publish(JointState(name=list(UR5), position=list(HOME)))
-            assert self.r.spin_until(lambda: self.r.node.ik.measured is not None)
-        self.stamp = self.r.send(self.T)
-        assert self.r.spin_until(lambda: len(self.r.setpoints) >= 3), "the run did not start"
-        gc.collect()
-        self.rss0 = rss_kib()
-
-    def running(self) -> bool:
-        return self.stamp not in self.r.diags
-
-    def refused(self, send, *words) -> str:
-        """``send()`` the input (made beforehand); the node's log line holding ``words`` (a
-        positive barrier) is stamped within REJECT_BOUND of the message being handed over,
-        while the run is still going. The clock starts when ``publish`` has returned (in
-        process the middleware has then delivered it; the publisher's own conversion and
-        serialization, 50 MB of it in one case, are not the node's time) and stops at the
-        log line's own stamp (the node's clock, the system clock, when it logged), so this
-        client's delay in reading /rosout does not count either."""
-        start = len(self.r.logs)
-        send()
-        t0 = time.time()
-        _, line, stamp = self.r.wait_for_log_entry(*words, start=start)
-        took = stamp - t0
-        print(f"refused {took:.3f} s after it was handed over: {line[:100]}")
-        assert took <= REJECT_BOUND, f"refused {took:.2f} s after it was handed over"
-        assert self.running(), "the run ended before the input was refused: make it longer"
-        return line
-
-    def survived(self) -> None:
-        """The run ends solved on its target, on the same robot, and RSS stayed bounded."""
-        r = self.r
-        assert r.spin_until(lambda: not self.running()), "the run did not end"
-        d = r.diags[self.stamp]
-        assert d["outcome"] == "solved", d
-        # the outcome is seen in process at once; its last command comes over the topic
-        assert r.spin_until(lambda: _reaches(self.chain, r.setpoints[-1].position, self.T))
-        assert r.node.ik.setup.label == self.label
-        assert_reaches(self.chain, r.setpoints[-1].position, self.T, ETOL, OTOL)
-        gc.collect()
-        grew = rss_kib() - self.rss0
-        assert grew <= RSS_BOUND, f"RSS grew by {grew / 1024:.0f} MB"
-
-
-def _reaches(chain, q, T) -> bool:
-    try:
-        assert_reaches(chain, q, T, ETOL, OTOL)
-    except AssertionError:
-        return False
-    return True
-
-
-# ---------------------------------------------------------------------- robot_description
-def urdf(joints=None, links=("a", "b", "c"), head=""):
-    """A 2-joint arm (or the given joints) as URDF text."""
-    lim = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
-    if joints is None:
-        joints = [("j1", "a", "b", '<origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>' + lim),
-                  ("j2", "b", "c", '<origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>' + lim)]
-    return (f'{head}<robot name="r">' + "".join(f'<link name="{n}"/>' for n in links)
-            + "".join(f'<joint name="{n}" type="revolute"><parent link="{p}"/>'
-                      f'<child link="{c}"/>{body}</joint>' for n, p, c, body in joints)
-            + "</robot>")
-
-
-def billion_laughs():
-    decl = '<!ENTITY a "aaaaaaaaaa">' + "".join(
-        f'<!ENTITY {chr(98 + i)} "{("&" + chr(97 + i) + ";") * 10}">' for i in range(9))
-    return urdf(head=f'<?xml version="1.0"?><!DOCTYPE robot [{decl}]>').replace(
-        '<robot name="r">', '<robot name="&j;">')
-
-
-def ten_thousand_links():
-    n = 10_000
-    lim = '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>'
-    return urdf([(f"j{i}", f"l{i}", f"l{i + 1}", lim) for i in range(n - 1)],
-                [f"l{i}" for i in range(n)])
-
-
-def with_limits(lower, upper, origin='<origin xyz="0 0 0.1"/>'):
-    body = (f'{origin}<axis xyz="0 0 1"/><limit lower="{lower}" upper="{upper}" effort="1" '
-            'velocity="1"/>')
-    lim = '<axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>'
-    return urdf([("j1", "a", "b", body), ("j2", "b", "c", lim)])
-
-
-# 50 MB as 50,000,000 characters. The middleware (Fast DDS) keeps one buffer of the largest
-# message it has carried, once per process (measured: the first 50 MB message adds its size to
-# the RSS, and later ones add nothing), so a message of this size uses most of RSS_BOUND by
-# itself; test_repeated_huge_description_does_not_grow_rss checks that nothing accumulates.
-FIFTY_MB = 50_000_000
-# the topic's ur5 is cut from its root to where its tree branches (default_tip)
-KEPT = "robot_description message ignored, keeping robot ur5 (base_link -> wrist_3_link): "
-DESCRIPTIONS = {
-    "billion-laughs": (billion_laughs, "entity declarations are not accepted"),
-    "50MB-string": (lambda: urdf().replace("<robot name=\"r\">", "<robot name=\"r\"><!--"
-                                           + "x" * FIFTY_MB + "-->"),
-                    f"at most {MAX_URDF_CHARS} are accepted"),
-    "10000-links": (ten_thousand_links, f"URDF has 10000 links; at most {MAX_LINKS}"),
-    "cycle": (lambda: urdf([("j1", "a", "b", ""), ("j2", "b", "c", ""), ("j3", "c", "a", "")]),
-              "exactly one root link, found []"),
-    "nan-origin": (lambda: with_limits(-1, 1, '<origin xyz="nan 0 0.1"/>'),
-                   "joint 'j1' has a NaN or inf in its <origin>"),
-    "inf-origin": (lambda: with_limits(-1, 1, '<origin rpy="0 inf 0"/>'),
-                   "joint 'j1' has a NaN or inf in its <origin>"),
-    "nan-limit": (lambda: with_limits("nan", 1), "limits must be finite, got lower nan"),
-    "inf-limits": (lambda: with_limits("-inf", "inf"), "limits must be finite, got lower -inf"),
-    "lower-above-upper": (lambda: with_limits(1, -1),
-                          "joint 'j1': lower limit 1.0 is above upper limit -1.0"),
-    "duplicate-joint-names": (lambda: urdf().replace('name="j2"', 'name="j1"'),
-                              "duplicate joint names ['j1']"),
-}
 
 
 @pytest.mark.parametrize("case", list(DESCRIPTIONS))
@@ -187,8 +49,8 @@ def test_hostile_robot_description_is_refused(rig, ros, case):
     del msg
     # Replace the latched sample (the 50 MB one would stay in the publisher's history) by a
     # small one that is refused too.
-    run.refused(lambda: run.r.description_pub.publish(String(data="<robot name='x'/>")), KEPT,
-                "URDF has no links")
+    run.refused(lambda: run.r.description_pub.publish(String(data=NO_LINKS[0])), KEPT,
+                NO_LINKS[1])
     run.survived()
 
 
@@ -208,8 +70,7 @@ def test_repeated_huge_description_does_not_grow_rss(rig, ros):
         pub.publish(msg)
 
     def small():
-        run.refused(lambda: pub.publish(String(data="<robot name='x'/>")), KEPT,
-                    "URDF has no links")
+        run.refused(lambda: pub.publish(String(data=NO_LINKS[0])), KEPT, NO_LINKS[1])
     run.refused(huge, KEPT, f"at most {MAX_URDF_CHARS} are accepted")
     small()
     gc.collect()
@@ -248,12 +109,8 @@ def test_external_entity_reads_nothing_outside_the_xml(rig, ros, tmp_path):
     watcher.start()
     try:
         run = RunInProgress(rig, ros)
-        xml = urdf(head=f'<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY s SYSTEM '
-                        f'"file://{fifo}">]>').replace('<link name="a"/>',
-                                                       '<link name="a"><!-- &s; --></link>')
-        xml = xml.replace('name="r"', 'name="&s;"')
-        run.refused(lambda: run.r.description_pub.publish(String(data=xml)), KEPT,
-                    "entity declarations are not accepted")
+        xml = external_entity(fifo)
+        run.refused(lambda: run.r.description_pub.publish(String(data=xml)), KEPT, ENTITIES)
         run.survived()
     finally:
         stop.set()
@@ -267,13 +124,13 @@ def test_megabyte_frame_id_is_refused_and_cut_in_the_log(rig, ros):
     """Case 9: a target with a 1 MB frame_id is flagged as an unknown frame; the log line and
     the diagnostics hold the name cut to 80 characters with its length."""
     run = RunInProgress(rig, ros)
-    r, frame = run.r, "f" * 2 ** 20
+    r = run.r
     n_flags = len(r.flags)
     stamp = {}
 
     def send():
-        stamp["s"] = r.send(make_transform(TOOL_DOWN, [0.4, 0.1, 0.3]), frame_id=frame)
-    line = run.refused(send, "invalid target: unknown frame", "(1048576 characters)")
+        stamp["s"] = r.send(MEGABYTE_FRAME_TARGET, frame_id=MEGABYTE_FRAME)
+    line = run.refused(send, *MEGABYTE_FRAME_WORDS)
     assert len(line) < 2000 and "f" * 81 not in line, len(line)
     assert r.spin_until(lambda: stamp["s"] in r.diags and len(r.flags) > n_flags)
     d = r.diags[stamp["s"]]
@@ -281,10 +138,6 @@ def test_megabyte_frame_id_is_refused_and_cut_in_the_log(rig, ros):
     assert d["frame_id"] == "f" * 80 + "... (1048576 characters)"
     assert len(d["reason"]) < 2000
     run.survived()
-
-
-def pose(x, y, z, q=(1.0, 0.0, 0.0, 0.0)):
-    return pose_msg(x, y, z, q)
 
 
 @pytest.mark.parametrize("x, outcome, words", [
@@ -313,8 +166,8 @@ def test_extreme_coordinates_are_answered(rig, ros, x, outcome, words):
 def test_huge_orientation_component_is_rejected(rig, ros):
     """Case 10, in the quaternion: a component of 1e308 (its norm overflows) is refused."""
     run = RunInProgress(rig, ros)
-    run.refused(lambda: run.r.send(msg=pose(0.4, 0.1, 0.3, (0.0, 0.0, 1e308, 1.0))),
-                "invalid target: the orientation quaternion has norm inf")
+    run.refused(lambda: run.r.send(msg=pose(0.4, 0.1, 0.3, HUGE_QUATERNION)),
+                *HUGE_QUATERNION_WORDS)
     run.survived()
 
 
@@ -363,14 +216,13 @@ def test_burst_of_ten_thousand_targets(rig, ros):
 def test_joint_states_with_100000_names(rig, ros):
     """Case 11: 100,000 names without the chain's joints are refused (the log line cut);
     100,000 names with them are read, and only the robot's own joints are kept."""
-    run = RunInProgress(rig, ros, use_joint_states=True, joint_states_timeout=0.0)
+    run = RunInProgress(rig, ros, **JOINT_STATES_PARAMS)
     r = run.r
     measured = dict(r.node.ik.measured)
     assert r.spin_until(lambda: r.joint_pub.get_subscription_count() > 0)
-    names = [f"extra_{i}" for i in range(100_000)]
+    names = MANY_NAMES
     msg = JointState(name=names, position=[0.0] * len(names))
-    line = run.refused(lambda: r.joint_pub.publish(msg), "joint_states message ignored: "
-                       "missing joints", "... (100000 in all)")
+    line = run.refused(lambda: r.joint_pub.publish(msg), *MANY_NAMES_WORDS)
     assert len(line) < 3000, len(line)
     assert r.node.ik.measured == measured  # the last good message still seeds
     q_now = list(r.setpoints[-1].position)
