@@ -1,5 +1,6 @@
 """The installed console script blind_search_ik_node, in its own process, with the YAML file."""
 
+import itertools
 import os
 import signal
 import subprocess
@@ -81,23 +82,32 @@ def test_console_script_solves_a_target_from_another_process(ros, node_process):
     client.destroy_node()
 
 
-# Issue 12: SIGTERM and SIGINT end the node within 1 s. The console script skips the
-# interpreter's finalisation once the node is shut down (``ros.node.run``): measured
-# 0.10-0.11 s under a stream of targets with two busy loops on both cores (README).
-EXIT_BOUND = 1.0  # [s]
+# Issue 12: SIGTERM and SIGINT end the node cleanly (within 1 s: a pass mark of
+# bench/timing_marks.py, which runs signal_under_a_stream below; no test asserts it). The
+# console script skips the interpreter's finalisation once the node is shut down
+# (``ros.node.run``).
 HANG_BOUND = 10.0  # [s] after which a node still running is taken for hung (stacks dumped)
 
 
-@pytest.mark.parametrize("mode, sig", [("direct", signal.SIGTERM), ("servo", signal.SIGTERM),
-                                       ("servo", signal.SIGINT)],
-                         ids=["direct-SIGTERM", "servo-SIGTERM", "servo-SIGINT"])
-def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
-    """SIGTERM or SIGINT while targets stream in (direct: a flood, so a solve is always running;
-    servo: a run is always publishing) ends the process within EXIT_BOUND (1 s), with exit code
-    0 and no traceback (nothing is published on the dead context); every setpoint sent was safe."""
-    ns = f"/sig_{mode}_{sig.name.lower()}_{os.getpid()}"
+class Exited:
+    """How a node process ended: its code, stderr, the setpoints it sent, and ``after``, the
+    seconds from the signal to its exit (seen by a thread blocked in ``wait``)."""
+
+    def __init__(self, returncode, err, setpoints, after):
+        self.returncode, self.err, self.setpoints, self.after = returncode, err, setpoints, after
+
+
+def signal_under_a_stream(ros, mode, sig) -> Exited:
+    """Start the console script (robot ur5, ``mode``), stream targets to it (direct: a flood,
+    so a solve is always running; servo: a run is always publishing), send ``sig`` once 20
+    setpoints have come, and keep streaming until it exits; a node still running HANG_BOUND
+    after the signal has its stacks dumped and fails."""
+    import threading
+
+    ns = f"/sig_{mode}_{sig.name.lower()}_{os.getpid()}_{next(_RUNS)}"
     proc = start_node(ros, "-r", f"__ns:={ns}", "-p", "robot:=ur5", "-p", f"mode:={mode}",
                       "-p", "initial_positions:=[0.0, -1.57, 1.57, -1.57, -1.57, 0.0]")
+    client = None
     try:
         client = ros.plain_node("signal_client", ns)
         setpoints = []
@@ -120,31 +130,48 @@ def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
         while len(setpoints) < 20 and time.monotonic() < deadline:
             stream()
         assert len(setpoints) >= 20, "the node did not stream setpoints within 30 s"
+        exited = []
+        waiter = threading.Thread(target=lambda: (proc.wait(), exited.append(time.monotonic())),
+                                  daemon=True)
+        waiter.start()
         proc.send_signal(sig)
         sent = time.monotonic()
-        while proc.poll() is None and time.monotonic() < sent + HANG_BOUND:
+        while not exited and time.monotonic() < sent + HANG_BOUND:
             stream()
-        took = time.monotonic() - sent
-        if proc.poll() is None:
+        if not exited:
             proc.send_signal(signal.SIGQUIT)  # faulthandler is on: the stacks go to stderr
-            time.sleep(1.0)
+            time.sleep(1.0)  # (not a wait for an event: the dump's own time, then the kill)
             proc.kill()
             raise AssertionError(f"still running {HANG_BOUND} s after {sig.name}:\n"
                                  + proc.communicate(timeout=10)[1][-6000:])
-        out, err = proc.communicate(timeout=10)
-        assert proc.returncode == 0, err
-        assert "Traceback" not in err and "context is invalid" not in err, err
-        chain = ros.chains[tuple(setpoints[-1].name)]
-        for prev, msg in zip(setpoints, setpoints[1:]):
-            if mode == "servo":  # velocity_limit_scale 1, control_rate 50 Hz
-                caps = np.asarray(chain.velocity) / 50.0
-                assert setpoint_problems(chain, msg.position, prev.position, caps) == []
-            else:
-                assert setpoint_problems(chain, msg.position) == []
-        print(f"{sig.name}: exited {took:.2f} s after the signal")
-        assert took <= EXIT_BOUND, f"exited {took:.2f} s after {sig.name}, bound {EXIT_BOUND} s"
-        client.destroy_node()
+        waiter.join(timeout=10)
+        _, err = proc.communicate(timeout=10)
+        return Exited(proc.returncode, err, setpoints, exited[0] - sent)
     finally:
+        if client is not None:
+            client.destroy_node()
         if proc.poll() is None:
             proc.kill()
             proc.communicate(timeout=10)
+
+
+_RUNS = itertools.count()
+
+
+@pytest.mark.parametrize("mode, sig", [("direct", signal.SIGTERM), ("servo", signal.SIGTERM),
+                                       ("servo", signal.SIGINT)],
+                         ids=["direct-SIGTERM", "servo-SIGTERM", "servo-SIGINT"])
+def test_signal_under_a_stream_of_targets_ends_the_node_cleanly(ros, mode, sig):
+    """SIGTERM or SIGINT while targets stream in ends the process with exit code 0 and no
+    traceback (nothing is published on the dead context); every setpoint sent was safe."""
+    out = signal_under_a_stream(ros, mode, sig)
+    assert out.returncode == 0, out.err
+    assert "Traceback" not in out.err and "context is invalid" not in out.err, out.err
+    setpoints = out.setpoints
+    chain = ros.chains[tuple(setpoints[-1].name)]
+    for prev, msg in zip(setpoints, setpoints[1:]):
+        if mode == "servo":  # velocity_limit_scale 1, control_rate 50 Hz
+            caps = np.asarray(chain.velocity) / 50.0
+            assert setpoint_problems(chain, msg.position, prev.position, caps) == []
+        else:
+            assert setpoint_problems(chain, msg.position) == []
