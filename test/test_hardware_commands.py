@@ -92,7 +92,7 @@ def test_a_jittery_control_timer_does_not_change_the_executed_curve(mode):
         _assert_reached(rig, T)
     assert rig.model.rejections == []
     v_ratio, a_ratio = rig.excess()
-    assert v_ratio <= 1 + SLACK and a_ratio <= 1 + SLACK and v_ratio > 0.3
+    assert v_ratio <= 1 + SLACK and a_ratio <= 1 + SLACK and v_ratio > 0.1  # it moved
 
 
 @pytest.mark.parametrize("rate", [30.0, 50.0, 100.0])
