@@ -272,3 +272,19 @@ def test_a_target_is_refused_while_a_joint_is_measured_outside_its_limits():
     q["elbow_joint"] = float(rig.chain.upper[2])
     rig.ctl.set_measured(q)
     assert rig.submit(_targets("ur5", 1, 0.1)[0])
+
+
+def test_staleness_is_judged_from_the_header_stamp():
+    """Joint states that arrive now but carry a stamp older than joint_states_timeout are
+    stale (targets refused); a zero stamp counts as arrival time."""
+    rig = ControllerRig("ur5", "trajectory", q0=HOMES["ur5"], measured=False,
+                        joint_states_timeout=0.5)
+    for _ in range(1000):  # 2 s of simulated time
+        rig.step()
+    q = dict(zip(rig.chain.joint_names, HOMES["ur5"]))
+    rig.ctl.set_measured(q, stamp=rig.now - 0.8)
+    T = _targets("ur5", 1, 0.1)[0]
+    assert not rig.submit(T) and rig.outcomes[-1][1].startswith("joint_states stale: the last "
+                                                                "one is 0.80 s old")
+    rig.ctl.set_measured(q, stamp=0.0)
+    assert rig.submit(T)
