@@ -92,23 +92,26 @@ def hermite(q0, v0, q1, v1, T: float, t) -> tuple:
             2.0 * c2 + 6.0 * c3 * t)
 
 
-def _segment_problem(q0, v0, q1, v1, T, vcaps, accel) -> str:
-    """Why the cubic of one segment exceeds a cap, or ``""``."""
-    _, _, a0 = hermite(q0, v0, q1, v1, T, 0.0)
-    _, _, a1 = hermite(q0, v0, q1, v1, T, T)
+def _peaks(q0, v0, q1, v1, T) -> tuple:
+    """Largest |velocity| and |acceleration| of JTC's cubic on each segment.
+
+    Args:
+        q0, v0, q1, v1: ``(m, n)`` the segments' end states.
+        T: ``(m, 1)`` their durations [s].
+
+    Returns:
+        ``(v_peak (m, n), a_peak (m, n))``: the acceleration is linear in time, so largest at
+        an end; the velocity at an end or where the acceleration crosses zero.
+    """
     c2 = (-3.0 * q0 + 3.0 * q1 - 2.0 * v0 * T - v1 * T) / T ** 2
     c3 = (2.0 * q0 - 2.0 * q1 + v0 * T + v1 * T) / T ** 3
     with np.errstate(divide="ignore", invalid="ignore"):
         t_peak = np.where(c3 != 0.0, -c2 / (3.0 * c3), 0.0)
     t_peak = np.clip(np.nan_to_num(t_peak), 0.0, T)
-    v_peak = np.maximum(np.maximum(np.abs(v0), np.abs(v1)),
-                        np.abs(hermite(q0, v0, q1, v1, T, t_peak)[1]))
-    if vcaps is not None and np.any(v_peak > vcaps * (1.0 + SLACK) + 1e-12):
-        return f"velocities {v_peak.tolist()} above the caps {vcaps.tolist()}"
-    a_peak = np.maximum(np.abs(a0), np.abs(a1))  # linear in t: largest at an end
-    if accel is not None and np.any(a_peak > accel * (1.0 + 1e-6) + 1e-9):
-        return f"accelerations {a_peak.tolist()} above the caps {accel.tolist()}"
-    return ""
+    v_mid = v0 + 2.0 * c2 * t_peak + 3.0 * c3 * t_peak ** 2
+    v_peak = np.maximum(np.maximum(np.abs(v0), np.abs(v1)), np.abs(v_mid))
+    a_peak = np.maximum(np.abs(2.0 * c2), np.abs(2.0 * c2 + 6.0 * c3 * T))
+    return v_peak, a_peak
 
 
 def trajectory_problem(start, positions, velocities, times, vcaps, accel) -> str:
@@ -126,15 +129,23 @@ def trajectory_problem(start, positions, velocities, times, vcaps, accel) -> str
     times = np.asarray(times, float)
     if times.size == 0 or not times[0] > 0.0 or np.any(np.diff(times) <= 0.0):
         return f"time_from_start must be positive and strictly increasing, got {times.tolist()}"
+    positions, velocities = np.asarray(positions, float), np.asarray(velocities, float)
     if np.any(velocities[-1] != 0.0):
         return "the last point is not at rest"
-    q0, v0, t0 = np.asarray(start[0], float), np.asarray(start[1], float), 0.0
-    for i in range(times.size):
-        problem = _segment_problem(q0, v0, positions[i], velocities[i], times[i] - t0, vcaps,
-                                   accel)
-        if problem:
-            return f"segment {i}: {problem}"
-        q0, v0, t0 = positions[i], velocities[i], times[i]
+    q0 = np.vstack([np.asarray(start[0], float)[None], positions[:-1]])
+    v0 = np.vstack([np.asarray(start[1], float)[None], velocities[:-1]])
+    T = np.diff(np.r_[0.0, times])[:, None]
+    v_peak, a_peak = _peaks(q0, v0, positions, velocities, T)
+    bad_v = np.zeros(len(T), bool) if vcaps is None else np.any(
+        v_peak > vcaps * (1.0 + SLACK) + 1e-12, axis=1)
+    bad_a = np.zeros(len(T), bool) if accel is None else np.any(
+        a_peak > accel * (1.0 + 1e-6) + 1e-9, axis=1)
+    if np.any(bad_v | bad_a):
+        i = int(np.argmax(bad_v | bad_a))
+        if bad_v[i]:
+            return (f"segment {i}: velocities {v_peak[i].tolist()} above the caps "
+                    f"{vcaps.tolist()}")
+        return f"segment {i}: accelerations {a_peak[i].tolist()} above the caps {accel.tolist()}"
     return ""
 
 
