@@ -1,4 +1,4 @@
-"""The node's latency against a bare rclpy floor, in one run (issue 19).
+"""The node's latency against a bare rclpy floor, in one run.
 
 Usage (the project's .venv is enough)::
 

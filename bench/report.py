@@ -123,7 +123,7 @@ def ratio_table(rat) -> str:
 
 
 def bars_table(cells, rat) -> str:
-    """One row per robot against issue 11's bars: ratios to TRAC-IK, success, jumps, iterations."""
+    """One row per robot against the speed bars: ratios to TRAC-IK, success, jumps, iterations."""
     by = {(c["workload"], c["robot"], c["peer"]): c for c in cells}
     robots = list(dict.fromkeys(c["robot"] for c in cells))
     rows = ["| robot (dof, continuous) | tracking x | stateless x (slowest path) "
@@ -189,7 +189,7 @@ def write(out_dir, info, cells, scal, rat) -> str:
         "one FK check (ours) for every peer: 2e-5 m, 1e-4 rad, inside the limits. "
         "Max jump: largest joint change between consecutive successful tracking answers.",
         main_table(cells), "## Ratio to TRAC-IK", ratio_table(rat),
-        "## Per robot, against issue 11's bars",
+        "## Per robot, against the speed bars",
         "x: ours / TRAC-IK, medians of wall time in the same run; slowest path: the largest "
         "ratio of per-path medians. Continuous joints count as solved only within pi of the "
         "seed. Overhead: a target the seed already meets (the fixed cost of a call).",

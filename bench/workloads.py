@@ -44,7 +44,7 @@ def judge(chain, T, q, seed=None):
         T: ``(4, 4)`` target pose in the base frame.
         q: ``(n,)`` the answer, or None.
         seed: ``(n,)`` the seed the answer was solved from; when given, a
-            continuous joint counts only within pi of it (issue 11: an answer
+            continuous joint counts only within pi of it (an answer
             whole turns away from its seed would spin a real robot).
 
     Returns:

@@ -1,4 +1,4 @@
-"""The hostile inputs of issue 12 and the servo run they meet, in one place: the tests in
+"""The hostile inputs and the servo run they meet, in one place: the tests in
 test_node_hostile.py check that each is refused with its reason (an outcome), and
 bench/timing_marks.py measures how soon (a speed, with its pass mark of 1 s).
 

@@ -1,4 +1,4 @@
-"""Hostile input at the ROS boundary (the 13 cases of issue 12), in process.
+"""Hostile input at the ROS boundary (13 cases), in process.
 
 Each case runs while a servo run is in progress. The input must be refused (or, for
 numbers that are merely extreme, answered) with a clear reason in the node's log while
@@ -348,7 +348,7 @@ FUZZ_RIG = None
 
 
 # ---------------------------------------------------------------------- robot changes
-ROBOT_CHANGES = 1000  # issue 12: 1,000 changes, alternating two robots
+ROBOT_CHANGES = 1000  # 1,000 changes, alternating two robots
 
 
 def test_alternating_robot_descriptions_do_not_grow_rss(rig, ros):

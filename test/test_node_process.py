@@ -82,7 +82,7 @@ def test_console_script_solves_a_target_from_another_process(ros, node_process):
     client.destroy_node()
 
 
-# Issue 12: SIGTERM and SIGINT end the node cleanly (within 1 s: a pass mark of
+# SIGTERM and SIGINT end the node cleanly (within 1 s: a pass mark of
 # bench/timing_marks.py, which runs signal_under_a_stream below; no test asserts it). The
 # console script skips the interpreter's finalisation once the node is shut down
 # (``ros.node.run``).

@@ -19,7 +19,7 @@ rejected: unknown frame                 True                         FRAME_TRANS
 rejected: "no robot model yet"          True                         FAILURE
 rejected: "no joint_states yet"         True                         INVALID_ROBOT_STATE
 stopped (``~/stop``)                    True ("stopped")             PREEMPTED
-superseded by a newer target, a mode    none (issue 9: ``ik_error``  PREEMPTED
+superseded by a newer target, a mode    none (``ik_error``           PREEMPTED
 change, or a robot replaced before      unchanged)
 its solve
 robot replaced during its motion or     True                         PREEMPTED
@@ -29,7 +29,7 @@ paused (stale joint_states)             True, not final: no result   none
 
 "no joint_states yet" is INVALID_ROBOT_STATE: the robot's state (its measured
 joints) is what is missing, as for a bad seed of ``compute_ik``; a robot model
-that has not arrived is FAILURE, as issue 9 lists it.
+that has not arrived is FAILURE.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ SIGKILLs the caller while one of its calls is in flight and starts a new one.
 
 Latency of a target: from its own header stamp (the wall clock when it was
 sent) to the receipt of its ``ik_result`` (same clock). Of a call: from
-sending it to its answer. Pass marks (issue 12; the exit status is 1 if one
+sending it to its answer. Pass marks (the exit status is 1 if one
 fails): the node never dies and ends cleanly on SIGTERM, its RSS at the end is
 within 10 % of the start, p99 of targets and of calls below 20 ms, every 10 s
 window has target answers and call answers, and every parameter change is
