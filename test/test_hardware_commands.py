@@ -80,6 +80,21 @@ def test_forward_position_controller_gets_its_joints_in_order_within_the_caps(ro
         prev = q
 
 
+@pytest.mark.parametrize("mode", ["direct", "servo"])
+def test_a_jittery_control_timer_does_not_change_the_executed_curve(mode):
+    """The node's timer late or early by up to 6 ms each 20 ms period: the points are timed in
+    the node's clock and each message repeats the committed ones, so JTC (taking each message
+    at its next update) still executes a curve within the velocity and acceleration caps."""
+    rig = ControllerRig("ur5", "trajectory", q0=HOMES["ur5"], mode=mode, tick_jitter=3)
+    for T in _targets("ur5", 2, 0.3, seed=5):
+        assert rig.submit(T)
+        rig.run_until_idle()
+        _assert_reached(rig, T)
+    assert rig.model.rejections == []
+    v_ratio, a_ratio = rig.excess()
+    assert v_ratio <= 1 + SLACK and a_ratio <= 1 + SLACK and v_ratio > 0.1  # it moved
+
+
 @pytest.mark.parametrize("rate", [30.0, 50.0, 100.0])
 def test_a_target_stream_hands_over_without_a_sawtooth(rate):
     """Targets streamed at 30-100 Hz along a line (servo): each new target goes on from the
@@ -241,3 +256,35 @@ def test_a_stale_target_is_refused():
     assert rig.outcomes[-1][1].startswith("stale target: its stamp is 0.600 s old")
     assert rig.submit(T, stamp=rig.now - 0.4)
     assert rig.submit(T, stamp=0.0)
+
+
+def test_a_target_is_refused_while_a_joint_is_measured_outside_its_limits():
+    """A measured joint beyond its limits (a moved arm, a soft limit) refuses targets with its
+    name and value: a motion from the clamped joints would start with a jump."""
+    rig = ControllerRig("ur5", "trajectory", q0=HOMES["ur5"], measured=False)
+    q = dict(zip(rig.chain.joint_names, HOMES["ur5"]))
+    q["elbow_joint"] = float(rig.chain.upper[2]) + 0.01
+    rig.ctl.set_measured(q)
+    assert not rig.submit(_targets("ur5", 1, 0.1)[0])
+    ok, reason = rig.outcomes[-1]
+    assert not ok and reason.startswith("measured joints outside their limits: elbow_joint at")
+    assert rig.commands == []
+    q["elbow_joint"] = float(rig.chain.upper[2])
+    rig.ctl.set_measured(q)
+    assert rig.submit(_targets("ur5", 1, 0.1)[0])
+
+
+def test_staleness_is_judged_from_the_header_stamp():
+    """Joint states that arrive now but carry a stamp older than joint_states_timeout are
+    stale (targets refused); a zero stamp counts as arrival time."""
+    rig = ControllerRig("ur5", "trajectory", q0=HOMES["ur5"], measured=False,
+                        joint_states_timeout=0.5)
+    for _ in range(1000):  # 2 s of simulated time
+        rig.step()
+    q = dict(zip(rig.chain.joint_names, HOMES["ur5"]))
+    rig.ctl.set_measured(q, stamp=rig.now - 0.8)
+    T = _targets("ur5", 1, 0.1)[0]
+    assert not rig.submit(T) and rig.outcomes[-1][1].startswith("joint_states stale: the last "
+                                                                "one is 0.80 s old")
+    rig.ctl.set_measured(q, stamp=0.0)
+    assert rig.submit(T)
