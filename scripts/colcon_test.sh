@@ -41,7 +41,7 @@ echo "colcon_test.sh: built both packages in $((SECONDS - start)) s"
 
 # The count pytest collects from the source tree (what colcon test must run, all of it).
 collect_args=("$@")
-collected=$(cd "$src" && "$PY" -m pytest --collect-only -q -p no:cacheprovider "${collect_args[@]}" |
+collected=$(cd "$src" && "$PY" -m pytest --collect-only -q -n 0 -p no:cacheprovider "${collect_args[@]}" |
             sed -n 's/^\([0-9][0-9]*\) tests\{0,1\} collected.*/\1/p')
 [ -n "$collected" ] || { echo "colcon_test.sh: pytest collected nothing from $src" >&2; exit 1; }
 

@@ -87,12 +87,13 @@ def test_colcon_builds_both_packages_and_tests_them(tmp_path):
 
     # colcon test collects the whole suite: the count pytest collects from the source tree.
     proc, out = _run([COLCON, "test", "--packages-select", "blind_search_ik",
-                      "--return-code-on-test-failure", "--pytest-args", "--collect-only", "-q"],
+                      "--return-code-on-test-failure", "--pytest-args", "--collect-only", "-q",
+                      "-n", "0"],
                      ws, env, timeout=180)
     assert proc.returncode == 0, out
     under_colcon = _collected(
         (ws / "log" / "latest_test" / "blind_search_ik" / "stdout.log").read_text())
-    proc, out = _run([sys.executable, "-m", "pytest", "--collect-only", "-q",
+    proc, out = _run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-n", "0",
                       "-p", "no:cacheprovider"], src, env, timeout=180)
     assert proc.returncode == 0, out
     assert under_colcon == _collected(proc.stdout) > 400, out
@@ -119,7 +120,7 @@ def test_colcon_builds_both_packages_and_tests_them(tmp_path):
                      re.M), out
 
     # And every selected test ran: the count pytest collects from those files.
-    proc, out = _run([sys.executable, "-m", "pytest", "--collect-only", "-q",
+    proc, out = _run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-n", "0",
                       "-p", "no:cacheprovider", *PATH_TESTS], src, env, timeout=60)
     assert proc.returncode == 0, out
     assert _collected(proc.stdout) == ran, out

@@ -17,6 +17,10 @@ PYTHON_KEYS = {"numpy": "python3-numpy", "yourdfpy": "python3-yourdfpy-pip",
                "lxml": "python3-lxml", "yaml": "python3-yaml"}
 # Imported only when present, with a fallback, and not declared (package.xml says why).
 OPTIONAL = {"numba"}
+# Imported only by the test kit (testing/), which pytest itself loads: a test_depend.
+TEST_KEYS = {"pytest": "python3-pytest"}
+# The layers that import ROS packages (test_layout.py's ROS_LAYERS).
+ROS_LAYERS = ("ros", "tools", "testing")
 # catkin_pkg's test of a maintainer email (an address like a@b.c makes it reject package.xml)
 EMAIL = re.compile(r"^[-a-zA-Z0-9_%+]+(\.[-a-zA-Z0-9_%+]+)*@[-a-zA-Z0-9%]+"
                    r"(\.[-a-zA-Z0-9%]+)*\.[a-zA-Z]{2,}$")
@@ -63,17 +67,20 @@ def _interface_package() -> str:
 
 
 def test_exec_depends_cover_every_import():
-    """Every ROS package that ros/ and tools/ import (and the interface package ros/service
+    """Every ROS package that ros/, tools/ and testing/ import (and the interface package ros/service
     loads by name) is an exec_depend of package.xml, and every third-party Python module the
     package imports has its rosdep key there, so that a rosdep install runs every feature."""
     root = ET.parse(ROOT / "package.xml").getroot()
     exec_deps = {e.text.strip() for e in root.iter("exec_depend")}
-    ros_side = _top_level_imports(PKG / "ros") | _top_level_imports(PKG / "tools")
-    ros_packages = {m for m in ros_side if m not in PYTHON_KEYS and m not in OPTIONAL}
+    test_deps = {e.text.strip() for e in root.iter("test_depend")}
+    ros_side = set().union(*(_top_level_imports(PKG / layer) for layer in ROS_LAYERS))
+    ros_packages = {m for m in ros_side if m not in PYTHON_KEYS and m not in OPTIONAL
+                    and m not in TEST_KEYS}
     ros_packages.add(_interface_package())
     assert {"rclpy", "std_msgs", "blind_search_ik_interfaces"} <= ros_packages  # the walk works
     assert sorted(ros_packages - exec_deps) == []
-    python_modules = _top_level_imports(PKG) - ros_packages - OPTIONAL
+    assert sorted({TEST_KEYS[m] for m in ros_side & set(TEST_KEYS)} - test_deps) == []
+    python_modules = _top_level_imports(PKG) - ros_packages - OPTIONAL - set(TEST_KEYS)
     unknown = python_modules - set(PYTHON_KEYS)
     assert unknown == set(), f"add the rosdep key of {sorted(unknown)} to PYTHON_KEYS and package.xml"
     assert sorted({PYTHON_KEYS[m] for m in python_modules} - exec_deps) == []
