@@ -60,7 +60,7 @@ def _run(args, cwd, env, timeout):
 
 
 def _collected(text: str) -> int:
-    found = re.search(r"^(\d+) tests? collected", text, re.M)
+    found = re.search(r"^(\d+)(?:/\d+)? tests? collected", text, re.M)  # "6/7": deselected
     assert found, text[-4000:]
     return int(found.group(1))
 
