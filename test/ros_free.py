@@ -18,13 +18,13 @@ ROS_MODULES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_
                "blind_search_ik_interfaces")
 # Test dependencies the ROS-free venv lacks.
 NOT_THERE = ("yaml",)
-# conftest.py's fixtures that start rclpy.
-ROS_FIXTURES = {"ros", "rig"}
+# The fixtures that start rclpy: conftest.py's
+ROS_FIXTURES = {"ros", "rig", "ik_ros", "ik_rig"}  # (and the test kit's, testing/plugin.py)
 # The package that imports here (found, not imported: its modules are read, not run).
 PKG = os.path.dirname(importlib.util.find_spec("blind_search_ik").origin)
-# ROS-free by their imports, but not core or app: they run the installed console scripts
-# and colcon with the ROS wheels.
-EXCLUDED = {"test_docs.py", "test_colcon.py"}
+# ROS-free by their imports, but not core or app: they run the installed console scripts,
+# colcon with the ROS wheels, and a user's pytest of the installed ROS test kit.
+EXCLUDED = {"test_docs.py", "test_colcon.py", "test_testing_kit.py"}
 
 
 def _tree(path: str) -> ast.AST:

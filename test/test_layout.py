@@ -191,6 +191,7 @@ def test_ros_free_selection_for_other_pythons():
     assert {"test_search.py", "test_grid.py", "test_chain.py", "test_properties.py",
             "test_motion_limits.py", "test_fast_kernels.py"} <= files
     assert not files & {"test_node.py", "test_node_process.py", "test_commands.py",
-                        "test_mock_controller.py", "test_colcon.py", "test_docs.py"}
+                        "test_mock_controller.py", "test_colcon.py", "test_docs.py",
+                        "test_testing_kit.py"}
     assert pathlib.Path(ros_free.PKG).resolve() == PKG
     assert len(files) >= 20
