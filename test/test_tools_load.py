@@ -1,0 +1,39 @@
+"""``blind-search-ik load`` end to end, briefly: the node and the load roles as processes of
+their own, the report's counts (every target answered exactly once, the node exits cleanly).
+Its pass marks are timing figures (a benchmark's): a 4 s run is too short to meet the
+window and memory marks, so the run ends with status 1 and the report says which failed."""
+
+import os
+import subprocess
+import sys
+
+ENV = dict(os.environ)
+
+
+def _report(text: str) -> dict:
+    out = {}
+    for line in text.splitlines():
+        key, sep, value = line.partition(": ")
+        if sep and key and " " not in key:
+            out[key] = value
+    return out
+
+
+def test_a_short_load_run_answers_every_target_once_and_stops_the_node_cleanly():
+    """50 targets/s for 4 s, compute_ik at 5 Hz with one caller killed mid-call, parameters
+    changed every second: every target sent is answered once, solved; the node exits with 0
+    and no traceback; the report ends with the pass marks."""
+    cmd = [sys.executable, "-m", "blind_search_ik.tools.cli", "load", "--rate", "50",
+           "--call-rate", "5", "--duration", "4", "--warmup", "2", "--kills", "1",
+           "--domain", str(100 + os.getpid() % 90)]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=300,
+                         env=ENV, cwd="/")
+    r = _report(run.stdout)
+    assert run.returncode in (0, 1), run.stdout + run.stderr
+    assert r["node_exit_code"] == "0" and r["node_stderr_tracebacks"] == "0", run.stdout
+    assert int(r["targets_sent"]) > 50 and r["targets_answered"] == r["targets_sent"]
+    assert r["targets_answered_twice"] == "0"
+    assert r["target_codes"] == f"{{'SUCCESS': {r['targets_sent']}}}"
+    assert int(r["calls_answered"]) <= int(r["calls_sent"])
+    assert r["parameter_changes_accepted"] == r["parameter_changes"]
+    assert ("pass marks: OK" in run.stdout) == (run.returncode == 0)
