@@ -23,8 +23,10 @@ ROS_FIXTURES = {"ros", "rig", "ik_ros", "ik_rig"}  # (and the test kit's, testin
 # The package that imports here (found, not imported: its modules are read, not run).
 PKG = os.path.dirname(importlib.util.find_spec("blind_search_ik").origin)
 # ROS-free by their imports, but not core or app: they run the installed console scripts,
-# colcon with the ROS wheels, and a user's pytest of the installed ROS test kit.
-EXCLUDED = {"test_docs.py", "test_colcon.py", "test_testing_kit.py"}
+# colcon with the ROS wheels, a user's pytest of the installed ROS test kit, and the node
+# in a subprocess (`blind-search-ik load`). Imports cannot show a subprocess's ROS: a new
+# file like these fails in scripts/core_py312.sh (no rclpy there), and belongs here.
+EXCLUDED = {"test_docs.py", "test_colcon.py", "test_testing_kit.py", "test_tools_load.py"}
 
 
 def _tree(path: str) -> ast.AST:
