@@ -9,12 +9,12 @@ Usage (the project's .venv; no peers, no ROS graph)::
 Marks (each measured ``--repeats`` times; the median and the max are printed, and the mark
 passes when the max is within it):
 
-* ``refusal``: each hostile input of test_node_hostile (``test/hostile_cases.REFUSALS``, the
+* ``refusal``: each hostile input of test_ros_hostile (``test/hostile_cases.REFUSALS``, the
   table the tests use) is refused within 1 s of being handed over, while a servo run is in
   progress: from ``publish`` returning to the stamp of the node's log line about it.
 * ``exit``: the console script ``blind_search_ik_node`` exits within 1 s of SIGTERM (direct
   and servo mode) and of SIGINT (servo) under a stream of targets
-  (``test_node_process.signal_under_a_stream``, the tests' launcher): from the signal to
+  (``test_ros_process.signal_under_a_stream``, the tests' launcher): from the signal to
   the moment a thread blocked in ``wait`` sees the exit.
 * ``budget``: a solve that its time budget ends (TIMED_OUT) ends within the budget plus one
   turn of the loop that checks it: the compiled solve checks the budget between calls of
@@ -133,7 +133,7 @@ def mark_refusal(ros, repeats: int, report: Report) -> None:
 def mark_exit(ros, repeats: int, report: Report) -> None:
     import pytest
 
-    from test_node_process import signal_under_a_stream
+    from test_ros_process import signal_under_a_stream
 
     for mode, sig in (("direct", signal.SIGTERM), ("servo", signal.SIGTERM),
                       ("servo", signal.SIGINT)):
@@ -188,7 +188,7 @@ def mark_budget(repeats: int, report: Report) -> None:
 def mark_answers(ros, repeats: int, report: Report) -> None:
     from blind_search_ik.core.kinematics import make_transform
     from blind_search_ik.core.robots import TOOL_DOWN
-    from test_node_service import GOOD, SLOW, SLOW_PARAMS
+    from test_ros_service import GOOD, SLOW, SLOW_PARAMS
 
     rig, made = suite_rig(ros)
     asked, got, still = [], [], True

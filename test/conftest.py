@@ -36,7 +36,7 @@ def rig(ros, ik_rig):
     Unless the test sets a timeout (or ``untimed=False`` to keep every default), the node's
     ``timeout`` is ``core_helpers.UNTIMED``: its solves are bounded by iterations, so a loaded
     machine cannot change their outcome. ``max_joint_displacement`` and ``max_target_age`` are
-    0 (no bound) unless the test sets them; their own tests are in test_hardware_commands.
+    0 (no bound) unless the test sets them; their own tests are in test_app_hardware_commands.
     """
     from core_helpers import UNTIMED
 
@@ -44,9 +44,9 @@ def rig(ros, ik_rig):
         if untimed and not {"timeout", "kinematics_solver_timeout"} & set(parameters):
             parameters["timeout"] = UNTIMED
         if untimed:  # most tests start from mid-limits and move far: no displacement bound
-            parameters.setdefault("max_joint_displacement", 0.0)  # (test_hardware_commands)
+            parameters.setdefault("max_joint_displacement", 0.0)  # (test_app_hardware_commands)
             # and many pair results with synthetic stamps (sec=1000...): no age bound
-            parameters.setdefault("max_target_age", 0.0)  # (test_hardware_commands)
+            parameters.setdefault("max_target_age", 0.0)  # (test_app_hardware_commands)
         return ik_rig(namespace, **parameters)
 
     yield start

@@ -9,6 +9,13 @@ import pytest
 import blind_search_ik
 from blind_search_ik import SearchConfig, chain_from_dh, load_robot
 from blind_search_ik.core.config import UNTIMED  # noqa: F401 (the tests import it from here)
+
+# The bundled ur5's joints, its home pose (elbow up, tool down: away from the stretched-out
+# singular mid-limits) and the node's default tolerances, for every test that names them.
+UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+              "wrist_2_joint", "wrist_3_joint")
+UR5_HOME = (0.0, -1.57, 1.57, -1.57, -1.57, 0.0)
+ETOL, OTOL = SearchConfig().etol, SearchConfig().orientation_tolerance  # [m], [rad]
 from blind_search_ik.core.kinematics import make_transform
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -1,5 +1,5 @@
 """The hostile inputs and the servo run they meet, in one place: the tests in
-test_node_hostile.py check that each is refused with its reason (an outcome), and
+test_ros_hostile.py check that each is refused with its reason (an outcome), and
 bench/timing_marks.py measures how soon (a speed, with its pass mark of 1 s).
 
 ``REFUSALS`` names every input that the node must refuse with a log line: for each, the extra

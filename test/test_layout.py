@@ -188,10 +188,11 @@ def test_ros_free_selection_for_other_pythons():
     import ros_free
 
     files = {f.split("/")[-1] for f in ros_free.ros_free_test_files()}
-    assert {"test_search.py", "test_grid.py", "test_chain.py", "test_properties.py",
-            "test_motion_limits.py", "test_fast_kernels.py"} <= files
-    assert not files & {"test_node.py", "test_node_process.py", "test_commands.py",
-                        "test_mock_controller.py", "test_colcon.py", "test_docs.py",
+    assert {"test_core_search.py", "test_core_grid.py", "test_core_chain.py",
+            "test_core_properties.py", "test_app_motion_limits.py",
+            "test_core_fast_kernels.py"} <= files
+    assert not files & {"test_ros_node.py", "test_ros_process.py", "test_app_commands.py",
+                        "test_ros_mock_controller.py", "test_colcon.py", "test_docs.py",
                         "test_testing_kit.py"}
     assert pathlib.Path(ros_free.PKG).resolve() == PKG
     assert len(files) >= 20

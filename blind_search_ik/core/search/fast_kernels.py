@@ -259,7 +259,7 @@ def _tree(G, ew, end, plan, tv, vals, size, forward):
 
 
 # model_step.FAR_MODEL_STEPS, here so that numba's cache of this file sees it
-# (test_model_step checks that both are equal).
+# (test_core_model_step checks that both are equal).
 FAR_MODEL_STEPS = 8.0
 
 

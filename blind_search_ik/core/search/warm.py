@@ -8,7 +8,7 @@ for the compiler: tens of seconds on a fresh install (README, Start-up).
 The warm-up solves through the public API rather than calling kernels with
 hand-made arguments: the compiled signature depends on the exact argument
 types (dtype, layout, read-only or not) that the solver passes, and only the
-solver knows them. ``test/test_warm_up.py`` checks that solving real robots
+solver knows them. ``test/test_core_warm_up.py`` checks that solving real robots
 afterwards compiles nothing new.
 """
 

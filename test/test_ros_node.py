@@ -12,7 +12,7 @@ UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist
               "wrist_2_joint", "wrist_3_joint")
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 from ros_harness import pose_msg
-ETOL, OTOL = 2e-5, 1e-4  # the SearchConfig defaults the node starts with
+from core_helpers import ETOL, OTOL
 
 
 def tool_down(xyz):

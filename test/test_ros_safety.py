@@ -15,11 +15,10 @@ from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
 from blind_search_ik.ros.conversions import pose_stamped
 from blind_search_ik.ros.node import BlindSearchIkNode
 from setpoint_checks import assert_reaches
+from core_helpers import ETOL, OTOL, UR5_HOME, UR5_JOINTS
 
-UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
-       "wrist_2_joint", "wrist_3_joint")
-HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
-ETOL, OTOL = 2e-5, 1e-4
+UR5 = UR5_JOINTS
+HOME = list(UR5_HOME)
 STOPPED_MOVING = ("stopped the motion in progress and the arm (braking to rest); targets are "
                   "refused until ~/start")
 OK, WARN, ERROR = b"\x00", b"\x01", b"\x02"

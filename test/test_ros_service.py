@@ -20,12 +20,11 @@ from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.core.search import BlindSearchSolver
 from ros_harness import TIMEOUT
 from setpoint_checks import assert_reaches, setpoint_problems
-from core_helpers import require_interfaces
+from core_helpers import ETOL, OTOL, require_interfaces
 
 from core_helpers import IMPORT_ROOT, package_env  # noqa: E402
 UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
               "wrist_2_joint", "wrist_3_joint")
-ETOL, OTOL = 2e-5, 1e-4
 GOOD = [0.45, 0.1, 0.35]
 # Tool down at the base origin: inside the reach sphere but unreachable (the UR5's wrist
 # offset keeps the tool 0.108 m away), so with restarts enough a solve runs until its time

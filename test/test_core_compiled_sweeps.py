@@ -3,7 +3,7 @@
 Such a chain is searched block by block, alternating two offset partitions
 (``solver._make_sweeps``); the compiled descent runs those sweeps itself
 (``fast_kernels._sweep``). Its answers must be the Python loop's exactly, as
-on one block (test_compiled_descent): same joints, errors, iterations.
+on one block (test_core_compiled_descent): same joints, errors, iterations.
 """
 
 import importlib.util
@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from blind_search_ik import load_chain
 from core_helpers import robot, sample_q, smooth_path, snake
-from test_compiled_descent import assert_same, assert_same_outcome, solve_three, track_three, trio
+from test_core_compiled_descent import assert_same, assert_same_outcome, solve_three, track_three, trio
 from urdf_strategies import serial_chains
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("numba") is None,

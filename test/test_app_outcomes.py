@@ -17,7 +17,7 @@ from blind_search_ik.core.kinematics import make_transform, matrix_to_quat_xyzw
 from blind_search_ik.core.pose_error import orientation_error
 from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.core.search import BlindSearchSolver
-from core_helpers import require_interfaces
+from core_helpers import UR5_HOME, require_interfaces
 
 DOWN = tuple(matrix_to_quat_xyzw(TOOL_DOWN))
 
@@ -159,7 +159,7 @@ def test_controller_emits_one_result_per_target_in_finishing_order():
 
 
 # ------------------------------------------------------------------ merged with the safety work
-HOME6 = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
+HOME6 = np.array(UR5_HOME)
 
 
 def _recording(setup, clock=None, **values):

@@ -1,6 +1,6 @@
 """The ROS-free command logic: joint order, velocity limits, the pre-publish checks, braking
 tails, joint and brake runs, stop, and the periodic status (the commands as a controller
-executes them: test_hardware_commands.py)."""
+executes them: test_app_hardware_commands.py)."""
 
 import dataclasses
 
@@ -19,10 +19,10 @@ from blind_search_ik.core.config import SearchConfig
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN
 from blind_search_ik.ros.params import ALIASES, CONFIG_DEFAULTS, alias_conflicts
-from core_helpers import ur5_controller
+from core_helpers import UR5_HOME, ur5_controller
 
 UR5, _ = load_robot("ur5")
-HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
+HOME = np.array(UR5_HOME)
 
 
 def test_command_order_accepts_permutations_and_names_what_is_wrong():

@@ -5,9 +5,9 @@ import numpy as np
 from blind_search_ik.core.kinematics import make_transform
 from setpoint_checks import assert_reaches
 
-HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
+HOME = list(UR5_HOME)
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
-ETOL, OTOL = 2e-5, 1e-4
+from core_helpers import ETOL, OTOL, UR5_HOME
 
 
 def servo_rig(rig, **extra):

@@ -15,10 +15,10 @@ from blind_search_ik.core.config import UNTIMED, SearchConfig
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN
 from setpoint_checks import assert_reaches
-from core_helpers import ur5_controller
+from core_helpers import UR5_HOME, ur5_controller
 
 UR5, _ = load_robot("ur5")
-HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
+HOME = np.array(UR5_HOME)
 
 
 def _js_controller(clock, **values):
@@ -157,7 +157,7 @@ def test_streamed_steps_ramp_under_the_acceleration_cap(mode, kind):
     """Position commands: no change of the commanded joint velocity between two periods
     exceeds cap / acceleration_time x period: from rest, through a newer target that replaces
     the run in progress, to rest on the target; with the ramp off the first step is a jump
-    (trajectories: test_hardware_commands.py, on the controller's spline)."""
+    (trajectories: test_app_hardware_commands.py, on the controller's spline)."""
     params = dict(mode=mode, command_out_type=kind, initial_positions=list(HOME),
                   velocity_limit_scale=0.5, use_joint_states="false")
     caps = velocity_caps(UR5.velocity, 0.5) * 0.02

@@ -11,7 +11,7 @@ Three ways to run one solve with the numba kernels:
 All three run the same numba kernels (FK, grid search, errors, waypoints)
 in the same order, so the answers are identical, not just close: same
 joints, errors, iterations and restarts. The numpy backend stays the
-readable reference (test_fast_kernels compares it with numba).
+readable reference (test_core_fast_kernels compares it with numba).
 """
 
 import importlib.util

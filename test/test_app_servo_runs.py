@@ -12,9 +12,9 @@ from blind_search_ik.app.settings import NodeSettings
 from blind_search_ik.core.config import SearchConfig
 from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
-from core_helpers import UNTIMED
+from core_helpers import UNTIMED, UR5_HOME
 
-HOME = (0.0, -1.57, 1.57, -1.57, -1.57, 0.0)
+HOME = UR5_HOME
 TICKS = 2000  # far more than any run here needs (about 105 periods)
 
 

@@ -22,11 +22,11 @@ from blind_search_ik.app.motion import (ServoRun, cap_step, line_pieces, setpoin
 from blind_search_ik.core.robots import TOOL_DOWN, robot_path, robot_urdf
 from blind_search_ik.core.search.solver import BlindSearchSolver
 from blind_search_ik.core.search.tracker import Tracker
-from core_helpers import UNTIMED
+from core_helpers import UNTIMED, UR5_HOME
 from setpoint_checks import assert_reaches, setpoint_problems
 
 UR5, _ = load_robot("ur5")
-HOME = np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0])
+HOME = np.array(UR5_HOME)
 
 
 def test_cap_step_scales_all_joints_by_one_factor():

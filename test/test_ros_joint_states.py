@@ -7,11 +7,10 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from blind_search_ik import BlindSearchSolver
-from core_helpers import untimed
+from core_helpers import UR5_JOINTS, untimed
 from setpoint_checks import assert_reaches
 
-UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
-       "wrist_2_joint", "wrist_3_joint")
+UR5 = UR5_JOINTS
 Q_A = np.array([0.3, -1.2, 1.4, -1.8, -1.57, 0.2])
 
 
@@ -79,7 +78,7 @@ def test_bad_joint_states_are_ignored(rig, ros, case):
 
 def test_joint_states_read_unless_turned_off(rig, ros):
     """use_joint_states auto (the default) reads joint_states; false does not subscribe (its
-    WARN: test_node_safety); true reads them again."""
+    WARN: test_ros_safety); true reads them again."""
     r = rig(use_joint_states="false")
     topics = lambda: {s.topic_name for s in r.node.subscriptions}  # noqa: E731
     assert f"{r.ns}/target_pose" in topics() and f"{r.ns}/joint_states" not in topics()

@@ -12,11 +12,10 @@ from blind_search_ik.core.kinematics import make_transform
 from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
 from blind_search_ik.ros.mock_controller import MockControllerNode
 from blind_search_ik.ros.node import BlindSearchIkNode
+from core_helpers import ETOL, UR5_HOME, UR5_JOINTS
 
-UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
-       "wrist_2_joint", "wrist_3_joint")
-HOME = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
-ETOL = 2e-5
+UR5 = UR5_JOINTS
+HOME = list(UR5_HOME)
 TOPICS = {"trajectory": "joint_trajectory_controller/joint_trajectory",
           "multi_array": "forward_position_controller/commands"}
 
