@@ -3,11 +3,11 @@
 import numpy as np
 
 from blind_search_ik.core.kinematics import make_transform
+from blind_search_ik.core.robots import TOOL_DOWN
+from core_helpers import ETOL, OTOL, UR5_HOME
 from setpoint_checks import assert_reaches
 
 HOME = list(UR5_HOME)
-from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
-from core_helpers import ETOL, OTOL, UR5_HOME
 
 
 def servo_rig(rig, **extra):
