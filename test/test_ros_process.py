@@ -54,7 +54,7 @@ def test_console_script_solves_a_target_from_another_process(ros, node_process):
     client = ros.plain_node("cross_process_client", "/")
     setpoints, flags = [], []
     pub = client.create_publisher(PoseStamped, "/target_pose", 10)
-    subs = [client.create_subscription(JointState, "/joint_setpoints", setpoints.append, 10),
+    subs = [client.create_subscription(JointState, "/joint_setpoints", setpoints.append, 1000),
             client.create_subscription(Bool, "/ik_error", flags.append, 10)]
     connected = ros.spin_until(lambda: node_process.poll() is not None or (
         pub.get_subscription_count() > 0 and all(s.get_publisher_count() for s in subs)),
@@ -69,6 +69,11 @@ def test_console_script_solves_a_target_from_another_process(ros, node_process):
     assert setpoints, "no setpoint from the node process within 15 s"
     assert ros.spin_until(lambda: bool(flags))
     chain = ros.chains[tuple(setpoints[-1].name)]
+
+    def arrived():  # the flag and the last capped step come on two topics, in either order
+        q = np.asarray(setpoints[-1].position)
+        return float(np.linalg.norm(chain.fk(q)[:3, 3] - T[:3, 3])) <= 2e-5 * (1 + 1e-6)
+    assert ros.spin_until(arrived), "the setpoints did not reach the target"
     for msg in setpoints:
         assert setpoint_problems(chain, msg.position) == []
     assert_reaches(chain, setpoints[-1].position, T, 2e-5, 1e-4)
