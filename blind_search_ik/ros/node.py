@@ -46,20 +46,22 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
     Setting any of the three parameters turns the topic off.
 
     Topics (relative names): ``target_pose`` in (geometry_msgs/PoseStamped,
-    depth 10, best effort: reliable publishers connect too); the commands out
-    on ``command_out_topic`` as ``command_out_type`` (``ros.commands``);
-    ``ik_error`` out (std_msgs/Bool, one per finished target: True failed,
+    reliable, depth 100; best effort through rclpy's QoS overrides); the commands
+    out on ``command_out_topic`` as ``command_out_type`` (``ros.commands``; none for
+    ``none``); ``ik_error`` out (std_msgs/Bool, one per finished target: True failed,
     rejected or stopped, False solved); ``ik_result`` out
     (blind_search_ik_interfaces/IkResult: exactly one per ``target_pose``
     message, in finishing order, with the target's header, an error code
     (``app.outcomes``), the solution and its errors); ``/diagnostics`` out (one
-    status per second, ``ros.diagnostics``); ``joint_states`` in (best effort)
-    when ``use_joint_states`` is true. Service ``~/stop`` (std_srvs/Trigger).
+    status per second, ``ros.diagnostics``); ``joint_states`` in (sensor data QoS)
+    unless ``use_joint_states`` is false. Services ``~/stop`` (brake to rest and
+    latch) and ``~/start`` (std_srvs/Trigger).
 
-    Service ``compute_ik`` (blind_search_ik_interfaces/ComputeIK): answers an
-    IK question with a solver of its own and moves nothing (no command, the
-    node's joints unchanged). Without the interface package the node runs
-    without ``compute_ik`` and ``ik_result`` and says so once in its log.
+    Service ``~/compute_ik`` (blind_search_ik_interfaces/ComputeIK; ``/compute_ik``
+    stays move_group's): answers an IK question with a solver of its own and moves
+    nothing (no command, the node's joints unchanged). Without the interface package
+    the node runs without ``compute_ik`` and ``ik_result`` and says so once in its
+    log. The node reports ready (log line, status OK) once its solver is warm.
 
     Threads: four mutually exclusive callback groups (parameters,
     robot_description and the 1 Hz status; targets, joint_states and
