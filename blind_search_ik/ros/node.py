@@ -128,6 +128,8 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
                                clock=lambda: self.get_clock().now().nanoseconds * 1e-9)
         if self._results is not None:
             self.ik.results_wanted = self._results_wanted
+        self.ready = False
+        self.warm_up()  # before target_pose and compute_ik exist: nothing waits in their queues
         self.compute_ik = None
         if result_type is not None:
             self.compute_ik = service.ComputeIkServer(self, self.ik, srv_type, self._questions,
@@ -142,11 +144,9 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)
         self.create_service(Trigger, "~/start", self._on_start, callback_group=self._inputs)
-        self.ready = False
         self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)
         self._apply(values)
         self._log_joint_state_use(values)
-        self.warm_up()
         self.add_pre_set_parameters_callback(params.mirror_aliases)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
