@@ -69,7 +69,8 @@ def _batch_parser(sub) -> None:
                                                 "joint_names")
 
 
-def _load_chain(args):
+def load_chain_of(args):
+    """The chain of ``--robot`` (a bundled robot) or ``--urdf`` with ``--base``/``--tip``."""
     from ..core.robots import ROBOTS, robot_path
     from ..core.urdf import load_chain
 
@@ -120,7 +121,7 @@ def _run_batch(args) -> int:
     from ..core.search import BlindSearchSolver
 
     try:
-        chain = _load_chain(args)
+        chain = load_chain_of(args)
         T = poses_to_transforms(_read_array(args.poses))
         seeds = None if args.seeds is None else _read_array(args.seeds)
         if seeds is not None and seeds.ndim == 2 and seeds.shape[0] == 1:
@@ -146,7 +147,7 @@ def _run_solve(args) -> int:
     from ..core.search import BlindSearchSolver
 
     try:
-        chain = _load_chain(args)
+        chain = load_chain_of(args)
         if args.quat is not None:
             R = kin.quat_xyzw_to_matrix(args.quat)
         elif args.rpy is not None:

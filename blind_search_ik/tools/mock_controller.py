@@ -49,23 +49,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _load_chain(args):
-    """The chain of ``--robot`` or ``--urdf``, or None without either."""
-    from ..core.robots import ROBOTS, robot_path
-    from ..core.urdf import load_chain
+    """The chain of ``--robot`` or ``--urdf`` (:func:`.cli.load_chain_of`), or None without
+    either."""
+    from .cli import load_chain_of
 
     if args.robot is None and args.urdf is None:
         return None
-    if args.robot is not None:
-        if args.robot not in ROBOTS:
-            raise ValueError(f"unknown robot {args.robot!r}; bundled: {', '.join(ROBOTS)}")
-        spec = ROBOTS[args.robot]
-        urdf, base, tip = robot_path(args.robot), spec.base_link, spec.tip_link
-    else:
-        urdf, base, tip = args.urdf, None, None
-    base, tip = args.base or base, args.tip or tip
-    if base is None or tip is None:
-        raise ValueError("--base and --tip are required with --urdf")
-    return load_chain(urdf, base, tip)
+    return load_chain_of(args)
 
 
 def controller_setup(args) -> dict:
