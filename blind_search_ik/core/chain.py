@@ -37,6 +37,11 @@ class Chain:
         element_names: ``m`` URDF names of the elements (mimic joints included).
         base_link: name of the base frame.
         tip_link: name of the tip frame.
+        link_names: names of the link frames a goal can name (the tip among them):
+            the child link of every joint of the chain; ``(tip_link,)`` if not given.
+        link_element: ``(L,)`` index of the element each link follows (-1: fixed to
+            the base).
+        link_offset: ``(L, 4, 4)`` fixed transform from that element to the link.
     """
 
     joint_names: tuple
@@ -54,6 +59,9 @@ class Chain:
     element_names: tuple
     base_link: str = "base"
     tip_link: str = "tip"
+    link_names: tuple = ()
+    link_element: np.ndarray = None
+    link_offset: np.ndarray = None
     _kernel: kin.ElementKernel = field(init=False, repr=False)
     _plain: bool = field(init=False, repr=False)
 
@@ -72,13 +80,29 @@ class Chain:
         if not (np.all(np.isfinite(self.F)) and np.all(np.isfinite(self.T_tail))
                 and np.all(np.isfinite(self.axes))):
             raise ValueError("chain transforms or axes contain NaN or inf")
+        self._default_links(m)
         for arr in (self.lower, self.upper, self.velocity, self.F, self.axes, self.prismatic,
-                    self.src, self.mult, self.offset, self.T_tail):
+                    self.src, self.mult, self.offset, self.T_tail, self.link_element,
+                    self.link_offset):
             arr.setflags(write=False)
         object.__setattr__(self, "_kernel", self.kernel(np.arange(m)))
         object.__setattr__(self, "_plain", bool(
             m == n and np.array_equal(self.src, np.arange(n)) and np.all(self.mult == 1.0)
             and np.all(self.offset == 0.0)))
+
+    def _default_links(self, m: int) -> None:
+        if not self.link_names:
+            object.__setattr__(self, "link_names", (self.tip_link,))
+            object.__setattr__(self, "link_element", np.array([m - 1]))
+            object.__setattr__(self, "link_offset", self.T_tail[None].copy())
+        L = len(self.link_names)
+        element = np.asarray(self.link_element, dtype=np.int64)
+        if element.shape != (L,) or np.shape(self.link_offset) != (L, 4, 4) or \
+                np.any(element < -1) or np.any(element >= m):
+            raise ValueError(f"Chain.link_element / link_offset: expected ({L},) indices in "
+                             f"[-1, {m}) and ({L}, 4, 4) transforms")
+        object.__setattr__(self, "link_element", element)
+        object.__setattr__(self, "link_offset", np.array(self.link_offset, dtype=float))
 
     # ------------------------------------------------------------------ queries
     @property
@@ -174,6 +198,25 @@ class Chain:
         if q.ndim != 2 or q.shape[1] != self.n:
             raise ValueError(f"fk_batch: expected q of shape (B, {self.n}), got {q.shape}")
         return kin.ordered_product(self._kernel(self.element_values(q))) @ self.T_tail
+
+    def fk_links(self, q) -> np.ndarray:
+        """Forward kinematics of every link frame of :attr:`link_names`, batched.
+
+        Args:
+            q: ``(B, n)`` joint values [rad] or [m].
+
+        Returns:
+            ``(B, L, 4, 4)`` ``T_base_link`` in the order of :attr:`link_names`.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[1] != self.n:
+            raise ValueError(f"fk_links: expected q of shape (B, {self.n}), got {q.shape}")
+        M = self._kernel(self.element_values(q))
+        C = np.empty((q.shape[0], M.shape[1] + 1, 4, 4))
+        C[:, 0] = np.eye(4)  # slot 0: the base; slot e + 1: after element e
+        for e in range(M.shape[1]):
+            C[:, e + 1] = C[:, e] @ M[:, e]
+        return C[:, self.link_element + 1] @ self.link_offset
 
     def kernel(self, elements) -> kin.ElementKernel:
         """A callable ``values (..., *S) -> F_e @ J_e (..., *S, 4, 4)`` for the

@@ -165,6 +165,7 @@ class RobotModel:
         names = [j.name for j in independent]
         index = {name: i for i, name in enumerate(names)}
         F, axes, prism, src, mult, offs, elem = [], [], [], [], [], [], []
+        links, link_element, link_offset = [], [], []
         T = np.eye(4)
         for j in joints:
             if j.type in ("floating", "planar"):
@@ -174,6 +175,9 @@ class RobotModel:
                 raise URDFError(f"joint {j.name!r} has unknown type {j.type!r}")
             T = T @ joint_origin(j)
             if j.type == "fixed":
+                links.append(j.child)
+                link_element.append(len(F) - 1)
+                link_offset.append(T.copy())
                 continue
             leader, k, c = j.name, 1.0, 0.0
             if j.mimic is not None:
@@ -191,6 +195,9 @@ class RobotModel:
             mult.append(k)
             offs.append(c)
             elem.append(j.name)
+            links.append(j.child)
+            link_element.append(len(F) - 1)
+            link_offset.append(np.eye(4))
         if not names:
             raise URDFError(f"chain {base_link} -> {tip_link} has no movable joints "
                             f"(joints: {short_list(j.name for j in joints)[1:-1]})")
@@ -201,7 +208,8 @@ class RobotModel:
         narrow_by_mimics(joints, index, lower, upper)
         return Chain(tuple(names), tuple(_MOVING[j.type] for j in independent), lower, upper,
                      vel, np.array(F), np.array(axes), np.array(prism), np.array(src),
-                     np.array(mult), np.array(offs), T, tuple(elem), base_link, tip_link)
+                     np.array(mult), np.array(offs), T, tuple(elem), base_link, tip_link,
+                     tuple(links), np.array(link_element), np.array(link_offset))
 
 
 def _check_xml(text: str, etree) -> None:

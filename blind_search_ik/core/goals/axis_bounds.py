@@ -1,0 +1,98 @@
+"""``axis_bounds``: a box in position and per-axis rotation bounds in the target frame.
+
+TRAC-IK's bounds twist: with ``d = R_target^T (p_link - p_target)`` and ``w`` the
+rotation vector of ``R_target^T R_link`` (both in the target frame), each
+component may lie anywhere within its bound (``inf``: free).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from ..kinematics import matrix_to_rotvec, rotation_angle
+from .term import METRE, RADIAN, Term, frame
+
+
+def rotvecs(M: np.ndarray) -> np.ndarray:
+    """``(B, 3)`` rotation vectors [rad] of ``(B, 3, 3)`` rotations."""
+    angle = rotation_angle(M)
+    vee = np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0],
+                    M[:, 1, 0] - M[:, 0, 1]], -1)
+    small = angle < 1e-9
+    gain = np.where(small, 0.5, angle / (2.0 * np.sin(np.where(small, 1.0, angle))))
+    out = vee * gain[:, None]
+    for b in np.flatnonzero(angle >= np.pi - 1e-6):
+        out[b] = matrix_to_rotvec(M[b])
+    return out
+
+
+class AxisBoundsTerm(Term):
+    """Errors: the length [m] of the part of ``d`` outside ``position_bounds`` and
+    the length [rad] of the part of ``w`` outside ``rotation_bounds``."""
+
+    kind = "axis_bounds"
+    parts = (("position", METRE), ("orientation", RADIAN))
+
+    def errors(self, T_links, q):
+        R, p = frame(T_links, self.index)
+        target = self.fields["target"]
+        Rt = target[:3, :3]
+        d = (p - target[:3, 3]) @ Rt
+        w = rotvecs(np.swapaxes(Rt, -1, -2) @ R)
+        pos = np.linalg.norm(np.maximum(np.abs(d) - self.fields["position_bounds"], 0.0), axis=-1)
+        ori = np.linalg.norm(np.maximum(np.abs(w) - self.fields["rotation_bounds"], 0.0), axis=-1)
+        return np.stack([pos, ori], -1)
+
+    def compiled(self):
+        big = 1e300  # inf bounds as a finite number the kernel compares against
+        params = np.concatenate([[self.index], self.scales, self.fields["target"].ravel(),
+                                 np.minimum(self.fields["position_bounds"], big),
+                                 np.minimum(self.fields["rotation_bounds"], big)])
+        return _kernel(), params
+
+
+@functools.lru_cache(maxsize=None)
+def _kernel():
+    from .compiled import helper, relative_rotation, rotation_angle as angle_of, term_kernel
+
+    @helper
+    def rotvec(M):
+        angle = angle_of(M)
+        w = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+        if angle < 1e-9:
+            return 0.5 * w
+        if angle < math.pi - 1e-6:
+            return w * (angle / (2.0 * math.sin(angle)))
+        i = 0
+        for k in range(1, 3):
+            if M[k, k] > M[i, i]:
+                i = k
+        a = np.empty(3)
+        for k in range(3):
+            a[k] = 0.5 * (M[k, i] + (1.0 if k == i else 0.0))
+        a /= math.sqrt(max(a[i], 1e-300))
+        if a[0] * w[0] + a[1] * w[1] + a[2] * w[2] < 0:
+            a = -a
+        return a / math.sqrt(a[0] ** 2 + a[1] ** 2 + a[2] ** 2) * angle
+
+    @term_kernel
+    def axis_bounds_kernel(T, q, seed, params, out):
+        i = int(params[0])
+        tg = params[3:19]
+        # R_target^T R_link: the transpose of relative_rotation's R_link^T R_target
+        w = rotvec(relative_rotation(T, i, tg).T.copy())
+        sp, so = 0.0, 0.0
+        for c in range(3):
+            d = 0.0
+            for r in range(3):
+                d += (T[i, r, 3] - tg[4 * r + 3]) * tg[4 * r + c]
+            ep = max(abs(d) - params[19 + c], 0.0)
+            eo = max(abs(w[c]) - params[22 + c], 0.0)
+            sp += ep * ep
+            so += eo * eo
+        out[0], out[1] = math.sqrt(sp), math.sqrt(so)
+        return sp / params[1] ** 2 + so / params[2] ** 2
+    return axis_bounds_kernel

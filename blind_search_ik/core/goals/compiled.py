@@ -1,0 +1,61 @@
+"""The one signature of every term's compiled form, and the decorator that compiles it.
+
+Imported only by a term's :meth:`~.term.Term.compiled` (numba is optional).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, types
+
+# f(T_links (L, 4, 4), q (n,), seed (n,), params (k,), out (P,)) -> cost
+SIGNATURE = types.float64(types.float64[:, :, ::1], types.float64[::1], types.float64[::1],
+                          types.float64[::1], types.float64[::1])
+FUNCTION_TYPE = types.FunctionType(SIGNATURE)
+
+
+def term_kernel(fn, cache: bool = True):
+    """Compile ``fn`` to the one term signature (cached on disk unless ``cache`` is
+    False, GIL released)."""
+    return njit(SIGNATURE, cache=cache, nogil=True)(fn)
+
+
+def helper(fn):
+    """Compile a helper the term kernels call (inlined by numba's type inference)."""
+    return njit(cache=True, nogil=True, inline="always")(fn)
+
+
+@helper
+def angle(ax, ay, az, bx, by, bz):
+    """Angle [rad] between two 3-vectors, robust near 0 and pi."""
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    return math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz)
+
+
+@helper
+def rotation_angle(M):
+    """Angle [rad] of a ``(3, 3)`` rotation, robust near 0 and pi."""
+    vx, vy, vz = M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]
+    return math.atan2(0.5 * math.sqrt(vx * vx + vy * vy + vz * vz),
+                      0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+
+
+@helper
+def relative_rotation(T, i, target):
+    """``R_link^T @ R_target`` ``(3, 3)`` of link ``i`` of ``T (L, 4, 4)`` and a flat
+    row-major ``(16,)`` target."""
+    M = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            M[r, c] = T[i, 0, r] * target[c] + T[i, 1, r] * target[4 + c] + \
+                T[i, 2, r] * target[8 + c]
+    return M
+
+
+@helper
+def distance(T, i, x, y, z):
+    """Distance [m] from the origin of link ``i`` to the point ``(x, y, z)``."""
+    dx, dy, dz = T[i, 0, 3] - x, T[i, 1, 3] - y, T[i, 2, 3] - z
+    return math.sqrt(dx * dx + dy * dy + dz * dz)

@@ -1,0 +1,52 @@
+"""``free_axis``: a tool axis aligned with a target direction, rotation about it free.
+
+For suction cups, drills, spray nozzles and symmetric grippers: the link origin at
+the target origin, and the link's ``axis`` (a unit vector in the link frame) along
+the target frame's same axis, ``target[:3, :3] @ axis``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .term import METRE, RADIAN, Term, angle_between, frame
+
+
+class FreeAxisTerm(Term):
+    """Errors: the distance [m] between the origins and the angle [rad] between
+    ``R_link @ axis`` and ``R_target @ axis``."""
+
+    kind = "free_axis"
+    parts = (("position", METRE), ("orientation", RADIAN))
+
+    def prepare(self, ctx):
+        self.direction = self.fields["target"][:3, :3] @ self.fields["axis"]
+
+    def errors(self, T_links, q):
+        R, p = frame(T_links, self.index)
+        pos = np.linalg.norm(p - self.fields["target"][:3, 3], axis=-1)
+        ori = angle_between(R @ self.fields["axis"], np.broadcast_to(self.direction, p.shape))
+        return np.stack([pos, ori], -1)
+
+    def compiled(self):
+        params = np.concatenate([[self.index], self.scales, self.fields["target"][:3, 3],
+                                 self.fields["axis"], self.direction])
+        return _kernel(), params
+
+
+@functools.lru_cache(maxsize=None)
+def _kernel():
+    from .compiled import angle, distance, term_kernel
+
+    @term_kernel
+    def free_axis_kernel(T, q, seed, params, out):
+        i = int(params[0])
+        out[0] = distance(T, i, params[3], params[4], params[5])
+        a = np.empty(3)
+        for r in range(3):
+            a[r] = T[i, r, 0] * params[6] + T[i, r, 1] * params[7] + T[i, r, 2] * params[8]
+        out[1] = angle(a[0], a[1], a[2], params[9], params[10], params[11])
+        return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
+    return free_axis_kernel

@@ -1,0 +1,141 @@
+"""``Goal``: a set of terms, bound to a chain; its errors, costs and success."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .term import Context, Term
+
+
+class Goal:
+    """A goal: a list of terms with unique names.
+
+    Args:
+        terms: :class:`~.term.Term` objects (from :func:`~.spec.build_term`).
+
+    Raises:
+        ValueError: for an empty list, a non-term, or a repeated name.
+    """
+
+    def __init__(self, terms):
+        terms = list(terms)
+        if not terms:
+            raise ValueError("goal: needs at least one term; kinds: see spec.KINDS")
+        for t in terms:
+            if not isinstance(t, Term):
+                raise ValueError(f"goal: expected Term objects (spec.build_term), got "
+                                 f"{type(t).__name__}")
+        names = [t.name for t in terms]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ValueError(f"goal: term names must be unique, repeated: {repeated}; set "
+                             "name= on one of them")
+        self.terms = terms
+
+    def __repr__(self) -> str:
+        return f"Goal({self.terms!r})"
+
+    @classmethod
+    def of(cls, x) -> "Goal":
+        """``x`` as a goal: a Goal as it is, a Term or a list of terms, or a bare
+        ``(4, 4)`` pose (a pose goal on the tip)."""
+        if isinstance(x, Goal):
+            return x
+        if isinstance(x, Term):
+            return cls([x])
+        if isinstance(x, (list, tuple)) and x and all(isinstance(t, Term) for t in x):
+            return cls(x)
+        from .spec import build_term
+        return cls([build_term("pose", target=x)])
+
+    def bind(self, chain, etol: float, orientation_tolerance: float, length: float,
+             q_preferred, joint_scale) -> "BoundGoal":
+        """The goal resolved against a chain and a solver's settings.
+
+        Raises:
+            ValueError: for a link that is not in the chain (listing its links) or a
+                ``q_ref`` of the wrong length.
+        """
+        ctx = Context(chain, etol, orientation_tolerance, length, q_preferred, joint_scale)
+        for t in self.terms:
+            q_ref = t.fields.get("q_ref")
+            if q_ref is not None and np.shape(q_ref) != (chain.n,):
+                raise ValueError(f"{t.name}.q_ref: expected shape ({chain.n},) for joints "
+                                 f"{list(chain.joint_names)}, got {np.shape(q_ref)}")
+        return BoundGoal([t.bind(ctx) for t in self.terms], chain)
+
+
+class BoundGoal:
+    """A goal bound to a chain: the numpy error, cost and success of configurations."""
+
+    def __init__(self, terms, chain):
+        self.terms, self.chain = terms, chain
+        self.hard = [t for t in terms if t.hard]
+        self.soft = [t for t in terms if not t.hard]
+
+    def evaluate(self, q: np.ndarray, seed: np.ndarray):
+        """``q (B, n)`` -> ``(cost (B,), hard errors (B, P), T_links (B, L, 4, 4))``.
+
+        ``P`` is the total number of hard parts, in term order.
+        """
+        T = self.chain.fk_links(q)
+        errs = [t.errors(T, q) for t in self.hard]
+        E = np.concatenate(errs, 1) if errs else np.zeros((len(q), 0))
+        cost = np.zeros(len(q))
+        k = 0
+        for t, e in zip(self.hard, errs):
+            cost += np.square(e / t.scales).sum(1)
+            k += e.shape[1]
+        for t in self.soft:
+            cost += t.cost(T, q, seed)
+        return cost, E, T
+
+    @property
+    def tolerances(self) -> np.ndarray:
+        """``(P,)`` tolerances of every hard part, in term order."""
+        return np.concatenate([t.tolerances for t in self.hard] or [np.zeros(0)])
+
+    @property
+    def scales(self) -> np.ndarray:
+        """``(P,)`` scales of every hard part (the length scale [m], or 1 rad)."""
+        return np.concatenate([t.scales for t in self.hard] or [np.zeros(0)])
+
+    def report(self, q: np.ndarray, seed: np.ndarray):
+        """``(success, term_errors, unmet)`` at one configuration ``q (n,)``.
+
+        ``term_errors`` maps each term name to its error (a hard term with two parts:
+        ``name.position`` [m] and ``name.orientation`` [rad]; a soft term: its value);
+        ``unmet`` lists ``"name (error > tolerance)"`` for each hard part not met.
+        """
+        T = self.chain.fk_links(q[None])
+        errors, unmet = {}, []
+        for t in self.terms:
+            if not t.hard:
+                errors[t.name] = float(t.value(T, q[None], seed[None])[0])
+                continue
+            e = t.errors(T, q[None])[0]
+            for (suffix, unit), value, tol in zip(t.parts, e, t.tolerances):
+                key = t.name if len(t.parts) == 1 else f"{t.name}.{suffix}"
+                errors[key] = float(value)
+                if not value <= tol:
+                    unmet.append(f"{key} ({value:.3g} {unit} > {tol:.3g} {unit})")
+        return not unmet, errors, unmet
+
+    def classic(self):
+        """``(T_base_target, SearchConfig changes, q_preferred or None)`` when every term
+        has a form in the solver's pose kernels (a tip pose or position, plus posture
+        and displacement pulls), else None."""
+        forms = [t.classic() for t in self.terms]
+        if any(f is None for f in forms) or [f[0] for f in forms].count("pose") != 1:
+            return None
+        keys = [k for f in forms for k in f[1] if k.endswith("_weight")]
+        if len(keys) != len(set(keys)):
+            return None  # two pulls of one kind: the kernels hold one each
+        changes, T, q_pref = {}, None, None
+        for kind, change, extra in forms:
+            changes.update(change)
+            if kind == "pose":
+                T = extra
+            elif extra is not None:
+                q_pref = extra
+        return T, changes, q_pref

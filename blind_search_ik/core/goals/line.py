@@ -1,0 +1,50 @@
+"""``line``: a link origin on a line given in the base frame."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from .term import METRE, Term, frame
+
+
+class LineTerm(Term):
+    """Error: the distance [m] of the link origin to the line through ``point``
+    along ``direction`` (unit, base frame)."""
+
+    kind = "line"
+    parts = (("position", METRE),)
+
+    def errors(self, T_links, q):
+        _, p = frame(T_links, self.index)
+        d = p - self.fields["point"]
+        u = self.fields["direction"]
+        return np.linalg.norm(d - (d @ u)[:, None] * u, axis=-1)[:, None]
+
+    def compiled(self):
+        params = np.concatenate([[self.index], self.scales, self.fields["point"],
+                                 self.fields["direction"]])
+        return _kernel(), params
+
+
+@functools.lru_cache(maxsize=None)
+def _kernel():
+    from .compiled import term_kernel
+
+    @term_kernel
+    def line_kernel(T, q, seed, params, out):
+        i = int(params[0])
+        d = np.empty(3)
+        along = 0.0
+        for k in range(3):
+            d[k] = T[i, k, 3] - params[2 + k]
+            along += d[k] * params[5 + k]
+        s = 0.0
+        for k in range(3):
+            e = d[k] - along * params[5 + k]
+            s += e * e
+        out[0] = math.sqrt(s)
+        return (out[0] / params[1]) ** 2
+    return line_kernel

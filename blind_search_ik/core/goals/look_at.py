@@ -1,0 +1,43 @@
+"""``look_at``: an axis of a link points through a target point (a camera on an arm)."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .term import RADIAN, Term, angle_between, frame
+
+
+class LookAtTerm(Term):
+    """Error: the angle [rad] between ``R_link @ axis`` and the ray from the link
+    origin to ``point`` (0 when the origin is on the point)."""
+
+    kind = "look_at"
+    parts = (("orientation", RADIAN),)
+
+    def errors(self, T_links, q):
+        R, p = frame(T_links, self.index)
+        return angle_between(R @ self.fields["axis"], self.fields["point"] - p)[:, None]
+
+    def compiled(self):
+        params = np.concatenate([[self.index], self.scales, self.fields["point"],
+                                 self.fields["axis"]])
+        return _kernel(), params
+
+
+@functools.lru_cache(maxsize=None)
+def _kernel():
+    from .compiled import angle, term_kernel
+
+    @term_kernel
+    def look_at_kernel(T, q, seed, params, out):
+        i = int(params[0])
+        a = np.empty(3)
+        r = np.empty(3)
+        for k in range(3):
+            a[k] = T[i, k, 0] * params[5] + T[i, k, 1] * params[6] + T[i, k, 2] * params[7]
+            r[k] = params[2 + k] - T[i, k, 3]
+        out[0] = angle(a[0], a[1], a[2], r[0], r[1], r[2])
+        return (out[0] / params[1]) ** 2
+    return look_at_kernel

@@ -1,0 +1,161 @@
+"""The base of every goal term: its errors from FK, its tolerance test or its weight.
+
+A term sees the poses of every link frame of the chain, ``T_links: (B, L, 4, 4)``
+(:meth:`Chain.fk_links`, in the order of ``chain.link_names``), and the joints
+``q: (B, n)``. The search sums the terms' costs and never names a kind:
+
+* a **hard** term has ``parts`` (an error each, in metres or radians) and a
+  tolerance per part; its cost is ``sum((error / scale)^2)``, the scale being the
+  chain's length scale for metres and 1 for radians; it is met when every part
+  is within its tolerance;
+* a **soft** term has a ``weight`` and a cost of its own; it never decides success.
+
+Each term also has a compiled form (:meth:`Term.compiled`): an ``numba.njit``
+function ``f(T_links (L, 4, 4), q (n,), seed (n,), params (k,), out (P,)) -> cost``
+that writes the hard errors into ``out``; the compiled search calls it per candidate.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+METRE, RADIAN = "m", "rad"
+
+
+class Context:
+    """What a term needs from the chain and the solver when it is bound.
+
+    Attributes:
+        chain: the :class:`~blind_search_ik.core.chain.Chain`.
+        etol: default position tolerance [m].
+        orientation_tolerance: default orientation tolerance [rad].
+        length: the chain's length scale [m].
+        q_preferred: ``(n,)`` the solver's preferred posture.
+        joint_scale: ``(n,)`` 1 for rotary joints, ``length`` for sliding ones.
+    """
+
+    def __init__(self, chain, etol, orientation_tolerance, length, q_preferred, joint_scale):
+        self.chain, self.etol, self.orientation_tolerance = chain, etol, orientation_tolerance
+        self.length, self.q_preferred, self.joint_scale = length, q_preferred, joint_scale
+
+    def link_index(self, link, field: str = "link") -> int:
+        """Index of ``link`` (None: the tip) in ``chain.link_names``.
+
+        Raises:
+            ValueError: for a link that is not a link frame of the chain, listing them.
+        """
+        names = self.chain.link_names
+        name = self.chain.tip_link if link is None else link
+        if name not in names:
+            raise ValueError(f"{field}: unknown link {name!r}; the chain's links are: "
+                             f"{', '.join(names)}")
+        return names.index(name)
+
+
+class Term:
+    """One term of a goal. Built by :func:`~.spec.build_term` (which validates fields).
+
+    Attributes:
+        kind: the kind name (a class attribute; one of ``spec.KINDS``).
+        hard: True for a term that must be met.
+        parts: ``(suffix, unit)`` of each error of a hard term.
+        name: unique name within a goal (default: the kind).
+        link: the link the term is on; None for the tip.
+        weight: weight of a soft term.
+        tolerances: ``(P,)`` tolerance of each part of a hard term, once bound.
+        index: index of ``link`` in ``chain.link_names``, once bound.
+    """
+
+    kind = "term"
+    hard = True
+    parts: tuple = ()
+
+    def __init__(self, name=None, link=None, weight=1.0, **fields):
+        self.name = self.kind if name is None else name
+        self.link, self.weight = link, float(weight)
+        self.fields = fields
+        self.tolerances = None
+        self.index = None
+        self.scales = None
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name!r} link={self.link!r}>"
+
+    # ------------------------------------------------------------------ binding
+    def bind(self, ctx: Context) -> "Term":
+        """A copy of this term resolved against a chain and a solver's settings."""
+        bound = copy.copy(self)
+        bound.index = ctx.link_index(self.link, f"{self.name}.link")
+        bound.ctx = ctx
+        bound.scales = np.array([ctx.length if u == METRE else 1.0 for _, u in self.parts])
+        bound.tolerances = np.array(bound.default_tolerances(ctx), dtype=float)
+        bound.prepare(ctx)
+        return bound
+
+    def default_tolerances(self, ctx: Context) -> list:
+        """``(P,)`` tolerances: the fields' values, else the solver's etol and
+        orientation tolerance."""
+        keys = {METRE: "position_tolerance", RADIAN: "orientation_tolerance"}
+        defaults = {METRE: ctx.etol, RADIAN: ctx.orientation_tolerance}
+        return [defaults[u] if self.fields.get(keys[u]) is None else self.fields[keys[u]]
+                for _, u in self.parts]
+
+    def prepare(self, ctx: Context) -> None:
+        """Precompute what the term needs once bound (overridden by terms that do)."""
+
+    # ------------------------------------------------------------------ numpy form
+    def errors(self, T_links: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``(B, P)`` the hard errors [m] or [rad] of a batch."""
+        raise NotImplementedError
+
+    def cost(self, T_links: np.ndarray, q: np.ndarray, seed: np.ndarray) -> np.ndarray:
+        """``(B,)`` the term's share of the total the search minimises."""
+        return (np.square(self.errors(T_links, q) / self.scales)).sum(1)
+
+    def value(self, T_links: np.ndarray, q: np.ndarray, seed: np.ndarray) -> np.ndarray:
+        """``(B,)`` what a soft term reports as its error (its unweighted cost)."""
+        return self.cost(T_links, q, seed) / (self.weight or 1.0)
+
+    def met(self, errors: np.ndarray) -> bool:
+        """Whether the ``(P,)`` errors of one configuration are within the tolerances."""
+        return bool(np.all(errors <= self.tolerances))
+
+    # ------------------------------------------------------------------ fast paths
+    def classic(self):
+        """The settings that make the solver's pose kernels this term, or None.
+
+        Returns:
+            ``("pose", {SearchConfig changes}, T_base_target)`` for a tip pose or
+            position; ``("soft", {SearchConfig changes}, q_preferred or None)`` for
+            posture and displacement; None when the term has no such form.
+        """
+        return None
+
+    def compiled(self):
+        """``(njit function, params (k,) float64)``: the term's compiled form."""
+        raise NotImplementedError(f"term {self.name!r} ({self.kind}) has no compiled form")
+
+
+class SoftTerm(Term):
+    """A term that is weighed, never met."""
+
+    hard = False
+
+    def errors(self, T_links, q):
+        return np.zeros((len(q), 0))
+
+    def met(self, errors) -> bool:
+        return True
+
+
+def frame(T_links: np.ndarray, index: int):
+    """``(R (B, 3, 3), p (B, 3))`` of link ``index`` in a ``(B, L, 4, 4)`` batch."""
+    T = T_links[:, index]
+    return T[:, :3, :3], T[:, :3, 3]
+
+
+def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(B,)`` angle [rad] between ``(B, 3)`` vectors, robust near 0 and pi."""
+    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.einsum("bi,bi->b", a, b))
