@@ -29,6 +29,8 @@ class SearchResult:
         solve_time: wall time of the solve [s].
         restarts: restarts from other seeds that were used.
         seed_clamped: True if the seed was outside the limits and was clamped.
+        term_errors: a goal solve's error of each term at ``q`` (see
+            ``BoundGoal.report``); None for a bare pose.
     """
 
     q: np.ndarray
@@ -40,6 +42,7 @@ class SearchResult:
     solve_time: float = 0.0
     restarts: int = 0
     seed_clamped: bool = False
+    term_errors: dict | None = None
 
     @classmethod
     def of(cls, q, success, position_error, orientation_error, iterations, reason,
@@ -50,7 +53,7 @@ class SearchResult:
         result.__dict__.update(q=q, success=success, position_error=position_error,
                                orientation_error=orientation_error, iterations=iterations,
                                reason=reason, solve_time=solve_time, restarts=restarts,
-                               seed_clamped=seed_clamped)
+                               seed_clamped=seed_clamped, term_errors=None)
         return result
 
     @property

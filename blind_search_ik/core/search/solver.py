@@ -15,6 +15,7 @@ from ..result import AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, Search
 from . import compiled
 from .backend import c64, make_backend
 from .batch import BatchResult, solve_batch
+from .goal_solve import is_goal, solve_goal
 from .grid import BlockGrid
 from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 from .far import (DIRECT_RESTARTS, FALLBACK_ROTATION, RESUME_BAND, RESUMES, FarTargets,
@@ -106,10 +107,13 @@ class BlindSearchSolver(FarTargets):
 
     # ------------------------------------------------------------------ public
     def solve(self, T_base_target, q_seed=None, extra_seeds=None) -> SearchResult:
-        """Solve IK for one target pose.
+        """Solve IK for one target pose, or for a goal.
 
         Args:
-            T_base_target: ``(4, 4)`` target pose of the tip in the base frame.
+            T_base_target: ``(4, 4)`` target pose of the tip in the base frame, or a
+                :class:`~blind_search_ik.core.goals.Goal` (a term, or a list of
+                terms): then ``result.term_errors`` holds each term's error and a
+                failure's ``reason`` names the unmet terms.
             q_seed: ``(n,)`` start configuration; mid-limits if None. A seed
                 outside the limits is clamped (``result.seed_clamped``).
             extra_seeds: optional ``(k, n)`` further starts (for example a
@@ -123,6 +127,8 @@ class BlindSearchSolver(FarTargets):
         Raises:
             ValueError: for wrong shapes, or a NaN or inf seed.
         """
+        if type(T_base_target) is not np.ndarray and is_goal(T_base_target):
+            return solve_goal(self, T_base_target, q_seed, extra_seeds)
         t0 = time.perf_counter()
         T = c64(T_base_target)  # the kernels' one array type, a copy only when needed
         if T.shape != (4, 4):
