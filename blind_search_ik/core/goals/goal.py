@@ -73,7 +73,11 @@ class BoundGoal:
         self.hard = [t for t in terms if t.hard]
         self.soft = [t for t in terms if not t.hard]
 
-    def evaluate(self, q: np.ndarray, seed: np.ndarray):
+    def evaluate_hard(self, q: np.ndarray, seed: np.ndarray):
+        """As :meth:`evaluate`, the hard terms' cost only."""
+        return self.evaluate(q, seed, soft=False)
+
+    def evaluate(self, q: np.ndarray, seed: np.ndarray, soft: bool = True):
         """``q (B, n)`` -> ``(cost (B,), hard errors (B, P), T_links (B, L, 4, 4))``.
 
         ``P`` is the total number of hard parts, in term order.
@@ -82,11 +86,9 @@ class BoundGoal:
         errs = [t.errors(T, q) for t in self.hard]
         E = np.concatenate(errs, 1) if errs else np.zeros((len(q), 0))
         cost = np.zeros(len(q))
-        k = 0
         for t, e in zip(self.hard, errs):
             cost += np.square(e / t.scales).sum(1)
-            k += e.shape[1]
-        for t in self.soft:
+        for t in self.soft if soft else ():
             cost += t.cost(T, q, seed)
         return cost, E, T
 

@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from .far import RESUME_BAND
 from .problem import Budget
 
 # The solver's stall rule: a descent whose cost fell by less than STALL_PROGRESS (a
@@ -45,7 +46,7 @@ class GoalSearch:
 
     def __init__(self, solver, goal):
         self.solver, self.goal, self.cfg = solver, goal, solver.config
-        self.blocks = blocks(solver.chain.n, min(self.cfg.block_size, 6))
+        self.blocks = blocks(solver.chain.n, self.cfg.block_size)
         self.combos = {len(b): combinations(len(b)) for b in self.blocks}
         self.tol, self.scales = goal.tolerances, goal.scales
         self.sliding = solver.chain.is_sliding
@@ -63,17 +64,23 @@ class GoalSearch:
         return np.where(self.sliding, min(delta * L, cfg.sliding_step),
                         min(delta, cfg.rotary_step))
 
-    def descend(self, q, seed, budget: Budget):
-        """One descent from ``q``. Returns ``(q, cost, hard errors (P,))``."""
+    def descend(self, q, seed, budget: Budget, soft: bool = True):
+        """One descent from ``q`` (without the soft terms if not ``soft``).
+
+        Returns:
+            ``(q, cost, hard errors (P,))``.
+        """
         cfg, clamp = self.cfg, self.solver.chain.clamp
-        cost, E, _ = self.goal.evaluate(q[None], seed)
+        evaluate = self.goal.evaluate if soft else self.goal.evaluate_hard
+        cost, E, _ = evaluate(q[None], seed)
         cost, E = cost[0], E[0]
         scale, history, cost_at = 1.0, [q], [cost]
         for c in range(cfg.cmax):
             if self.met(E):
                 break
-            if c >= STALL_WINDOW and cost > (1.0 - STALL_PROGRESS) * cost_at[c - STALL_WINDOW]:
-                break
+            if c >= STALL_WINDOW and cost > (1.0 - STALL_PROGRESS) * cost_at[c - STALL_WINDOW] \
+                    and not np.all(E <= RESUME_BAND * self.tol):
+                break  # stalled far from the tolerances: a local minimum
             step = self.step(E) * scale
             if step.max() < 1e-14 or not budget.spend():
                 break
@@ -81,13 +88,13 @@ class GoalSearch:
             for b in self.blocks:  # each block from the previous block's winner
                 cand = np.repeat(q_try[None], len(self.combos[len(b)]), 0)
                 cand[:, b] += self.combos[len(b)] * step[b]
-                errs = self.goal.evaluate(clamp(cand), seed)[0]
+                errs = evaluate(clamp(cand), seed)[0]
                 k = int(np.argmin(errs))
                 if errs[k] < c_try:
                     q_try, c_try = clamp(cand[k]), errs[k]
             cand = self.solver._pattern_moves(q_try, history, step) if cfg.pattern_moves \
                 else q_try[None]
-            errs, Es, _ = self.goal.evaluate(cand, seed)
+            errs, Es, _ = evaluate(cand, seed)
             k = int(np.argmin(errs))
             if errs[k] < cost:
                 q, cost, E = cand[k], errs[k], Es[k]
@@ -115,6 +122,8 @@ class GoalSearch:
                 rng = rng or np.random.default_rng(self.cfg.random_seed)
                 q, restarts = rng.uniform(*self.solver._restart_box), attempt
             q, cost, E = self.descend(q, q0, budget)
+            if not self.met(E) and self.goal.soft and not budget.spent():
+                q, cost, E = self.descend(q, q0, budget, soft=False)  # soft terms held it
             key = (not self.met(E), self.hard_cost(E), cost)
             if best is None or key < best[0]:
                 best = (key, q)
