@@ -13,6 +13,8 @@ import sys
 
 import numpy as np
 
+from .cli_goals import add_goal_options, goal_terms
+
 ROS_TOOLS = {
     "demo": ("blind_search_ik.tools.demo", "start the node on a bundled arm plus a client that "
              "streams targets and prints a summary"),
@@ -46,6 +48,7 @@ def _solve_parser(sub) -> None:
                      help="target orientation roll pitch yaw [rad]")
     p.add_argument("--seed", nargs="+", type=float, help="seed joint values (default: mid-limits)")
     p.add_argument("--position-only", action="store_true", help="ignore the orientation")
+    add_goal_options(p)
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -64,6 +67,7 @@ def _batch_parser(sub) -> None:
                                    "(default: mid-limits)")
     p.add_argument("--threads", type=int, help="worker threads (default: every core)")
     p.add_argument("--position-only", action="store_true", help="ignore the orientation")
+    add_goal_options(p)
     p.add_argument("--out", required=True, help="output .npz: q, success, position_error, "
                                                 "orientation_error, iterations, reason, "
                                                 "joint_names")
@@ -127,7 +131,8 @@ def _run_batch(args) -> int:
         if seeds is not None and seeds.ndim == 2 and seeds.shape[0] == 1:
             seeds = seeds[0]
         solver = BlindSearchSolver(chain, SearchConfig(position_only=args.position_only))
-        out = solver.solve_batch(T, seeds, threads=args.threads)
+        goals = [goal_terms(args, Ti, chain) for Ti in T] if np.all(np.isfinite(T)) else [None]
+        out = solver.solve_batch(T if goals[0] is None else goals, seeds, threads=args.threads)
     except (ValueError, OSError) as exc:
         print(f"blind-search-ik: error: {exc}", file=sys.stderr)
         return 2
@@ -152,15 +157,16 @@ def _run_solve(args) -> int:
             R = kin.quat_xyzw_to_matrix(args.quat)
         elif args.rpy is not None:
             R = kin.rpy_to_matrix(args.rpy)
-        elif args.position_only:
+        elif args.position_only or args.look_at is not None:
             R = np.eye(3)
         else:
-            raise ValueError("give --quat or --rpy, or --position-only")
+            raise ValueError("give --quat or --rpy, or --position-only or --look-at")
         if not np.all(np.isfinite(args.xyz)) or (args.rpy is not None and
                                                   not np.all(np.isfinite(args.rpy))):
             raise ValueError("the target contains NaN or inf")
         solver = BlindSearchSolver(chain, SearchConfig(position_only=args.position_only))
-        result = solver.solve(kin.make_transform(R, args.xyz), args.seed)
+        T = kin.make_transform(R, args.xyz)
+        result = solver.solve(goal_terms(args, T, chain) or T, args.seed)
     except ValueError as exc:
         print(f"blind-search-ik: error: {exc}", file=sys.stderr)
         return 2

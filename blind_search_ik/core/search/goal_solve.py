@@ -65,7 +65,7 @@ def searcher(solver, bound):
     else the numpy one."""
     from .goal_search import GoalSearch
     if solver.backend.kernels is not None:
-        from .goal_compiled import CompiledGoalSearch, compiled_terms
+        from .goal_compiled import CompiledGoalSearch, compiled_terms  # needs numba
         forms = compiled_terms(bound)
         if forms is not None:
             return CompiledGoalSearch(solver, bound, forms)
@@ -99,3 +99,14 @@ def _largest(bound, errors: dict):
             else:
                 o = max(o, value) if math.isfinite(value) else math.inf
     return p, o
+
+
+def solve_goal_batch(solver, goals, seeds=None):
+    """``solve(goals[i], seeds[i])`` for every ``i``, as a :class:`~.batch.BatchResult`."""
+    from .batch import _Rows
+    k, n = len(goals), solver.chain.n
+    S = None if seeds is None else np.broadcast_to(np.asarray(seeds, dtype=float), (k, n))
+    rows = _Rows(k, n)
+    for i, goal in enumerate(goals):
+        rows.put(i, solve_goal(solver, goal, None if S is None else S[i]))
+    return rows.result()

@@ -15,7 +15,7 @@ from ..result import AT_LIMITS, CONVERGED, INVALID_TARGET, NOT_CONVERGED, Search
 from . import compiled
 from .backend import c64, make_backend
 from .batch import BatchResult, solve_batch
-from .goal_solve import is_goal, solve_goal
+from .goal_solve import is_goal, solve_goal, solve_goal_batch
 from .grid import BlockGrid
 from .model_step import MAX_MODEL_STEPS, MODEL_DAMPING
 from .far import (DIRECT_RESTARTS, FALLBACK_ROTATION, RESUME_BAND, RESUMES, FarTargets,
@@ -182,7 +182,8 @@ class BlindSearchSolver(FarTargets):
         """Solve many targets, in parallel over ``threads`` threads (default: every core).
 
         Args:
-            targets: ``(k, 4, 4)`` target poses in the base frame.
+            targets: ``(k, 4, 4)`` target poses in the base frame, or a list of ``k``
+                goals (solved one after the other, in this thread).
             seeds: ``(k, n)`` one seed per target, ``(n,)`` one for all, or None
                 (mid-limits).
             threads: worker threads; None: every core this process may use.
@@ -195,6 +196,9 @@ class BlindSearchSolver(FarTargets):
         Raises:
             ValueError: for wrong shapes, a NaN or inf seed, or ``threads < 1``.
         """
+        if isinstance(targets, (list, tuple)) and targets and \
+                type(targets[0]) is not np.ndarray and is_goal(targets[0]):
+            return solve_goal_batch(self, targets, seeds)
         return solve_batch(self, targets, seeds, threads)
 
     def _problem(self, T, q_seed) -> Problem:
