@@ -9,7 +9,7 @@ from blind_search_ik.core.robots import load_robot, robot_path
 from blind_search_ik.core.search import BlindSearchSolver
 from core_helpers import sample_q, untimed
 
-RNG = np.random.default_rng(3)
+
 
 
 def solver(name, kernel="numpy", **fields):
@@ -36,7 +36,7 @@ def ur5():
 
 def test_free_axis_is_met_and_checked_by_yourdfpy(ur5):
     chain = ur5.chain
-    q_t = sample_q(chain, RNG)
+    q_t = sample_q(chain, np.random.default_rng(3))
     T = chain.fk(q_t)
     axis = np.array([0.0, 0.0, 1.0])
     r = ur5.solve(build_term("free_axis", target=T, axis=axis), np.zeros(6))
@@ -64,7 +64,7 @@ def test_look_at_plane_and_line_on_links_are_met(ur5):
 
 def test_axis_bounds_free_about_z_is_met(ur5):
     chain = ur5.chain
-    T = chain.fk(sample_q(chain, RNG))
+    T = chain.fk(sample_q(chain, np.random.default_rng(3)))
     r = ur5.solve(build_term("axis_bounds", target=T, rotation_bounds=[0, 0, np.inf]),
                   np.zeros(6))
     assert r.success, r.reason
@@ -76,7 +76,7 @@ def test_axis_bounds_free_about_z_is_met(ur5):
 def test_tip_pose_plus_elbow_on_a_plane_are_both_met():
     s = solver("panda")
     chain = s.chain
-    q_t = sample_q(chain, RNG, margin=0.2)
+    q_t = sample_q(chain, np.random.default_rng(3), margin=0.2)
     T = chain.fk(q_t)
     elbow = link_pose("panda", chain, q_t, "panda_link4")[:3, 3]
     normal = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
@@ -115,7 +115,7 @@ def test_an_unmet_hard_term_is_named_with_its_error(kind, fields, unit):
 
 def test_soft_terms_never_turn_a_success_into_a_failure(ur5):
     chain = ur5.chain
-    T = chain.fk(sample_q(chain, RNG))
+    T = chain.fk(sample_q(chain, np.random.default_rng(3)))
     goal = [build_term("free_axis", target=T, axis=[0, 0, 1]),
             build_term("limit_margin", weight=1.0),
             build_term("user", weight=1.0, function=lambda Ts, q: 1.0 + q[:, 0] ** 2)]
@@ -126,10 +126,10 @@ def test_soft_terms_never_turn_a_success_into_a_failure(ur5):
 
 def test_free_axis_targets_near_the_workspace_edge_are_met(ur5):
     chain = ur5.chain
-    met = 0
+    met, rng = 0, np.random.default_rng(5)
     for _ in range(4):
-        q_t = sample_q(chain, RNG)
-        q_t[2] = RNG.uniform(-0.1, 0.1)  # the elbow nearly straight: the wrist near its reach
+        q_t = sample_q(chain, rng)
+        q_t[2] = rng.uniform(-0.1, 0.1)  # the elbow nearly straight: the wrist near its reach
         T = chain.fk(q_t)
         r = ur5.solve(build_term("free_axis", target=T, axis=[0, 0, 1]), np.zeros(6))
         met += r.success

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ..kinematics import matrix_to_rotvec, rotation_angle
+from ..kinematics import make_transform, matrix_to_rotvec, rotation_angle, rotvec_to_matrix
 from .term import METRE, RADIAN, Term, frame
 
 
@@ -45,6 +45,20 @@ class AxisBoundsTerm(Term):
         pos = np.linalg.norm(np.maximum(np.abs(d) - self.fields["position_bounds"], 0.0), axis=-1)
         ori = np.linalg.norm(np.maximum(np.abs(w) - self.fields["rotation_bounds"], 0.0), axis=-1)
         return np.stack([pos, ori], -1)
+
+    def nearest_pose(self, T_link):
+        """The pose whose offset and rotation vector in the target frame are those of
+        ``T_link`` clipped into the bounds."""
+        if self.link is not None and self.link != self.ctx.chain.tip_link:
+            return None
+        target = self.fields["target"]
+        Rt = target[:3, :3]
+        pb, rb = self.fields["position_bounds"], self.fields["rotation_bounds"]
+        d = np.clip(Rt.T @ (T_link[:3, 3] - target[:3, 3]), -pb, pb)
+        w = np.clip(matrix_to_rotvec(Rt.T @ T_link[:3, :3]), -rb, rb)
+        if np.linalg.norm(w) > np.pi:  # outside the rotation vectors' ball: no such pose
+            return None
+        return target @ make_transform(rotvec_to_matrix(w), d)
 
     def compiled(self):
         big = 1e300  # inf bounds as a finite number the kernel compares against

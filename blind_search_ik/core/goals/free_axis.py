@@ -8,9 +8,11 @@ the target frame's same axis, ``target[:3, :3] @ axis``.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
+from ..kinematics import make_transform, skew
 from .term import METRE, RADIAN, Term, angle_between, frame
 
 
@@ -29,6 +31,19 @@ class FreeAxisTerm(Term):
         pos = np.linalg.norm(p - self.fields["target"][:3, 3], axis=-1)
         ori = angle_between(R @ self.fields["axis"], np.broadcast_to(self.direction, p.shape))
         return np.stack([pos, ori], -1)
+
+    def nearest_pose(self, T_link):
+        """The target turned about ``axis`` by the angle that brings it nearest ``T_link``."""
+        if self.link is not None and self.link != self.ctx.chain.tip_link:
+            return None
+        target = self.fields["target"]
+        N = T_link[:3, :3].T @ target[:3, :3]
+        K = skew(self.fields["axis"])
+        # tr(N Rot(axis, t)) = tr(N) + A sin t + B (1 - cos t): largest at t = atan2(A, -B)
+        A, B = np.trace(N @ K), np.trace(N @ K @ K)
+        t = math.atan2(A, -B)
+        R = np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K)
+        return make_transform(target[:3, :3] @ R, target[:3, 3])
 
     def compiled(self):
         params = np.concatenate([[self.index], self.scales, self.fields["target"][:3, 3],

@@ -141,3 +141,26 @@ class BoundGoal:
             elif extra is not None:
                 q_pref = extra
         return T, changes, q_pref
+
+    def nearest(self, T_links_seed: np.ndarray):
+        """``(T_base_target, SearchConfig changes, q_preferred or None)`` for the pose
+        kernels toward the nearest pose that meets the goal's one hard term
+        (``Term.nearest_pose`` at the seed's link poses ``(L, 4, 4)``), when the other
+        terms have kernel forms; else None."""
+        if len(self.hard) != 1:
+            return None
+        term = self.hard[0]
+        T = term.nearest_pose(T_links_seed[term.index])
+        forms = [t.classic() for t in self.soft]
+        if T is None or any(f is None for f in forms):
+            return None
+        keys = [k for f in forms for k in f[1]]
+        if len(keys) != len(set(keys)):
+            return None
+        changes = {"etol": float(term.tolerances[0]),
+                   "orientation_tolerance": float(term.tolerances[1]), "position_only": False}
+        q_pref = None
+        for _, change, extra in forms:
+            changes.update(change)
+            q_pref = extra if extra is not None else q_pref
+        return T, changes, q_pref

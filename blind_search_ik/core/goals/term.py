@@ -133,6 +133,15 @@ class Term:
         """
         return None
 
+    def nearest_pose(self, T_link: np.ndarray):
+        """A pose of the link that meets this term exactly, near ``T_link (4, 4)``, or None.
+
+        A term whose zero-error set is a family of poses (a free rotation, a box of
+        bounds) returns the one nearest the link's pose at the seed; the solver then
+        runs its pose kernels toward it first, and the term's own test decides.
+        """
+        return None
+
     def compiled(self):
         """``(njit function, params (k,) float64)``: the term's compiled form."""
         raise NotImplementedError(f"term {self.name!r} ({self.kind}) has no compiled form")

@@ -49,6 +49,12 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
     else:
         q_start = q0
     budget = Budget(solver.config.max_iterations, solver.config.timeout)
+    near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
+    if near is not None:  # the pose kernels toward the nearest pose that meets the goal
+        result = _toward(solver, bound, near, q_start, budget, q0, t0, clamped)
+        if result.success:
+            return result
+        q_start = np.array(result.q)
     q, restarts = searcher(solver, bound).run(q_start, q0, budget)
     q = solver.chain.clamp(solver._nearest_turn(q, seed))
     ok, errors, unmet = bound.report(q, q0)
@@ -58,6 +64,25 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
     q.setflags(write=False)
     return SearchResult(q, ok, p_err, o_err, budget.used, reason, time.perf_counter() - t0,
                         restarts, clamped, errors)
+
+
+def _toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> SearchResult:
+    """Solve toward ``bound.nearest``'s pose with half the budget; success by the goal's
+    own test."""
+    T, changes, q_pref = near
+    cfg = solver.config
+    changes = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
+                   orientation_tolerance=min(max(changes["orientation_tolerance"], 1e-9), 3.2),
+                   max_iterations=max(1, cfg.max_iterations // 2),
+                   timeout=max(1e-4, 0.5 * cfg.timeout))
+    result = kernel_solver(solver, changes, q_pref).solve(T, q_start)
+    budget.left -= result.iterations
+    budget.used += result.iterations
+    ok, errors, _ = bound.report(result.q, q0)
+    p_err, o_err = _largest(bound, errors)
+    return SearchResult(result.q, ok, p_err, o_err, result.iterations,
+                        CONVERGED if ok else result.reason, time.perf_counter() - t0,
+                        result.restarts, clamped, errors)
 
 
 def searcher(solver, bound):
