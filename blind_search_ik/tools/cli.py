@@ -194,13 +194,15 @@ def _print_result(chain, result, as_json: bool) -> None:
             "success": result.success, "reason": result.reason,
             "position_error": result.position_error,
             "orientation_error": result.orientation_error, "iterations": result.iterations,
-            "solve_time": result.solve_time}))
+            "solve_time": result.solve_time, "term_errors": result.term_errors}))
         return
     for name, value in zip(chain.joint_names, result.q):
         print(f"{name}: {value:.9f}")
     print(f"# {result.reason}; position error {result.position_error:.3g} m, orientation "
           f"error {result.orientation_error:.3g} rad, {result.iterations} iterations, "
           f"{result.solve_time * 1e3:.1f} ms")
+    if result.term_errors:
+        print("# term errors: " + ", ".join(f"{k} {v:.3g}" for k, v in result.term_errors.items()))
 
 
 def main(argv=None) -> int:
