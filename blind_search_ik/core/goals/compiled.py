@@ -59,3 +59,27 @@ def distance(T, i, x, y, z):
     """Distance [m] from the origin of link ``i`` to the point ``(x, y, z)``."""
     dx, dy, dz = T[i, 0, 3] - x, T[i, 1, 3] - y, T[i, 2, 3] - z
     return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@helper
+def relative_angle(T, i, target):
+    """Angle [rad] of ``R_link^T @ R_target`` (link ``i`` of ``T``, flat ``(16,)`` target),
+    without building the matrix."""
+    tr, vx, vy, vz = 0.0, 0.0, 0.0, 0.0
+    for k in range(3):
+        r0, r1, r2 = T[i, k, 0], T[i, k, 1], T[i, k, 2]
+        t0, t1, t2 = target[4 * k], target[4 * k + 1], target[4 * k + 2]
+        tr += r0 * t0 + r1 * t1 + r2 * t2
+        vx += r2 * t1 - r1 * t2
+        vy += r0 * t2 - r2 * t0
+        vz += r1 * t0 - r0 * t1
+    return math.atan2(0.5 * math.sqrt(vx * vx + vy * vy + vz * vz), 0.5 * (tr - 1.0))
+
+
+@helper
+def angle_to(T, i, ax, ay, az, bx, by, bz):
+    """Angle [rad] between ``R_link @ (ax, ay, az)`` of link ``i`` and ``(bx, by, bz)``."""
+    x = T[i, 0, 0] * ax + T[i, 0, 1] * ay + T[i, 0, 2] * az
+    y = T[i, 1, 0] * ax + T[i, 1, 1] * ay + T[i, 1, 2] * az
+    z = T[i, 2, 0] * ax + T[i, 2, 1] * ay + T[i, 2, 2] * az
+    return angle(x, y, z, bx, by, bz)

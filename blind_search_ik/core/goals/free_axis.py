@@ -53,15 +53,13 @@ class FreeAxisTerm(Term):
 
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import angle, distance, term_kernel
+    from .compiled import angle_to, distance, term_kernel
 
     @term_kernel
     def free_axis_kernel(T, q, seed, params, out):
         i = int(params[0])
         out[0] = distance(T, i, params[3], params[4], params[5])
-        a = np.empty(3)
-        for r in range(3):
-            a[r] = T[i, r, 0] * params[6] + T[i, r, 1] * params[7] + T[i, r, 2] * params[8]
-        out[1] = angle(a[0], a[1], a[2], params[9], params[10], params[11])
+        out[1] = angle_to(T, i, params[6], params[7], params[8], params[9], params[10],
+                          params[11])
         return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
     return free_axis_kernel

@@ -36,15 +36,10 @@ def _kernel():
     @term_kernel
     def line_kernel(T, q, seed, params, out):
         i = int(params[0])
-        d = np.empty(3)
-        along = 0.0
-        for k in range(3):
-            d[k] = T[i, k, 3] - params[2 + k]
-            along += d[k] * params[5 + k]
-        s = 0.0
-        for k in range(3):
-            e = d[k] - along * params[5 + k]
-            s += e * e
+        dx, dy, dz = T[i, 0, 3] - params[2], T[i, 1, 3] - params[3], T[i, 2, 3] - params[4]
+        along = dx * params[5] + dy * params[6] + dz * params[7]
+        ex, ey, ez = dx - along * params[5], dy - along * params[6], dz - along * params[7]
+        s = ex * ex + ey * ey + ez * ez
         out[0] = math.sqrt(s)
         return (out[0] / params[1]) ** 2
     return line_kernel

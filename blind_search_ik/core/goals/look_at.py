@@ -28,16 +28,12 @@ class LookAtTerm(Term):
 
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import angle, term_kernel
+    from .compiled import angle_to, term_kernel
 
     @term_kernel
     def look_at_kernel(T, q, seed, params, out):
         i = int(params[0])
-        a = np.empty(3)
-        r = np.empty(3)
-        for k in range(3):
-            a[k] = T[i, k, 0] * params[5] + T[i, k, 1] * params[6] + T[i, k, 2] * params[7]
-            r[k] = params[2 + k] - T[i, k, 3]
-        out[0] = angle(a[0], a[1], a[2], r[0], r[1], r[2])
+        out[0] = angle_to(T, i, params[5], params[6], params[7], params[2] - T[i, 0, 3],
+                          params[3] - T[i, 1, 3], params[4] - T[i, 2, 3])
         return (out[0] / params[1]) ** 2
     return look_at_kernel

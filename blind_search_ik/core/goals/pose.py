@@ -41,12 +41,12 @@ class PoseTerm(Term):
 
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import distance, relative_rotation, rotation_angle as angle, term_kernel
+    from .compiled import distance, relative_angle, term_kernel
 
     @term_kernel
     def pose_kernel(T, q, seed, params, out):
         i = int(params[0])
         out[0] = distance(T, i, params[6], params[10], params[14])
-        out[1] = angle(relative_rotation(T, i, params[3:]))
+        out[1] = relative_angle(T, i, params[3:])
         return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
     return pose_kernel

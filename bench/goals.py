@@ -1,0 +1,209 @@
+"""Goals beyond a pose: success and time against the best a user can do without them.
+
+Usage (the bench venv, see README.md)::
+
+    .venv-bench/bin/python bench/goals.py [--robots erd_ur5,erd_panda,ur5,panda] [--targets 30]
+
+Per robot, targets are FK of uniform random joints (``far``) and the 20 % of a larger
+sample farthest from the first joint (``edge``: near the workspace edge), seeded at
+mid-limits. Rows:
+
+* free axis (tool z free): ours ``free_axis`` vs TRAC-IK and our pose solve, both given
+  the target turned by one arbitrary angle about z (what a user without a free axis does);
+* axis bounds (rotation about z free): ours ``axis_bounds`` vs the same two;
+* look-at (tip at the target position, z through a point 0.3 m ahead) and plane (tip
+  on the target's horizontal plane): ours only, no peer has them;
+* combined (tip pose and the middle link on a plane through its place at the target
+  joints): ours only;
+* user term: look-at plus a compiled (numba.njit) posture pull vs the built-in posture.
+
+Success is checked here, by FK, against the goal's tolerances (2e-5 m, 1e-4 rad).
+Pass marks (exit 1 if missed): free axis and axis bounds at least as fast (mean time
+per solve) as our pose solve on the same arm and targets; the compiled user term at
+most 10 % slower than the built-in one (noise on a shared machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [os.path.dirname(HERE), HERE]
+
+import models  # noqa: E402
+import peers as peerlib  # noqa: E402
+import workloads as wl  # noqa: E402
+from blind_search_ik import BlindSearchSolver, SearchConfig  # noqa: E402
+from blind_search_ik.core.goals import build_term  # noqa: E402
+from blind_search_ik.core.kinematics import rot_z  # noqa: E402
+
+P_TOL, O_TOL = SearchConfig().etol, SearchConfig().orientation_tolerance
+USER_SLACK = 1.10
+
+
+def targets(chain, rng, count):
+    lo, hi = wl.finite_limits(chain)
+    far = rng.uniform(lo, hi, (count, chain.n))
+    pool = rng.uniform(lo, hi, (5 * count, chain.n))
+    dist = np.linalg.norm(chain.fk_batch(pool)[:, :3, 3] - chain.first_joint_origin(), axis=1)
+    edge = pool[np.argsort(dist)[-count:]]
+    return {"far": far, "edge": edge}
+
+
+def turned(T, angle):
+    out = T.copy()
+    out[:3, :3] = T[:3, :3] @ rot_z(angle)
+    return out
+
+
+def axis_ok(chain, q, T):
+    T_q = chain.fk(q)
+    return (np.linalg.norm(T_q[:3, 3] - T[:3, 3]) <= P_TOL and
+            np.arccos(np.clip(T_q[:3, 2] @ T[:3, 2], -1, 1)) <= O_TOL + 1e-9)
+
+
+def run(fn, items):
+    """``(successes, mean ms, median ms)`` of ``fn(item) -> bool`` over ``items``."""
+    ok, times = 0, []
+    for item in items:
+        t = time.perf_counter()
+        good = fn(item)
+        times.append(time.perf_counter() - t)
+        ok += bool(good)
+    return ok, 1e3 * float(np.mean(times)), 1e3 * float(np.median(times))
+
+
+def row(robot, workload, what, k, result, marks=""):
+    ok, mean, median = result
+    print(f"| {robot} | {workload} | {what} | {ok}/{k} | {mean:.2f} | {median:.2f} | {marks} |",
+          flush=True)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", default="erd_ur5,erd_panda,ur5,panda")
+    ap.add_argument("--targets", type=int, default=30, help="targets per workload")
+    args = ap.parse_args(argv)
+    cases, notes = models.benchmark_robots(tempfile.mkdtemp(), args.robots.split(","))
+    commit = subprocess.run(["git", "-C", HERE, "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()
+    print(f"# bench/goals.py, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, code {commit}"
+          f", {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load "
+          f"{os.getloadavg()[0]:.2f}, {args.targets} targets per workload, seeds mid-limits")
+    for note in notes:
+        print("note:", note)
+    print("| robot | targets | what | success | mean ms | median ms | pass mark |")
+    print("|---|---|---|---|---|---|---|")
+    failed = []
+    for case in cases:
+        failed += bench_robot(case, args.targets)
+    print("PASS" if not failed else "FAIL: " + "; ".join(failed))
+    return 1 if failed else 0
+
+
+def bench_robot(case, count):
+    chain, rng = case.chain, np.random.default_rng(3)
+    solver = BlindSearchSolver(chain, SearchConfig())
+    try:
+        tracik = peerlib.TracIK(case)
+    except Exception as exc:  # pytracik missing or cannot model the robot
+        tracik = None
+        print(f"note: TRAC-IK unavailable on {case.name}: {exc}")
+    seed, failed = chain.mid, []
+    mid_link = chain.link_names[len(chain.link_names) // 2 - 1]
+    warm = chain.fk(seed)  # compile the goal paths before timing
+    solver.solve(build_term("free_axis", target=warm, axis=[0, 0, 1]), seed)
+    for workload, qs in targets(chain, rng, count).items():
+        Ts = [chain.fk(q) for q in qs]
+        angles = rng.uniform(-np.pi, np.pi, len(Ts))
+        items = list(zip(Ts, angles, qs))
+        pose = run(lambda it: solver.solve(turned(it[0], it[1]), seed).success, items)
+        row(case.name, workload, "ours, pose turned by an arbitrary angle", count, pose)
+        if tracik is not None:
+            def trac(it):
+                q = tracik.solve(turned(it[0], it[1]), seed, "far")[0]
+                return q is not None and axis_ok(chain, q, it[0])
+            row(case.name, workload, "TRAC-IK, pose turned by an arbitrary angle", count,
+                run(trac, items))
+        for what, term in (("free_axis", lambda T: build_term("free_axis", target=T,
+                                                               axis=[0, 0, 1])),
+                           ("axis_bounds", lambda T: build_term(
+                               "axis_bounds", target=T, rotation_bounds=[0, 0, np.inf]))):
+            res = run(lambda it: _checked(solver, term(it[0]), seed, chain, it[0]), items)
+            good = res[1] <= pose[1]
+            failed += [] if good else [f"{case.name} {workload} {what} slower than pose"]
+            row(case.name, workload, f"ours, {what} (z free)", count, res,
+                f"mean <= pose: {'yes' if good else 'NO'}")
+        look = [[build_term("position", point=T[:3, 3]),
+                 build_term("look_at", point=T[:3, 3] + 0.3 * T[:3, 2], axis=[0, 0, 1])]
+                for T in Ts]
+        row(case.name, workload, "ours, look_at + position", count,
+            run(lambda g: solver.solve(g, seed).success, look))
+        plane = [[build_term("plane", point=T[:3, 3], normal=[0, 0, 1])] for T in Ts]
+        row(case.name, workload, "ours, tip on a plane", count,
+            run(lambda g: solver.solve(g, seed).success, plane))
+        combined = []
+        for T, q in zip(Ts, qs):
+            p = chain.fk_links(q[None])[0, chain.link_names.index(mid_link), :3, 3]
+            combined.append([build_term("pose", target=T),
+                             build_term("plane", point=p, normal=[0, 1, 1], link=mid_link,
+                                        name="elbow")])
+        row(case.name, workload, f"ours, tip pose + {mid_link} on a plane", count,
+            run(lambda g: solver.solve(g, seed).success, combined))
+        failed += user_rows(case.name, workload, solver, look, seed, count)
+    return failed
+
+
+def _checked(solver, goal, seed, chain, T):
+    r = solver.solve(goal, seed)
+    return r.success and axis_ok(chain, r.q, T)
+
+
+def user_rows(robot, workload, solver, look, seed, count):
+    from numba import njit
+    mid = solver.q_preferred.copy()
+
+    @njit
+    def posture(T_links, q):
+        s = 0.0
+        for j in range(q.shape[0]):
+            s += (q[j] - mid[j]) ** 2
+        return s
+
+    built = [g + [build_term("posture", weight=0.01)] for g in look]
+    user = [g + [build_term("user", weight=0.01, compiled=posture)] for g in look]
+    solver.solve(user[0], seed)  # compile it
+    # the same search (checked: same iterations and joints); each timed 3 times,
+    # alternating, keeping the least (the load of a shared machine comes and goes)
+    tb, tu, ok_b, ok_u = [], [], 0, 0
+    for gb, gu in zip(built, user):
+        runs_b, runs_u = [], []
+        for _ in range(3):
+            for goal, runs in ((gb, runs_b), (gu, runs_u)):
+                t = time.perf_counter()
+                r = solver.solve(goal, seed)
+                runs.append((time.perf_counter() - t, r))
+        rb, ru = runs_b[0][1], runs_u[0][1]
+        assert rb.iterations == ru.iterations and np.array_equal(rb.q, ru.q), "not the same search"
+        tb.append(min(t for t, _ in runs_b))
+        tu.append(min(t for t, _ in runs_u))
+        ok_b, ok_u = ok_b + rb.success, ok_u + ru.success
+    b = (ok_b, 1e3 * np.mean(tb), 1e3 * np.median(tb))
+    u = (ok_u, 1e3 * np.mean(tu), 1e3 * np.median(tu))
+    good = u[1] <= USER_SLACK * b[1]
+    row(robot, workload, "ours, look_at + built-in posture (least of 3)", count, b)
+    row(robot, workload, "ours, look_at + compiled user posture (least of 3)", count, u,
+        f"mean <= {USER_SLACK:.2f} x built-in: {'yes' if good else 'NO'}")
+    return [] if good else [f"{robot} {workload} compiled user term slower than built-in"]
+
+
+if __name__ == "__main__":
+    sys.exit(main())
