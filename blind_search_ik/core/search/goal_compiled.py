@@ -14,6 +14,7 @@ from numba import njit, typed
 
 from ..goals.compiled import FUNCTION_TYPE
 from .far import RESUME_BAND
+from .problem import Budget
 from .goal_search import STALL_PROGRESS, STALL_WINDOW, GoalSearch
 
 _LAGS = np.array([1, 2, 4, 8], dtype=np.int64)
@@ -61,6 +62,7 @@ class CompiledGoalSearch(GoalSearch):
                               cfg.step_reduction, STALL_WINDOW, STALL_PROGRESS, RESUME_BAND,
                               _CAP, 1.0 if cfg.pattern_moves else 0.0])
         self.block_cuts = np.array([b[0] for b in self.blocks] + [ch.n], np.int64)
+        self.descend(ch.mid, ch.mid, Budget(0, math.inf))  # compile or load, outside a budget
 
     def descend(self, q, seed, budget, soft: bool = True):
         max_it = 0 if budget.spent() else min(self.cfg.cmax, budget.left)

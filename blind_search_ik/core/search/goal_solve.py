@@ -48,6 +48,7 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         q_start = starts[int(np.argmin(bound.evaluate(starts, q0)[0]))]
     else:
         q_start = q0
+    search = searcher(solver, bound)  # kernels compiled or loaded before the budget starts
     budget = Budget(solver.config.max_iterations, solver.config.timeout)
     near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
     if near is not None:  # the pose kernels toward the nearest pose that meets the goal
@@ -55,7 +56,7 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         if result.success:
             return result
         q_start = np.array(result.q)
-    q, restarts = searcher(solver, bound).run(q_start, q0, budget)
+    q, restarts = search.run(q_start, q0, budget)
     q = solver.chain.clamp(solver._nearest_turn(q, seed))
     ok, errors, unmet = bound.report(q, q0)
     reason = CONVERGED if ok else \

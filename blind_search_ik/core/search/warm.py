@@ -39,6 +39,26 @@ def warm_solves(solver: BlindSearchSolver, batch: bool = True) -> None:
         solver.solve_batch(np.stack([T_far, chain.fk(mid)]), mid, threads=threads)
 
 
+def warm_goals(chain) -> None:
+    """One short goal solve with every term kind that has a compiled form (the term
+    kernels and the compiled goal descent), and a free-axis goal (the pose kernels)."""
+    from ..goals import build_term
+    solver = BlindSearchSolver(chain, SearchConfig(kernel="numba", timeout=UNTIMED,
+                                                   max_iterations=2, restarts=0))
+    mid = np.asarray(chain.mid, dtype=float)
+    T, link = chain.fk(mid), chain.link_names[0]
+    solver.solve([build_term("pose", target=T, link=link),
+                  build_term("position", point=T[:3, 3], link=link, name="p"),
+                  build_term("free_axis", target=T, axis=[0, 0, 1], link=link),
+                  build_term("axis_bounds", target=T, link=link),
+                  build_term("look_at", point=[1.0, 0, 0], axis=[0, 0, 1]),
+                  build_term("plane", point=[0, 0, 0], normal=[0, 0, 1]),
+                  build_term("line", point=[0, 0, 0], direction=[1, 0, 0]),
+                  build_term("posture"), build_term("displacement"),
+                  build_term("limit_margin")], mid)
+    solver.solve(build_term("free_axis", target=T, axis=[0, 0, 1]), mid)
+
+
 def warm_up(robots=("ur5", "snake12")) -> None:
     """Solve on each of ``robots`` with the numba kernels: the default settings, and
     settings whose first attempt fails (one iteration, so the compiled restarts run too).
@@ -53,6 +73,7 @@ def warm_up(robots=("ur5", "snake12")) -> None:
         for cfg in (SearchConfig(kernel="numba", timeout=UNTIMED),
                     SearchConfig(kernel="numba", timeout=UNTIMED, cmax=1, restarts=2)):
             warm_solves(BlindSearchSolver(chain, cfg))
+    warm_goals(load_robot(robots[0])[0])
 
 
 if __name__ == "__main__":
