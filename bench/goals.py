@@ -118,6 +118,8 @@ def bench_robot(case, count):
         tracik = None
         print(f"note: TRAC-IK unavailable on {case.name}: {exc}")
     seed, failed = chain.mid, []
+    # no time budget where two searches are compared step for step
+    untimed = BlindSearchSolver(chain, SearchConfig(timeout=3600.0))
     mid_link = chain.link_names[len(chain.link_names) // 2 - 1]
     warm = chain.fk(seed)  # compile the goal paths before timing
     solver.solve(build_term("free_axis", target=warm, axis=[0, 0, 1]), seed)
@@ -158,7 +160,7 @@ def bench_robot(case, count):
                                         name="elbow")])
         row(case.name, workload, f"ours, tip pose + {mid_link} on a plane", count,
             run(lambda g: solver.solve(g, seed).success, combined))
-        failed += user_rows(case.name, workload, solver, look, seed, count)
+        failed += user_rows(case.name, workload, untimed, look, seed, count)
     return failed
 
 

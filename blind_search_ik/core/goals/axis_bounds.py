@@ -35,6 +35,9 @@ class AxisBoundsTerm(Term):
 
     kind = "axis_bounds"
     parts = (("position", METRE), ("orientation", RADIAN))
+    # A pose within an angle of the nearest pose has a rotation vector within up to
+    # about 1.6 times that angle of its (the map's stretch below pi): half the tolerance.
+    nearest_share = 0.5
 
     def errors(self, T_links, q):
         R, p = frame(T_links, self.index)

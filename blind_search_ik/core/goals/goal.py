@@ -158,7 +158,8 @@ class BoundGoal:
         if len(keys) != len(set(keys)):
             return None
         changes = {"etol": float(term.tolerances[0]),
-                   "orientation_tolerance": float(term.tolerances[1]), "position_only": False}
+                   "orientation_tolerance": float(term.nearest_share * term.tolerances[1]),
+                   "position_only": False}
         q_pref = None
         for _, change, extra in forms:
             changes.update(change)

@@ -71,6 +71,8 @@ class Term:
     kind = "term"
     hard = True
     parts: tuple = ()
+    # Share of the orientation tolerance the pose kernels get toward ``nearest_pose``.
+    nearest_share = 1.0
 
     def __init__(self, name=None, link=None, weight=1.0, **fields):
         self.name = self.kind if name is None else name

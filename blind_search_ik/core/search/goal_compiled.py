@@ -39,15 +39,38 @@ def compiled_terms(bound):
             np.array(eoffs, np.int64), np.array(hard, np.bool_))
 
 
+_LOADED: list = []
+
+
+def preload(solver) -> None:
+    """Compile or load the descent and every built-in term kernel once per process (a
+    short goal solve on a one-link view of ``solver``'s chain), so that no budget pays
+    for it."""
+    if _LOADED:
+        return
+    from ..goals import Goal, build_term
+    ch = solver.chain
+    T = ch.fk(ch.mid)
+    goal = Goal([build_term(kind, **fields) for kind, fields in (
+        ("pose", dict(target=T)), ("position", dict(point=T[:3, 3])),
+        ("free_axis", dict(target=T, axis=[0, 0, 1])), ("axis_bounds", dict(target=T)),
+        ("look_at", dict(point=[1.0, 0, 0], axis=[0, 0, 1])),
+        ("plane", dict(point=[0, 0, 0], normal=[0, 0, 1])),
+        ("line", dict(point=[0, 0, 0], direction=[1, 0, 0])), ("posture", {}),
+        ("displacement", {}), ("limit_margin", {}))])
+    bound = goal.bind(ch, 1e-5, 1e-4, solver.length, solver.q_preferred, solver.joint_scale)
+    CompiledGoalSearch(solver, bound, compiled_terms(bound))
+    _LOADED.append(True)
+
+
 class CompiledGoalSearch(GoalSearch):
     """:class:`GoalSearch` with :meth:`descend` in one compiled call."""
 
     def __init__(self, solver, goal, forms):
         super().__init__(solver, goal)
-        from .fast_kernels import chain_arrays
         ch, cfg = solver.chain, self.cfg
         self.forms = forms
-        G, ew, src, _ = chain_arrays(ch)
+        G, ew, src, _ = solver.backend._arrays  # the compiled backend's chain arrays
         needed = np.zeros(len(ch.link_names), np.bool_)
         for t in goal.terms:
             if t.kind == "user":
@@ -62,7 +85,8 @@ class CompiledGoalSearch(GoalSearch):
                               cfg.step_reduction, STALL_WINDOW, STALL_PROGRESS, RESUME_BAND,
                               _CAP, 1.0 if cfg.pattern_moves else 0.0])
         self.block_cuts = np.array([b[0] for b in self.blocks] + [ch.n], np.int64)
-        self.descend(ch.mid, ch.mid, Budget(0, math.inf))  # compile or load, outside a budget
+        if not _LOADED:  # compile or load, outside a budget
+            self.descend(ch.mid, ch.mid, Budget(0, math.inf))
 
     def descend(self, q, seed, budget, soft: bool = True):
         max_it = 0 if budget.spent() else min(self.cfg.cmax, budget.left)

@@ -11,6 +11,7 @@ from random seeds within the limits follow while the budget lasts.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -24,10 +25,12 @@ from .problem import Budget
 STALL_WINDOW, STALL_PROGRESS = 20, 1e-3
 
 
+@functools.lru_cache(maxsize=None)
 def combinations(b: int) -> np.ndarray:
     """``(3^b - 1, b)`` every ``{-1, 0, +1}`` row but the zero one."""
-    rows = np.array(list(itertools.product((0.0, 1.0, -1.0), repeat=b)))
-    return rows[1:]
+    rows = np.array(list(itertools.product((0.0, 1.0, -1.0), repeat=b)))[1:]
+    rows.setflags(write=False)
+    return rows
 
 
 def blocks(n: int, size: int) -> list:

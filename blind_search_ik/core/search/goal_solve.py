@@ -48,14 +48,16 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         q_start = starts[int(np.argmin(bound.evaluate(starts, q0)[0]))]
     else:
         q_start = q0
-    search = searcher(solver, bound)  # kernels compiled or loaded before the budget starts
-    budget = Budget(solver.config.max_iterations, solver.config.timeout)
     near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
+    # the goal search's kernels are compiled or loaded before the budget starts; with a
+    # nearest pose, built only if the pose kernels do not meet the goal
+    search = searcher(solver, bound) if near is None else None
+    budget = Budget(solver.config.max_iterations, solver.config.timeout)
     if near is not None:  # the pose kernels toward the nearest pose that meets the goal
         result = _toward(solver, bound, near, q_start, budget, q0, t0, clamped)
         if result.success:
             return result
-        q_start = np.array(result.q)
+        q_start, search = np.array(result.q), searcher(solver, bound)
     q, restarts = search.run(q_start, q0, budget)
     q = solver.chain.clamp(solver._nearest_turn(q, seed))
     ok, errors, unmet = bound.report(q, q0)
@@ -72,6 +74,9 @@ def _toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Se
     own test."""
     T, changes, q_pref = near
     cfg = solver.config
+    if solver.backend.kernels is not None:
+        from .goal_compiled import preload
+        preload(solver)  # a fallback search's kernels: loaded once, outside the budget
     changes = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
                    orientation_tolerance=min(max(changes["orientation_tolerance"], 1e-9), 3.2),
                    max_iterations=max(1, cfg.max_iterations // 2),
@@ -91,7 +96,8 @@ def searcher(solver, bound):
     else the numpy one."""
     from .goal_search import GoalSearch
     if solver.backend.kernels is not None:
-        from .goal_compiled import CompiledGoalSearch, compiled_terms  # needs numba
+        from .goal_compiled import CompiledGoalSearch, compiled_terms, preload  # needs numba
+        preload(solver)
         forms = compiled_terms(bound)
         if forms is not None:
             return CompiledGoalSearch(solver, bound, forms)
