@@ -30,9 +30,9 @@
   <exec_depend>python3-lxml</exec_depend>
   <!-- PyYAML: `blind-search-ik param set` reads values as YAML -->
   <exec_depend>python3-yaml</exec_depend>
-  <!-- numba (the compiled kernels, optional: the numpy backend runs without it) is not
-       declared: rosdep's python3-numba key has no Ubuntu noble (Jazzy) definition, and an
-       unresolvable key makes `rosdep install` fail; see README (pip install numba). -->
+  <!-- numba: the compiled kernels (2-3x faster solves). Optional in the code: without it, or
+       with a numba older than core/search/backend.py's MIN_NUMBA, the numpy kernels run. -->
+  <exec_depend>python3-numba</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

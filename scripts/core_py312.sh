@@ -37,5 +37,12 @@ mapfile -t files < <("$V/bin/python" -c "import sys; sys.path.insert(0, 'test');
 echo "core_py312.sh: ${#files[@]} ROS-free test files"
 # No rclpy here: a file that needs it fails (that is a ros_free.py bug), it does not skip.
 "$V/bin/python" -c 'import rclpy' 2>/dev/null && { echo "core_py312.sh: rclpy imports in $V" >&2; exit 1; }
+# Set-up, not tests: compile the numba kernels once into the tree's cache (the tests import the
+# tree), as scripts/setup.sh does for the installed package; both test workers then load them.
+t0=$SECONDS
+PYTHONPATH="$PWD" "$V/bin/python" -m blind_search_ik.core.search.warm
+echo "core_py312.sh: numba kernels ready in $((SECONDS - t0)) s (compiled, or loaded from the cache)"
+t0=$SECONDS
 "$V/bin/python" -m pytest -q -p no:cacheprovider "${files[@]}" "$@"
+echo "core_py312.sh: tests took $((SECONDS - t0)) s"
 echo "core_py312.sh: passed on $("$V/bin/python" -c 'import sys; print(sys.version.split()[0])') ($V)"

@@ -198,3 +198,20 @@ def test_without_numba_kernel_numba_runs_the_numpy_path_silently(monkeypatch):
                 assert result.success
     finally:
         compiled_kernels.cache_clear()
+
+
+@needs_numba
+def test_a_numba_older_than_the_oldest_tested_runs_the_numpy_kernels(monkeypatch):
+    """numba 0.58 (older than MIN_NUMBA): compiled_kernels says why in a RuntimeWarning and
+    returns None, so the solver runs the numpy kernels; a tested version gives the kernels."""
+    import numba
+
+    from blind_search_ik.core.search import backend
+    assert backend.numba_problem("0.68.1") == backend.numba_problem("0.59.0rc1") == ""
+    assert "0.58.1 is older than 0.59" in backend.numba_problem("0.58.1")
+    assert "not understood" in backend.numba_problem("dev")
+    monkeypatch.setattr(numba, "__version__", "0.58.1")
+    with pytest.warns(RuntimeWarning, match="0.58.1 is older than 0.59"):
+        assert backend.compiled_kernels.__wrapped__("auto") is None
+    monkeypatch.setattr(numba, "__version__", "0.68.1")
+    assert backend.compiled_kernels.__wrapped__("numba") is not None

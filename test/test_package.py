@@ -6,6 +6,8 @@ import re
 import sys
 import xml.etree.ElementTree as ET
 
+import pytest
+
 import blind_search_ik
 
 # package.xml and LICENSE are the repository's (what rosdep and colcon read), beside test/;
@@ -14,9 +16,9 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = pathlib.Path(blind_search_ik.__file__).resolve().parent
 # Python modules the package imports, and the rosdep key that installs each.
 PYTHON_KEYS = {"numpy": "python3-numpy", "yourdfpy": "python3-yourdfpy-pip",
-               "lxml": "python3-lxml", "yaml": "python3-yaml"}
-# Imported only when present, with a fallback, and not declared (package.xml says why).
-OPTIONAL = {"numba"}
+               "lxml": "python3-lxml", "yaml": "python3-yaml", "numba": "python3-numba"}
+# rosdep's own definitions of those keys (an excerpt of ros/rosdistro's rosdep/python.yaml).
+ROSDEP_KEYS = pathlib.Path(__file__).resolve().parent / "rosdep_python_keys.yaml"
 # Imported only by the test kit (testing/), which pytest itself loads: a test_depend.
 TEST_KEYS = {"pytest": "python3-pytest"}
 # The layers that import ROS packages (test_layout.py's ROS_LAYERS).
@@ -74,14 +76,39 @@ def test_exec_depends_cover_every_import():
     exec_deps = {e.text.strip() for e in root.iter("exec_depend")}
     test_deps = {e.text.strip() for e in root.iter("test_depend")}
     ros_side = set().union(*(_top_level_imports(PKG / layer) for layer in ROS_LAYERS))
-    ros_packages = {m for m in ros_side if m not in PYTHON_KEYS and m not in OPTIONAL
-                    and m not in TEST_KEYS}
+    ros_packages = {m for m in ros_side if m not in PYTHON_KEYS and m not in TEST_KEYS}
     ros_packages.add(_interface_package())
     assert {"rclpy", "std_msgs", "blind_search_ik_interfaces"} <= ros_packages  # the walk works
     assert sorted(ros_packages - exec_deps) == []
     assert sorted({TEST_KEYS[m] for m in ros_side & set(TEST_KEYS)} - test_deps) == []
-    python_modules = _top_level_imports(PKG) - ros_packages - OPTIONAL - set(TEST_KEYS)
+    python_modules = _top_level_imports(PKG) - ros_packages - set(TEST_KEYS)
     unknown = python_modules - set(PYTHON_KEYS)
     assert unknown == set(), f"add the rosdep key of {sorted(unknown)} to PYTHON_KEYS and package.xml"
     assert sorted({PYTHON_KEYS[m] for m in python_modules} - exec_deps) == []
-    assert not OPTIONAL & {e.split("-")[1] for e in exec_deps if e.startswith("python3-")}
+    assert "numba" in python_modules  # the walk sees the optional import too
+
+
+def _resolves_on_ubuntu_noble(rule) -> bool:
+    """Whether one rosdep key's rules install something on Ubuntu 24.04 (noble): an apt
+    package for every Ubuntu release or for noble, or a pip package for every platform."""
+    if "ubuntu" in rule:
+        ubuntu = rule["ubuntu"]
+        if isinstance(ubuntu, dict):
+            ubuntu = ubuntu.get("noble", ubuntu.get("*"))
+        return bool(ubuntu)
+    return bool(rule.get("*", {}).get("pip", {}).get("packages"))
+
+
+def test_every_python_key_is_one_rosdep_resolves_on_jazzy():
+    """Each python3-* exec_depend and test_depend of package.xml is a key in rosdep's own list
+    and installs something on Ubuntu 24.04, Jazzy's platform: `rosdep install
+    --from-paths` then installs every dependency, numba and yourdfpy included."""
+    yaml = pytest.importorskip("yaml")
+    rules = yaml.safe_load(ROSDEP_KEYS.read_text(encoding="utf-8"))
+    root = ET.parse(ROOT / "package.xml").getroot()
+    keys = {e.text.strip() for tag in ("exec_depend", "test_depend") for e in root.iter(tag)
+            if e.text.strip().startswith("python3-")}
+    assert {"python3-numba", "python3-yourdfpy-pip", "python3-numpy"} <= keys
+    assert sorted(keys - set(rules)) == [], "copy these keys' rules from rosdep/python.yaml"
+    assert sorted(k for k in keys if not _resolves_on_ubuntu_noble(rules[k])) == []
+    assert rules["python3-yourdfpy-pip"]["*"]["pip"]["packages"] == ["yourdfpy"]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 
 import numpy as np
 
@@ -34,6 +35,22 @@ def c64(a) -> np.ndarray:
     return np.array(a, dtype=np.float64, order="C")
 
 KERNELS = ("numpy", "numba", "auto")
+# The oldest numba the compiled kernels are tested with (scripts/core_py312.sh's suite passed
+# on 0.59.1 with numpy 1.26.4, as well as on requirements.txt's pin). A distribution's older
+# numba (rosdep installs Ubuntu's python3-numba) runs the numpy kernels instead, with a warning.
+MIN_NUMBA = (0, 59)
+
+
+def numba_problem(version: str) -> str:
+    """Why numba ``version`` (``numba.__version__``) cannot run the kernels, or ``""``."""
+    try:
+        major_minor = tuple(int(part) for part in version.split(".")[:2])
+    except ValueError:
+        return f"numba {version!r}: version not understood"
+    if major_minor < MIN_NUMBA:
+        return (f"numba {version} is older than {'.'.join(map(str, MIN_NUMBA))}, the oldest "
+                f"tested: the numpy kernels run (pip install 'numba>={MIN_NUMBA[0]}.{MIN_NUMBA[1]}')")
+    return ""
 
 
 @functools.lru_cache(maxsize=None)
@@ -46,16 +63,22 @@ def compiled_kernels(kernel: str):
     Returns:
         :mod:`.fast_kernels` for ``"numba"`` and ``"auto"`` when numba
         imports, its kernels compiled or loaded from the cache (first call
-        only); None otherwise (the numpy path, silently).
+        only); None otherwise: the numpy path, silently when numba is absent,
+        with a RuntimeWarning when it is older than ``MIN_NUMBA``.
     """
     if kernel not in KERNELS:
         raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
     if kernel == "numpy":
         return None
     try:
-        from . import fast_kernels
+        import numba
     except ImportError:
         return None
+    problem = numba_problem(numba.__version__)
+    if problem:
+        warnings.warn(problem, RuntimeWarning, stacklevel=2)
+        return None
+    from . import fast_kernels
     fast_kernels.warm_up()
     return fast_kernels
 
