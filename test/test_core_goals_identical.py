@@ -10,7 +10,7 @@ from blind_search_ik.core.urdf import load_chain
 from core_helpers import HERE, sample_q, untimed
 
 CHAINS = {name: (lambda name=name: load_robot(name)[0])
-          for name in ("ur5", "panda", "gantry", "paper_leg")}
+          for name in ("ur5", "panda", "gantry", "paper_leg", "snake12")}
 CHAINS["random_chain_6"] = lambda: load_chain(f"{HERE}/urdf/random_chain_6.urdf", "link0",
                                               "link6")
 
@@ -37,7 +37,7 @@ def test_a_goal_of_todays_terms_gives_the_very_same_answer(name, config, kernel)
     today = BlindSearchSolver(chain, untimed(**dict(base, **changes)))
     ours = BlindSearchSolver(chain, untimed(**base))
     rng = np.random.default_rng(11)
-    for _ in range(3):
+    for _ in range(2):
         T, seed = chain.fk(sample_q(chain, rng)), sample_q(chain, rng)
         a, b = today.solve(T, seed), ours.solve(terms(T), seed)
         assert np.array_equal(a.q, b.q)

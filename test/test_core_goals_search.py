@@ -140,3 +140,18 @@ def test_a_seed_that_meets_the_goal_is_the_answer(ur5):
     q = np.array([0.1, -1.0, 1.2, -0.5, 0.3, 0.2])
     r = ur5.solve(build_term("free_axis", target=ur5.chain.fk(q), axis=[0, 0, 1]), q)
     assert r.success and r.iterations == 0 and np.array_equal(r.q, q)
+
+
+@pytest.mark.parametrize("kind, link", [("pose", "wrist_3_link"), ("position", "forearm_link")])
+def test_a_pose_or_position_of_another_link_is_met(ur5, kind, link):
+    chain = ur5.chain
+    q_t = sample_q(chain, np.random.default_rng(12))
+    T_link = link_pose("ur5", chain, q_t, link)
+    fields = dict(target=T_link) if kind == "pose" else dict(point=T_link[:3, 3])
+    r = ur5.solve(build_term(kind, link=link, **fields), np.zeros(6))
+    assert r.success, r.reason
+    T_got = link_pose("ur5", chain, r.q, link)
+    assert np.linalg.norm(T_got[:3, 3] - T_link[:3, 3]) <= 2e-5
+    if kind == "pose":
+        cos = (np.trace(T_got[:3, :3].T @ T_link[:3, :3]) - 1) / 2
+        assert np.arccos(np.clip(cos, -1, 1)) <= 1e-4 + 1e-7
