@@ -169,4 +169,7 @@ def frame(T_links: np.ndarray, index: int):
 
 def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``(B,)`` angle [rad] between ``(B, 3)`` vectors, robust near 0 and pi."""
-    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.einsum("bi,bi->b", a, b))
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    cross = np.sqrt((ay * bz - az * by) ** 2 + (az * bx - ax * bz) ** 2 + (ax * by - ay * bx) ** 2)
+    return np.arctan2(cross, ax * bx + ay * by + az * bz)
