@@ -181,7 +181,7 @@ def user_rows(robot, workload, solver, look, seed, count):
         return s
 
     built = [g + [build_term("posture", weight=0.01)] for g in look]
-    user = [g + [build_term("user", weight=0.01, compiled=posture)] for g in look]
+    user = [g + [build_term("user", weight=0.01, compiled=posture, links=())] for g in look]
     solver.solve(user[0], seed)  # compile it
     # the same search (checked: same iterations and joints); each timed 3 times,
     # alternating, keeping the least (the load of a shared machine comes and goes)

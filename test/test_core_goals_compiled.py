@@ -109,3 +109,33 @@ def test_solve_batch_of_goals_equals_solve_row_by_row(solvers):
         r = fast.solve(goal, np.zeros(6))
         assert np.array_equal(out.q[i], r.q) and out.success[i] == r.success
         assert out.iterations[i] == r.iterations
+
+
+@numba.njit
+def pull_to_zero(T_links, q):
+    """A user term: the built-in posture's cost toward q = 0."""
+    s = 0.0
+    for j in range(q.shape[0]):
+        s += q[j] ** 2
+    return s
+
+
+def test_a_compiled_user_term_reading_no_link_is_the_built_in_search(solvers):
+    _, fast = solvers
+    T = fast.chain.fk(sample_q(fast.chain, np.random.default_rng(6)))
+    look = [build_term("position", point=T[:3, 3]),
+            build_term("look_at", point=T[:3, 3] + 0.3 * T[:3, 2], axis=[0, 0, 1])]
+    built = fast.solve(look + [build_term("posture", weight=0.01, q_ref=np.zeros(6))],
+                       fast.chain.mid)
+    user = fast.solve(look + [build_term("user", weight=0.01, compiled=pull_to_zero, links=())],
+                      fast.chain.mid)
+    assert built.iterations == user.iterations and np.array_equal(built.q, user.q)
+    assert built.term_errors["posture"] == pytest.approx(user.term_errors["user"], rel=1e-12)
+
+
+def test_user_links_are_checked_against_the_chain(solvers):
+    _, fast = solvers
+    with pytest.raises(ValueError, match="u.links: unknown link 'hand'; the chain's links"):
+        fast.solve([build_term("position", point=[0.3, 0, 0.3]),
+                    build_term("user", compiled=pull_to_zero, links=["hand"], name="u")],
+                   np.zeros(6))

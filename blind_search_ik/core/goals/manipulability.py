@@ -46,6 +46,9 @@ class ManipulabilityTerm(SoftTerm):
 
     kind = "manipulability"
 
+    def links_read(self) -> list:
+        return [self.index]
+
     def cost(self, T_links, q, seed):
         return self.weight * HALF / (HALF + self.value(T_links, q, seed))
 

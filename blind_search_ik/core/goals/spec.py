@@ -47,7 +47,7 @@ FIELDS = {
     "displacement": ((), ()),
     "limit_margin": ((), ()),
     "manipulability": ((), ("link",)),
-    "user": ((), ("function", "compiled")),
+    "user": ((), ("function", "compiled", "links")),
 }
 
 
@@ -171,6 +171,12 @@ def _callable(field, value):
     return value
 
 
+def _names(field, value):
+    if isinstance(value, str) or not all(isinstance(v, str) and v for v in value):
+        raise ValueError(f"{field}: expected a list of link names, got {value!r}")
+    return tuple(value)
+
+
 def _q(field, value):
     a = np.array(value, dtype=float)
     if a.ndim != 1 or not np.all(np.isfinite(a)):
@@ -183,5 +189,5 @@ _CHECKS = {
     "normal": _unit, "direction": _unit, "position_tolerance": _nonneg,
     "orientation_tolerance": _nonneg, "position_bounds": _bounds, "rotation_bounds": _bounds,
     "weight": lambda f, v: _nonneg(f, v, allow_inf=False), "name": _text, "link": _text,
-    "function": _callable, "compiled": _callable, "q_ref": _q,
+    "function": _callable, "compiled": _callable, "q_ref": _q, "links": _names,
 }

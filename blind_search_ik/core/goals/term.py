@@ -120,6 +120,11 @@ class Term:
         """``(B,)`` what a soft term reports as its error (its unweighted cost)."""
         return self.cost(T_links, q, seed) / (self.weight or 1.0)
 
+    def links_read(self) -> list:
+        """Indices (in ``chain.link_names``) of the link frames the term reads, once bound:
+        the compiled search computes only those."""
+        return [self.index]
+
     def met(self, errors: np.ndarray) -> bool:
         """Whether the ``(P,)`` errors of one configuration are within the tolerances."""
         return bool(np.all(errors <= self.tolerances))
@@ -153,6 +158,9 @@ class SoftTerm(Term):
     """A term that is weighed, never met."""
 
     hard = False
+
+    def links_read(self) -> list:
+        return []
 
     def errors(self, T_links, q):
         return np.zeros((len(q), 0))

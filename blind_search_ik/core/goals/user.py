@@ -1,5 +1,8 @@
 """``user``: a soft term of the user's own, from the link poses and the joints.
 
+``links`` (optional): the names of the links the function reads; the compiled search
+then computes only those frames (default: every link of the chain).
+
 ``function(T_base_links (B, L, 4, 4), q (B, n)) -> (B,)`` runs on the numpy path;
 ``compiled``, a ``numba.njit`` function ``(T_base_links (L, 4, 4), q (n,)) -> float``,
 is taken into the compiled path. Links are in the order of ``chain.link_names``.
@@ -18,6 +21,15 @@ class UserTerm(SoftTerm):
     """Cost ``weight * f(T_base_links, q)`` of a user's function (finite, ``>= 0`` advised)."""
 
     kind = "user"
+
+    def prepare(self, ctx):
+        links = self.fields.get("links")
+        n = len(ctx.chain.link_names)
+        self.read = list(range(n)) if links is None else \
+            [ctx.link_index(link, f"{self.name}.links") for link in links]
+
+    def links_read(self) -> list:
+        return self.read
 
     def cost(self, T_links, q, seed):
         return self.weight * self.value(T_links, q, seed)

@@ -73,10 +73,7 @@ class CompiledGoalSearch(GoalSearch):
         G, ew, src, _ = solver.backend._arrays  # the compiled backend's chain arrays
         needed = np.zeros(len(ch.link_names), np.bool_)
         for t in goal.terms:
-            if t.kind == "user":
-                needed[:] = True
-            elif t.index is not None:
-                needed[t.index] = True
+            needed[t.links_read()] = True
         self.chain_args = (G, ew, src, np.array(ch.link_element, np.int64),
                            np.ascontiguousarray(ch.link_offset), needed)
         self.limits = (np.array(ch.lower, float), np.array(ch.upper, float),
