@@ -15,7 +15,8 @@ mid-limits. Rows:
   on the target's horizontal plane): ours only, no peer has them;
 * combined (tip pose and the middle link on a plane through its place at the target
   joints): ours only;
-* user term: look-at plus a compiled (numba.njit) posture pull vs the built-in posture.
+* user term: tip on a plane plus a compiled (numba.njit) posture pull vs the built-in
+  posture (the same search, checked; each solve timed 3 times, the least kept).
 
 Success is checked here, by FK, against the goal's tolerances (2e-5 m, 1e-4 rad).
 Pass marks (exit 1 if missed): free axis and axis bounds at least as fast (mean time
@@ -160,7 +161,7 @@ def bench_robot(case, count):
                                         name="elbow")])
         row(case.name, workload, f"ours, tip pose + {mid_link} on a plane", count,
             run(lambda g: solver.solve(g, seed).success, combined))
-        failed += user_rows(case.name, workload, untimed, look, seed, count)
+        failed += user_rows(case.name, workload, untimed, plane, seed, count)
     return failed
 
 
@@ -169,7 +170,7 @@ def _checked(solver, goal, seed, chain, T):
     return r.success and axis_ok(chain, r.q, T)
 
 
-def user_rows(robot, workload, solver, look, seed, count):
+def user_rows(robot, workload, solver, plane, seed, count):
     from numba import njit
     mid = solver.q_preferred.copy()
 
@@ -180,8 +181,8 @@ def user_rows(robot, workload, solver, look, seed, count):
             s += (q[j] - mid[j]) ** 2
         return s
 
-    built = [g + [build_term("posture", weight=0.01)] for g in look]
-    user = [g + [build_term("user", weight=0.01, compiled=posture, links=())] for g in look]
+    built = [g + [build_term("posture", weight=0.01)] for g in plane]
+    user = [g + [build_term("user", weight=0.01, compiled=posture, links=())] for g in plane]
     solver.solve(user[0], seed)  # compile it
     # the same search (checked: same iterations and joints); each timed 3 times,
     # alternating, keeping the least (the load of a shared machine comes and goes)
@@ -201,8 +202,8 @@ def user_rows(robot, workload, solver, look, seed, count):
     b = (ok_b, 1e3 * np.mean(tb), 1e3 * np.median(tb))
     u = (ok_u, 1e3 * np.mean(tu), 1e3 * np.median(tu))
     good = u[1] <= USER_SLACK * b[1]
-    row(robot, workload, "ours, look_at + built-in posture (least of 3)", count, b)
-    row(robot, workload, "ours, look_at + compiled user posture (least of 3)", count, u,
+    row(robot, workload, "ours, tip on a plane + built-in posture (least of 3)", count, b)
+    row(robot, workload, "ours, tip on a plane + compiled user posture (least of 3)", count, u,
         f"mean <= {USER_SLACK:.2f} x built-in: {'yes' if good else 'NO'}")
     return [] if good else [f"{robot} {workload} compiled user term slower than built-in"]
 
