@@ -1,0 +1,107 @@
+"""The exact check, with coal (the pinocchio team's maintained FCL successor).
+
+Primitives are coal primitives (exact signed distances); meshes are coal BVH models
+of their triangles. No distance code of our own is involved.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .bodies import Bodies
+
+
+def coal_geometry(shape):
+    """The coal collision geometry of a :class:`Shape` (in the shape frame)."""
+    import coal
+
+    if shape.kind == "box":
+        return coal.Box(*map(float, shape.size))
+    if shape.kind == "sphere":
+        return coal.Sphere(float(shape.size[0]))
+    if shape.kind == "cylinder":
+        return coal.Cylinder(float(shape.size[0]), float(shape.size[1]))
+    if shape.kind == "plane":
+        return coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+    model = coal.BVHModelOBBRSS()
+    model.beginModel(len(shape.faces), len(shape.vertices))
+    model.addSubModel(np.asarray(shape.vertices, dtype=float),
+                      np.asarray(shape.faces, dtype=np.int64))
+    model.endModel()
+    return model
+
+
+def _transform(T: np.ndarray):
+    import coal
+
+    return coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+
+
+class ExactChecker:
+    """Exact distances of the same pairs and obstacles as the proxies.
+
+    Args:
+        bodies: where the links are.
+        shapes: link -> tuple of :class:`Shape`.
+        link_pairs: ``(a, b)`` link pairs to check.
+        obstacles: :class:`Obstacle` list, checked against every moving link.
+    """
+
+    def __init__(self, bodies: Bodies, shapes: dict, link_pairs, obstacles=()):
+        self.bodies = bodies
+        self._index = {name: i for i, name in enumerate(bodies.links)}
+        self._geoms = {name: [(coal_geometry(s), s.T_frame_shape) for s in shapes.get(name, ())]
+                       for name in bodies.links}
+        self.link_pairs = [tuple(p) for p in link_pairs]
+        self.set_obstacles(obstacles)
+
+    def set_obstacles(self, obstacles) -> None:
+        """Replace the obstacles."""
+        self.obstacles = list(obstacles)
+        self._obst = [(coal_geometry(o.shape), o.shape.T_frame_shape) for o in self.obstacles]
+
+    @staticmethod
+    def _distance(ga, Ta, gb, Tb) -> float:
+        import coal
+
+        ta, tb = _transform(Ta), _transform(Tb)
+        result = coal.DistanceResult()
+        d = coal.distance(ga, ta, gb, tb, coal.DistanceRequest(), result)
+        if d > 0.0:  # BVH models report 0 or a lower bound when they touch: ask collide
+            hit = coal.CollisionResult()
+            if coal.collide(ga, ta, gb, tb, coal.CollisionRequest(), hit) > 0:
+                return min(0.0, float(d))
+        return float(d)
+
+    def _body_distance(self, geoms_a, T_a, geoms_b, T_b) -> float:
+        return min((self._distance(ga, T_a @ Ta, gb, T_b @ Tb)
+                    for ga, Ta in geoms_a for gb, Tb in geoms_b), default=np.inf)
+
+    def closest(self, q) -> tuple:
+        """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest checked pair or
+        obstacle (``(inf, "", "")`` when nothing is checked)."""
+        T = self.bodies.poses(np.asarray(q, dtype=float)[None])[0]
+        best = (np.inf, "", "")
+        for a, b in self.link_pairs:
+            d = self._body_distance(self._geoms[a], T[self._index[a]], self._geoms[b],
+                                    T[self._index[b]])
+            if d < best[0]:
+                best = (d, a, b)
+        for name in np.array(self.bodies.links)[self.bodies.moving]:
+            for obstacle, (g, T_o) in zip(self.obstacles, self._obst):
+                d = self._body_distance(self._geoms[name], T[self._index[name]], [(g, T_o)],
+                                        np.eye(4))
+                if d < best[0]:
+                    best = (d, str(name), obstacle.name)
+        return best
+
+    def colliding_pairs(self, q, links_a, links_b) -> list:
+        """Pairs ``(a, b)`` of the given link lists whose exact shapes touch at ``q``."""
+        T = self.bodies.poses(np.asarray(q, dtype=float)[None])[0]
+        out = []
+        for a, b in zip(links_a, links_b):
+            d = self._body_distance(self._geoms[a], T[self._index[a]], self._geoms[b],
+                                    T[self._index[b]])
+            if d <= 0.0:
+                out.append((a, b))
+        return out
