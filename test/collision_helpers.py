@@ -8,6 +8,7 @@ import numpy as np
 
 ARM4 = os.path.join(os.path.dirname(__file__), "urdf", "collision", "arm4_collision.urdf")
 ARM4_POSITIONS = {"pan_joint": 0.5}
+PROBE = os.path.join(os.path.dirname(__file__), "urdf", "collision", "probe.urdf")
 
 # The unit cube [-0.5, 0.5]^3 as 12 triangles.
 CUBE_VERTICES = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5)

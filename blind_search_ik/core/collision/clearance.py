@@ -111,13 +111,35 @@ class ProxyClearance:
     def clearance(self, q) -> np.ndarray:
         """``q: (B, n) -> (B,)``: the smallest proxy distance of any checked pair or
         obstacle, minus the margin [m] (``inf`` when nothing is checked)."""
-        c = self.centers(q)
+        return self.clearance_of_centers(self.centers(q))
+
+    def clearance_of_centers(self, c: np.ndarray) -> np.ndarray:
+        """``(B, S, 3)`` sphere centres -> ``(B,)`` clearance [m] (see :meth:`clearance`)."""
         best = np.full(c.shape[0], np.inf)
         if self.link_pairs:
             best = np.minimum(best, self.pair_distances(c).min(1))
         if self.obstacles and len(self.moving_spheres):
             best = np.minimum(best, self.obstacle_distances(c).min((1, 2)))
         return best - self.margin
+
+    def link_frame_centers(self, chain) -> tuple:
+        """The sphere centres in the chain's link frames (``chain.link_names``).
+
+        Returns:
+            ``(frame (S,), centers (S, 3))``: per sphere the index of the link frame it
+            moves with (``-1``: the base frame), and its centre in that frame.
+        """
+        frames = self.bodies.frame[self.s_body]
+        out_frame = np.full(len(frames), -1, dtype=np.int64)
+        out = np.empty((len(frames), 3))
+        for s, e in enumerate(frames):
+            T = self.bodies.T_frame_link[self.s_body[s]]
+            if e >= 0:
+                j = int(np.flatnonzero(chain.link_element == e)[0])
+                T = np.linalg.inv(chain.link_offset[j]) @ T
+                out_frame[s] = j
+            out[s] = T[:3, :3] @ self.s_center[s] + T[:3, 3]
+        return out_frame, out
 
     def closest(self, q) -> tuple:
         """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest proxy pair."""

@@ -25,8 +25,10 @@ def coal_geometry(shape):
         return coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
     model = coal.BVHModelOBBRSS()
     model.beginModel(len(shape.faces), len(shape.vertices))
-    model.addSubModel(np.asarray(shape.vertices, dtype=float),
-                      np.asarray(shape.faces, dtype=np.int64))
+    vertices, triangles = coal.StdVec_Vec3s(), coal.StdVec_Triangle()
+    vertices.extend(np.asarray(v, dtype=float) for v in shape.vertices)
+    triangles.extend(coal.Triangle(int(a), int(b), int(c)) for a, b, c in shape.faces)
+    model.addSubModel(vertices, triangles)
     model.endModel()
     return model
 

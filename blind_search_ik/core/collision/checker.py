@@ -1,0 +1,98 @@
+"""``CollisionChecker``: one chain's geometry, pairs, obstacles, proxies and exact check."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bodies import Bodies
+from .clearance import ProxyClearance
+from .exact import ExactChecker
+from .geometry import RobotGeometry, load_geometry
+from .pairs import select_pairs
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The exact check of one configuration.
+
+    Attributes:
+        ok: the exact distance is at least the margin.
+        distance: exact signed distance [m] of the closest checked pair (``inf``: none).
+        body_a, body_b: the closest pair (a link, and a link or an obstacle name).
+        margin: the ``collision_margin`` [m] it was checked against.
+    """
+
+    ok: bool
+    distance: float
+    body_a: str
+    body_b: str
+    margin: float
+
+    @property
+    def reason(self) -> str:
+        """``""`` when ok, else the pair and its distance against the margin."""
+        if self.ok:
+            return ""
+        return (f"collision: {self.body_a} and {self.body_b} at {self.distance:.4f} m "
+                f"(collision_margin {self.margin:.4f} m)")
+
+
+class CollisionChecker:
+    """Collision checking for one chain of a robot model.
+
+    Args:
+        geometry: a :class:`RobotGeometry`, or anything :func:`load_geometry` takes.
+        chain: the chain cut out of the same model.
+        margin: ``collision_margin`` [m], the smallest allowed distance.
+        obstacles: static :class:`~.scene.Obstacle` list (base frame).
+        positions: joint values for joints outside the chain (default 0).
+        srdf: SRDF text or path (its ``<disable_collisions>`` pairs).
+        **pair_options: :func:`select_pairs` options (``n_samples``, ``seed``, ...).
+    """
+
+    def __init__(self, geometry, chain, margin: float = 0.0, obstacles=(), positions=None,
+                 srdf=None, **pair_options):
+        self.geometry = geometry if isinstance(geometry, RobotGeometry) else \
+            load_geometry(geometry)
+        self.chain, self.positions = chain, dict(positions or {})
+        self.pairs = select_pairs(self.geometry, chain, self.positions, srdf, **pair_options)
+        links = sorted(self.geometry.shapes)
+        self.bodies = Bodies(self.geometry.model, chain, links, self.positions)
+        checked = [p for p in self.pairs.checked
+                   if self.bodies.moving[links.index(p[0])]
+                   or self.bodies.moving[links.index(p[1])]]
+        self.static = list(obstacles)
+        self.live: list = []
+        self.proxy = ProxyClearance(self.bodies, self.geometry.shapes, checked, self.static,
+                                    margin)
+        self.exact = ExactChecker(self.bodies, self.geometry.shapes, checked, self.static)
+
+    @property
+    def margin(self) -> float:
+        """``collision_margin`` [m]."""
+        return self.proxy.margin
+
+    @property
+    def has_geometry(self) -> bool:
+        """True when some link that moves with the chain has collision geometry."""
+        return bool(np.any(self.bodies.moving))
+
+    def set_live_obstacles(self, obstacles) -> None:
+        """Replace the live obstacles (the static ones stay)."""
+        self.live = list(obstacles)
+        self.proxy.set_obstacles(self.static + self.live)
+        self.exact.set_obstacles(self.static + self.live)
+
+    def clearance(self, q) -> np.ndarray:
+        """Proxy clearance ``q: (B, n) -> (B,)`` [m] (distance minus the margin)."""
+        return self.proxy.clearance(q)
+
+    def verify(self, q) -> Verdict:
+        """The exact check of one configuration ``q: (n,)``."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.chain.n,):
+            raise ValueError(f"verify: expected q of shape ({self.chain.n},), got {q.shape}")
+        d, a, b = self.exact.closest(q)
+        return Verdict(bool(d >= self.margin), float(d), a, b, self.margin)

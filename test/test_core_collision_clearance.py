@@ -1,0 +1,122 @@
+"""The proxy clearance against closed forms and against the exact check (coal); the
+numba form against the numpy one; the proxies never above the exact distance."""
+
+import numpy as np
+import pytest
+
+from blind_search_ik.core.collision.checker import CollisionChecker
+from blind_search_ik.core.collision.compiled import clearance_batch
+from blind_search_ik.core.collision.geometry import load_geometry
+from blind_search_ik.core.collision.kernels import pack
+from blind_search_ik.core.collision.scene import load_obstacles
+from collision_helpers import ARM4, ARM4_POSITIONS, CUBE_FACES, CUBE_VERTICES, PROBE, \
+    urdf_with_mesh, write_binary_stl
+
+MARGIN = 0.01
+SCENE = {"ball": {"type": "sphere", "radius": 0.2, "xyz": [0.5, 0, 0]},
+         "crate": {"type": "box", "size": [0.4, 0.4, 0.4], "xyz": [0, 1, 0],
+                   "rpy": [0, 0, 0.3]},
+         "drum": {"type": "cylinder", "radius": 0.1, "length": 0.6, "xyz": [0.5, 1.5, 0],
+                  "rpy": [np.pi / 2, 0, 0]},
+         "floor": {"type": "plane", "xyz": [0, 0, -0.6]}}
+
+
+@pytest.fixture(scope="module")
+def probe():
+    g = load_geometry(PROBE)
+    chain = g.model.chain("base", "probe")
+    return CollisionChecker(g, chain, MARGIN, load_obstacles(SCENE)), chain
+
+
+def _closed_form(p):
+    """Distances of the probe sphere (r 0.05 at p) to the pillar and each obstacle."""
+    c, s = np.cos(-0.3), np.sin(-0.3)
+    local = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ (p - [0, 1, 0])
+    d = np.abs(local) - 0.2
+    box = np.linalg.norm(np.maximum(d, 0)) + min(d.max(), 0)
+    axial, radial = p[1] - 1.5, np.hypot(p[0] - 0.5, p[2])
+    dc = np.array([radial - 0.1, abs(axial) - 0.3])
+    drum = np.linalg.norm(np.maximum(dc, 0)) + min(dc.max(), 0)
+    return {"pillar": np.linalg.norm(p - [-0.5, 0, 0]) - 0.15,
+            "ball": np.linalg.norm(p - [0.5, 0, 0]) - 0.25, "crate": box - 0.05,
+            "drum": drum - 0.05, "floor": p[2] + 0.6 - 0.05}
+
+
+def test_the_pillar_probe_pair_is_the_one_checked_pair(probe):
+    checker, _ = probe
+    assert checker.pairs.checked == [("pillar", "probe")]
+    assert checker.pairs.disabled == {}
+
+
+def test_clearance_matches_the_closed_forms(probe):
+    checker, _ = probe
+    q = np.random.default_rng(0).uniform([-1, -1, -1], [1, 2, 1], (300, 3))
+    expected = np.array([min(_closed_form(p).values()) for p in q]) - MARGIN
+    np.testing.assert_allclose(checker.clearance(q), expected, atol=1e-12)
+    # by hand: above the pillar; off the crate's turned face, outside and inside
+    np.testing.assert_allclose(checker.clearance(np.array([[-0.5, 0.0, 0.3]])),
+                               [0.3 - 0.15 - MARGIN], atol=1e-12)
+    face = np.array([-np.sin(0.3), np.cos(0.3), 0.0])
+    np.testing.assert_allclose(checker.clearance(np.array([[0, 1, 0] + 0.4 * face])),
+                               [0.2 - 0.05 - MARGIN], atol=1e-12)
+    np.testing.assert_allclose(checker.clearance(np.array([[0, 1, 0] + 0.05 * face])),
+                               [-0.15 - 0.05 - MARGIN], atol=1e-12)
+
+
+def test_the_exact_check_matches_the_closed_forms_and_names_the_pair(probe):
+    checker, _ = probe
+    for p in np.random.default_rng(1).uniform([-1, -1, -1], [1, 2, 1], (60, 3)):
+        forms = _closed_form(p)
+        name = min(forms, key=forms.get)
+        verdict = checker.verify(p)
+        assert verdict.distance == pytest.approx(forms[name], abs=1e-6)
+        assert {verdict.body_a, verdict.body_b} == {"probe", name}
+        assert verdict.ok == (forms[name] >= MARGIN)
+    bad = checker.verify(np.array([0, 1, 0]) + 0.05 * np.array([-np.sin(0.3), np.cos(0.3), 0]))
+    assert not bad.ok and bad.reason == ("collision: probe and crate at -0.2000 m "
+                                         "(collision_margin 0.0100 m)")
+
+
+def test_the_numba_form_equals_the_numpy_form(probe):
+    checker, chain = probe
+    q = np.random.default_rng(2).uniform([-1, -1, -1], [1, 2, 1], (200, 3))
+    np.testing.assert_allclose(clearance_batch(chain.fk_links(q), pack(checker.proxy, chain)),
+                               checker.clearance(q), atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def arm():
+    g = load_geometry(ARM4)
+    chain = g.model.chain("base_link", "tool")
+    table = {"table": {"type": "box", "size": [0.6, 1.0, 0.04], "xyz": [0.55, 0, 0.3]},
+             "bin": {"type": "cylinder", "radius": 0.1, "length": 0.3, "xyz": [0, -0.5, 0.3]},
+             "floor": {"type": "plane", "xyz": [0, 0, 0]}}
+    return CollisionChecker(g, chain, MARGIN, load_obstacles(table), ARM4_POSITIONS), chain
+
+
+def test_arm_proxies_are_never_above_the_exact_distance(arm):
+    checker, chain = arm
+    q = np.random.default_rng(4).uniform(chain.lower, chain.upper, (150, chain.n))
+    proxy = checker.clearance(q) + MARGIN
+    exact = np.array([checker.verify(x).distance for x in q])
+    clear = exact > 0
+    assert clear.sum() >= 30 and (~clear).sum() >= 10
+    assert np.all(proxy[clear] <= exact[clear] + 1e-9)
+    assert np.all(proxy[~clear] <= 1e-9)  # every exact contact is a proxy contact
+    np.testing.assert_allclose(clearance_batch(chain.fk_links(q), pack(checker.proxy, chain)),
+                               checker.clearance(q), atol=1e-12)
+
+
+def test_a_mesh_link_is_checked_exactly_against_a_box(tmp_path):
+    write_binary_stl(tmp_path / "cube.stl", CUBE_VERTICES * 0.2, CUBE_FACES)
+    g = load_geometry(urdf_with_mesh("cube.stl"), mesh_path=[tmp_path], ament_prefix_path="")
+    chain = g.model.chain("base", "arm")
+    box = load_obstacles({"wall": {"type": "box", "size": [0.2, 0.2, 0.2],
+                                   "xyz": [0.5, 0, 0.5]}})
+    checker = CollisionChecker(g, chain, 0.0, box)
+    # the mesh cube (edge 0.2) at (0, 0, 0.5) turning about z; face to face 0.3 at q = 0,
+    # its edge toward the wall at 45 degrees: 0.4 - 0.1 * sqrt(2)
+    assert checker.verify(np.array([0.0])).distance == pytest.approx(0.3, abs=1e-6)  # float32 STL
+    assert checker.verify(np.array([np.pi / 4])).distance == \
+        pytest.approx(0.4 - 0.1 * np.sqrt(2), abs=1e-6)
+    assert checker.clearance(np.array([[0.0], [np.pi / 4]]))[0] <= 0.3
