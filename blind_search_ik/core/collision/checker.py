@@ -79,6 +79,25 @@ class CollisionChecker:
         """True when some link that moves with the chain has collision geometry."""
         return bool(np.any(self.bodies.moving))
 
+    def T_base_frame(self, frame: str) -> np.ndarray:
+        """``(4, 4)`` pose of a frame the chain does not move (the base frame or a URDF
+        link), at the configured joint positions; for obstacle specs and markers.
+
+        Raises:
+            ValueError: for an unknown link or one that moves with the chain, naming
+                the frames allowed.
+        """
+        model, chain = self.geometry.model, self.chain
+        moved = set(chain.link_names)
+        for link in model.links:
+            if any(j.child in moved for j in model.path_to_root(link)):
+                moved.add(link)
+        allowed = [l for l in model.links if l not in moved]
+        if frame not in allowed:
+            raise ValueError(f"frame {frame!r}: expected the base frame or a link the chain "
+                             f"does not move ({', '.join(allowed)})")
+        return model.T_link_link(chain.base_link, frame, self.positions)
+
     def set_live_obstacles(self, obstacles) -> None:
         """Replace the live obstacles (the static ones stay)."""
         self.live = list(obstacles)
