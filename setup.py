@@ -22,6 +22,8 @@ setup(
     extras_require={"test": ["pytest", "hypothesis", "PyYAML"],
                     # compiled kernels: SearchConfig.kernel "auto" (default) uses them
                     "fast": ["numba==0.68.1"],
+                    # collision checking: the exact check (coal) and mesh files (trimesh)
+                    "collision": ["coal==3.0.3", "trimesh==5.2.5"],
                     # bench/run.py's peers, in their own venv (see bench/README.md)
                     "bench": ["pytracik==0.0.3", "ikpy==4.2.1", "pin==4.1.0",
                               "example-robot-data==6.0.0", "matplotlib==3.11.2", "lxml"]},

@@ -28,7 +28,7 @@ V=.venv312
 [ -x "$V/bin/python" ] && is312 "$V/bin/python" || { rm -rf "$V"; "$PY" -m venv "$V"; }
 # requirements.txt's pins of the ROS-free dependencies (no ros-jazzy-* wheel: 3.11 only);
 # pytest-xdist for setup.cfg's addopts (-n 2).
-pins=$(grep -E '^(numpy|yourdfpy|lxml|numba|pytest|pytest-xdist|execnet|hypothesis)==' requirements.txt)
+pins=$(grep -E '^(numpy|yourdfpy|lxml|numba|coal|trimesh|pytest|pytest-xdist|execnet|hypothesis)==' requirements.txt)
 # shellcheck disable=SC2086
 "$V/bin/python" -m pip install -q --disable-pip-version-check $pins
 

@@ -3,6 +3,7 @@ obstacles from markers (add, move, delete, delete all)."""
 
 import numpy as np
 import pytest
+import yaml
 
 from blind_search_ik.app.obstacles import ADD, CUBE, CYLINDER, DELETE, DELETEALL, SPHERE, \
     LiveObstacles, MarkerSpec
@@ -30,7 +31,7 @@ def _mount(frame):
 def test_a_yaml_scene_gives_the_obstacles_in_the_base_frame(tmp_path):
     path = tmp_path / "scene.yaml"
     path.write_text(YAML)
-    for spec in (YAML, str(path)):
+    for spec in (YAML, str(path), yaml.safe_load(YAML)):
         obstacles = {o.name: o.shape for o in load_obstacles(spec, _mount)}
         assert list(obstacles) == ["table", "wall", "pole", "floor"]
         np.testing.assert_allclose(obstacles["table"].size, [1.0, 0.8, 0.04])
