@@ -104,6 +104,10 @@ class CollisionChecker:
         self.proxy.set_obstacles(self.static + self.live)
         self.exact.set_obstacles(self.static + self.live)
 
+    def obstacles_all(self) -> list:
+        """The static and the live obstacles."""
+        return self.static + self.live
+
     def clearance(self, q) -> np.ndarray:
         """Proxy clearance ``q: (B, n) -> (B,)`` [m] (distance minus the margin)."""
         return self.proxy.clearance(q)

@@ -1,9 +1,10 @@
 """The proxy clearance: signed distance [m] of the closest checked pair, minus the margin.
 
-Robot links are covered by spheres (:mod:`.spheres`); obstacles keep their exact
-primitive form, so a sphere-obstacle distance is closed-form. Link-link pairs use
-sphere-sphere distances. The proxies are conservative: the proxy clearance is never
-above the exact one for separated bodies.
+Links that move with the chain are covered by spheres (:mod:`.spheres`). Obstacles
+and links the chain does not move keep an exact primitive form (a mesh: its
+principal-axes box, which contains it), so a sphere's distance to them is closed-form;
+pairs of moving links use sphere-sphere distances. The proxies are conservative: the
+proxy clearance is never above the exact one for separated bodies.
 """
 
 from __future__ import annotations
@@ -12,20 +13,42 @@ import numpy as np
 
 from . import distances as sd
 from .bodies import Bodies
-from .spheres import shape_spheres
+from .spheres import points_box, shape_spheres
 
 KIND_CODES = {"box": 0, "sphere": 1, "cylinder": 2, "plane": 3}
 
 
+def _primitive(name: str, shape, T_base_frame: np.ndarray) -> tuple:
+    """``(name, kind code, T_shape_base (4, 4), par (3,))`` of a shape placed in the base
+    frame by ``T_base_frame``; a mesh becomes its principal-axes box."""
+    T, kind, size = T_base_frame @ shape.T_frame_shape, shape.kind, shape.size
+    if kind == "mesh":
+        T_shape_box, half = points_box(shape.local_points())
+        T, kind, size = T @ T_shape_box, "box", 2.0 * half
+    par = np.zeros(3)
+    if kind == "box":
+        par[:] = 0.5 * size
+    elif kind == "sphere":
+        par[0] = size[0]
+    elif kind == "cylinder":
+        par[:2] = size[0], 0.5 * size[1]
+    return name, KIND_CODES[kind], np.linalg.inv(T), par
+
+
 class ProxyClearance:
-    """Sphere proxies of the robot's links and the obstacles, packed in arrays.
+    """Sphere proxies of the moving links, primitives of the rest, packed in arrays.
 
     Args:
         bodies: where the links with geometry are.
         shapes: link -> tuple of :class:`Shape` (the robot's geometry).
-        link_pairs: ``(a, b)`` link-name pairs to check (at least one moving).
+        link_pairs: ``(a, b)`` link-name pairs to check.
         obstacles: :class:`Obstacle` list; checked against every moving link.
         margin: ``collision_margin`` [m], the smallest allowed distance.
+
+    Attributes:
+        ia, ib: ``(SP,)`` sphere pairs (pairs of moving links, or of two fixed links).
+        so_s, so_o: ``(SO,)`` sphere-primitive pairs (a moving link's sphere against a
+            fixed link's shape or an obstacle).
     """
 
     def __init__(self, bodies: Bodies, shapes: dict, link_pairs, obstacles=(),
@@ -33,48 +56,63 @@ class ProxyClearance:
         if not np.isfinite(margin) or margin < 0.0:
             raise ValueError(f"collision_margin {margin!r}: expected a finite value >= 0 [m]")
         self.bodies, self.margin = bodies, float(margin)
-        index = {name: i for i, name in enumerate(bodies.links)}
+        self._index = {name: i for i, name in enumerate(bodies.links)}
         body, centers, radii = [], [], []
         for name in bodies.links:
             for shape in shapes.get(name, ()):
                 c, r = shape_spheres(shape)
-                body += [index[name]] * len(r)
+                body += [self._index[name]] * len(r)
                 centers.append(c)
                 radii.append(r)
         self.s_body = np.array(body, dtype=np.int64)
         self.s_center = np.concatenate(centers) if centers else np.zeros((0, 3))
         self.s_radius = np.concatenate(radii) if radii else np.zeros(0)
+        self.moving_spheres = np.flatnonzero(bodies.moving[self.s_body]) \
+            if len(self.s_body) else np.zeros(0, dtype=np.int64)
         self.link_pairs = [tuple(p) for p in link_pairs]
-        self._pack_pairs(index)
+        self._pack_pairs(shapes)
         self.set_obstacles(obstacles)
 
-    def _pack_pairs(self, index: dict) -> None:
-        of = {b: np.flatnonzero(self.s_body == b) for b in range(len(self.bodies.links))}
-        ia, ib, start = [], [], []
-        for a, b in self.link_pairs:
-            sa, sb = of[index[a]], of[index[b]]
-            start.append(len(ia))
+    def _spheres_of(self, link: str) -> np.ndarray:
+        return np.flatnonzero(self.s_body == self._index[link])
+
+    def _pack_pairs(self, shapes: dict) -> None:
+        ia, ib, ss_group, self._link_prims, link_so = [], [], [], [], ([], [], [])
+        for k, (a, b) in enumerate(self.link_pairs):
+            ma, mb = (bool(self.bodies.moving[self._index[x]]) for x in (a, b))
+            if ma != mb:  # one fixed: its shapes as primitives against the moving spheres
+                moving, fixed = (a, b) if ma else (b, a)
+                T = self.bodies.T_frame_link[self._index[fixed]]
+                for shape in shapes[fixed]:
+                    o = len(self._link_prims)
+                    self._link_prims.append(_primitive(fixed, shape, T))
+                    s = self._spheres_of(moving)
+                    link_so[0].extend(s)
+                    link_so[1].extend([o] * len(s))
+                    link_so[2].extend([k] * len(s))
+                continue
+            sa, sb = self._spheres_of(a), self._spheres_of(b)
             ia += np.repeat(sa, len(sb)).tolist()
             ib += np.tile(sb, len(sa)).tolist()
+            ss_group += [k] * (len(sa) * len(sb))
         self.ia, self.ib = np.array(ia, dtype=np.int64), np.array(ib, dtype=np.int64)
-        self.pair_start = np.array(start, dtype=np.int64)
-        self.moving_spheres = np.flatnonzero(self.bodies.moving[self.s_body]) \
-            if len(self.s_body) else np.zeros(0, dtype=np.int64)
+        self.ss_group = np.array(ss_group, dtype=np.int64)
+        self._link_so = tuple(np.array(x, dtype=np.int64) for x in link_so)
 
     def set_obstacles(self, obstacles) -> None:
         """Replace the obstacles (static and live together)."""
         self.obstacles = list(obstacles)
-        O = len(self.obstacles)
-        self.o_kind = np.array([KIND_CODES[o.shape.kind] for o in self.obstacles], np.int64)
-        self.o_inv = np.array([np.linalg.inv(o.shape.T_frame_shape) for o in self.obstacles]
-                              ).reshape(O, 4, 4)
-        par = np.zeros((O, 3))
-        for k, o in enumerate(self.obstacles):
-            size = o.shape.size
-            par[k, :len(size)] = size * (0.5 if o.shape.kind in ("box",) else 1.0)
-            if o.shape.kind == "cylinder":
-                par[k, 1] = 0.5 * size[1]
-        self.o_par = par
+        prims = self._link_prims + [_primitive(o.name, o.shape, np.eye(4))
+                                    for o in self.obstacles]
+        self.o_name = [p[0] for p in prims]
+        self.o_kind = np.array([p[1] for p in prims], dtype=np.int64)
+        self.o_inv = np.array([p[2] for p in prims]).reshape(-1, 4, 4)
+        self.o_par = np.array([p[3] for p in prims]).reshape(-1, 3)
+        first, M = len(self._link_prims), len(self.moving_spheres)
+        obst = np.arange(first, len(prims), dtype=np.int64)
+        self.so_s = np.concatenate([self._link_so[0], np.repeat(self.moving_spheres, len(obst))])
+        self.so_o = np.concatenate([self._link_so[1], np.tile(obst, M)])
+        self.so_group = np.concatenate([self._link_so[2], np.full(M * len(obst), -1)])
 
     # ------------------------------------------------------------------ numpy
     def centers(self, q) -> np.ndarray:
@@ -82,30 +120,40 @@ class ProxyClearance:
         T = self.bodies.poses(q)[:, self.s_body]
         return (T[..., :3, :3] @ self.s_center[..., None])[..., 0] + T[..., :3, 3]
 
+    def sphere_pair_distances(self, c: np.ndarray) -> np.ndarray:
+        """``(B, S, 3)`` centres -> ``(B, SP)`` distances of the sphere pairs [m]."""
+        return np.linalg.norm(c[:, self.ia] - c[:, self.ib], axis=-1) \
+            - self.s_radius[self.ia] - self.s_radius[self.ib]
+
+    def primitive_distances(self, c: np.ndarray) -> np.ndarray:
+        """``(B, S, 3)`` centres -> ``(B, SO)`` distances of the sphere-primitive pairs."""
+        out = np.empty((c.shape[0], len(self.so_s)))
+        for o in np.unique(self.so_o):
+            sel = np.flatnonzero(self.so_o == o)
+            p = sd.to_frame(self.o_inv[o], c[:, self.so_s[sel]])
+            kind, par = self.o_kind[o], self.o_par[o]
+            if kind == 0:
+                d = sd.box(p, par)
+            elif kind == 1:
+                d = sd.sphere(p, par[0])
+            elif kind == 2:
+                d = sd.cylinder(p, par[0], par[1])
+            else:
+                d = sd.halfspace(p)
+            out[:, sel] = d - self.s_radius[self.so_s[sel]]
+        return out
+
     def pair_distances(self, c: np.ndarray) -> np.ndarray:
         """``(B, S, 3)`` centres -> ``(B, P)`` proxy distance of each link pair [m]."""
-        if len(self.ia) == 0:
-            return np.full((c.shape[0], len(self.link_pairs)), np.inf)
-        d = np.linalg.norm(c[:, self.ia] - c[:, self.ib], axis=-1) \
-            - self.s_radius[self.ia] - self.s_radius[self.ib]
-        return np.minimum.reduceat(d, self.pair_start, axis=1)
-
-    def obstacle_distances(self, c: np.ndarray) -> np.ndarray:
-        """``(B, S, 3)`` centres -> ``(B, M, O)`` of the moving spheres to each obstacle."""
-        cm, r = c[:, self.moving_spheres], self.s_radius[self.moving_spheres]
-        out = np.empty(cm.shape[:2] + (len(self.obstacles),))
-        for k in range(len(self.obstacles)):
-            p = sd.to_frame(self.o_inv[k], cm)
-            kind, par = self.o_kind[k], self.o_par[k]
-            if kind == 0:
-                out[..., k] = sd.box(p, par)
-            elif kind == 1:
-                out[..., k] = sd.sphere(p, par[0])
-            elif kind == 2:
-                out[..., k] = sd.cylinder(p, par[0], par[1])
-            else:
-                out[..., k] = sd.halfspace(p)
-            out[..., k] -= r
+        out = np.full((c.shape[0], len(self.link_pairs)), np.inf)
+        for d, group in ((self.sphere_pair_distances(c), self.ss_group),
+                         (self.primitive_distances(c), self.so_group)):
+            keep = group >= 0
+            if np.any(keep):
+                g = group[keep]
+                starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
+                out[:, g[starts]] = np.minimum(out[:, g[starts]],
+                                               np.minimum.reduceat(d[:, keep], starts, axis=1))
         return out
 
     def clearance(self, q) -> np.ndarray:
@@ -116,11 +164,27 @@ class ProxyClearance:
     def clearance_of_centers(self, c: np.ndarray) -> np.ndarray:
         """``(B, S, 3)`` sphere centres -> ``(B,)`` clearance [m] (see :meth:`clearance`)."""
         best = np.full(c.shape[0], np.inf)
-        if self.link_pairs:
-            best = np.minimum(best, self.pair_distances(c).min(1))
-        if self.obstacles and len(self.moving_spheres):
-            best = np.minimum(best, self.obstacle_distances(c).min((1, 2)))
+        if len(self.ia):
+            best = np.minimum(best, self.sphere_pair_distances(c).min(1))
+        if len(self.so_s):
+            best = np.minimum(best, self.primitive_distances(c).min(1))
         return best - self.margin
+
+    def closest(self, q) -> tuple:
+        """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest proxy pair."""
+        c = self.centers(np.asarray(q, dtype=float)[None])
+        best = (np.inf, "", "")
+        if len(self.ia):
+            d = self.sphere_pair_distances(c)[0]
+            k = int(np.argmin(d))
+            best = (float(d[k]),) + tuple(self.link_pairs[self.ss_group[k]])
+        if len(self.so_s):
+            d = self.primitive_distances(c)[0]
+            k = int(np.argmin(d))
+            if d[k] < best[0]:
+                link = self.bodies.links[self.s_body[self.so_s[k]]]
+                best = (float(d[k]), link, self.o_name[self.so_o[k]])
+        return best
 
     def link_frame_centers(self, chain) -> tuple:
         """The sphere centres in the chain's link frames (``chain.link_names``).
@@ -140,19 +204,3 @@ class ProxyClearance:
                 out_frame[s] = j
             out[s] = T[:3, :3] @ self.s_center[s] + T[:3, 3]
         return out_frame, out
-
-    def closest(self, q) -> tuple:
-        """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest proxy pair."""
-        c = self.centers(np.asarray(q, dtype=float)[None])
-        best = (np.inf, "", "")
-        if self.link_pairs:
-            d = self.pair_distances(c)[0]
-            k = int(np.argmin(d))
-            best = (float(d[k]),) + tuple(self.link_pairs[k])
-        if self.obstacles and len(self.moving_spheres):
-            d = self.obstacle_distances(c)[0]
-            m, k = np.unravel_index(int(np.argmin(d)), d.shape)
-            if d[m, k] < best[0]:
-                link = self.bodies.links[self.s_body[self.moving_spheres[m]]]
-                best = (float(d[m, k]), link, self.obstacles[k].name)
-        return best

@@ -28,7 +28,7 @@ def _obstacle(kind, x, y, z, a, b, c):
 @njit(cache=True, nogil=True)
 def clearance_of_links(T, params):
     """``T (L, 4, 4)`` link frames -> clearance [m] (``inf`` if nothing is checked)."""
-    S, P, M, O = int(params[1]), int(params[2]), int(params[3]), int(params[4])
+    S, SP, SO = int(params[1]), int(params[2]), int(params[3])
     c = np.empty((S, 3))
     base = HEADER
     for s in range(S):
@@ -41,28 +41,27 @@ def clearance_of_links(T, params):
                 c[s, k] = T[f, k, 0] * x + T[f, k, 1] * y + T[f, k, 2] * z + T[f, k, 3]
     best = math.inf
     pb = base + 5 * S
-    for p in range(P):
+    for p in range(SP):
         a, b = int(params[pb + 2 * p]), int(params[pb + 2 * p + 1])
         dx, dy, dz = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
         d = math.sqrt(dx * dx + dy * dy + dz * dz) - params[base + 5 * a + 4] \
             - params[base + 5 * b + 4]
         best = min(best, d)
-    mb = pb + 2 * P
-    ob = mb + M
-    for i in range(M):
-        s = int(params[mb + i])
-        r = params[base + 5 * s + 4]
-        for o in range(O):
-            q = ob + 16 * o
-            px = params[q + 1] * c[s, 0] + params[q + 2] * c[s, 1] + params[q + 3] * c[s, 2] \
-                + params[q + 10]
-            py = params[q + 4] * c[s, 0] + params[q + 5] * c[s, 1] + params[q + 6] * c[s, 2] \
-                + params[q + 11]
-            pz = params[q + 7] * c[s, 0] + params[q + 8] * c[s, 1] + params[q + 9] * c[s, 2] \
-                + params[q + 12]
-            best = min(best, _obstacle(int(params[q]), px, py, pz, params[q + 13],
-                                       params[q + 14], params[q + 15]) - r)
+    sb = pb + 2 * SP
+    ob = sb + 2 * SO
+    for i in range(SO):
+        s, o = int(params[sb + 2 * i]), int(params[sb + 2 * i + 1])
+        q = ob + 16 * o
+        px = params[q + 1] * c[s, 0] + params[q + 2] * c[s, 1] + params[q + 3] * c[s, 2] \
+            + params[q + 10]
+        py = params[q + 4] * c[s, 0] + params[q + 5] * c[s, 1] + params[q + 6] * c[s, 2] \
+            + params[q + 11]
+        pz = params[q + 7] * c[s, 0] + params[q + 8] * c[s, 1] + params[q + 9] * c[s, 2] \
+            + params[q + 12]
+        best = min(best, _obstacle(int(params[q]), px, py, pz, params[q + 13], params[q + 14],
+                                   params[q + 15]) - params[base + 5 * s + 4])
     return best - params[0]
+
 
 @njit(cache=True, nogil=True, parallel=False)
 def clearance_batch(T_links, params):
