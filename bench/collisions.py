@@ -16,7 +16,8 @@ random configurations within the limits. Rows per scene:
   collision (exact check), time per solve;
 * ``retry``: MoveIt's fix, collision-blind solves from new random seeds until the exact
   check passes (at most 20): success, time;
-* ``on``: the ``clearance`` term in the goal search (numpy): success, share in collision
+* ``on``: the ``clearance`` term in the goal search (compiled unless ``--kernel numpy``):
+  success, share in collision
   (the goal is 0), time.
 
 Also the proxy clearance per configuration (numpy batch of 1000, numba).
@@ -84,7 +85,7 @@ def scene(name, spec, args, geometry, chain):
     goals = targets(checker, chain, args.targets, rng)
     seeds = rng.uniform(chain.lower, chain.upper, (args.targets, chain.n))
     blind = BlindSearchSolver(chain, SearchConfig(timeout=5.0))
-    aware = BlindSearchSolver(chain, SearchConfig(kernel="numpy", timeout=5.0))
+    aware = BlindSearchSolver(chain, SearchConfig(kernel=args.kernel, timeout=5.0))
     blind.solve(build_term("position", point=goals[0]), seeds[0])  # warm (numba)
     term = ClearanceTerm(checker)
     print(f"scene {name}: {len(checker.proxy.link_pairs)} link pairs, "
@@ -134,11 +135,13 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--targets", type=int, default=40)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--kernel", default="auto", choices=("auto", "numpy"),
+                        help="the goal search with the clearance term: compiled (auto) or numpy")
     args = parser.parse_args(argv)
     print(f"bench/collisions.py on {socket.gethostname()} ({platform.processor() or 'cpu'}, "
           f"{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}) at "
           f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC; "
-          f"{args.targets} targets per scene, margin {MARGIN} m")
+          f"{args.targets} targets per scene, margin {MARGIN} m, goal search kernel {args.kernel}")
     geometry = load_geometry(URDF)
     chain = geometry.model.chain("base_link", "tool")
     passed = [scene(name, spec, args, geometry, chain) for name, spec in SCENES.items()]

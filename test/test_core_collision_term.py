@@ -25,7 +25,7 @@ def arm():
     g = load_geometry(ARM4)
     chain = g.model.chain("base_link", "tool")
     checker = CollisionChecker(g, chain, MARGIN, load_obstacles(TABLE), ARM4_POSITIONS)
-    return checker, BlindSearchSolver(chain, untimed(kernel="numpy", max_iterations=1500))
+    return checker, BlindSearchSolver(chain, untimed(max_iterations=1500))
 
 
 def test_without_the_term_the_answer_hits_the_table(arm):
@@ -40,6 +40,9 @@ def test_without_the_term_the_answer_hits_the_table(arm):
 def test_with_the_term_the_answer_keeps_the_margin_exactly(arm):
     checker, solver = arm
     goal = Goal([build_term("position", point=POINT), ClearanceTerm(checker)])
+    with pytest.raises(NotImplementedError, match="needs every link frame"):
+        goal.bind(solver.chain, 1e-4, 1e-4, solver.length, solver.q_preferred,
+                  solver.joint_scale).hard[1].compiled()
     result = solver.solve(goal, SEED)
     assert result.success, result.reason
     assert result.term_errors["clearance"] == 0.0
@@ -59,7 +62,7 @@ def test_the_term_error_is_the_margin_violation_and_its_compiled_form_agrees(arm
     expected = np.maximum(0.0, -checker.clearance(q))
     np.testing.assert_allclose(term.errors(T, q)[:, 0], expected, atol=1e-12)
     assert 5 <= (expected > 0).sum() <= 60
-    kernel, params = term.compiled()
+    kernel, params = term.compiled_form()
     out = np.zeros(1)
     for k in range(len(q)):
         cost = kernel(np.ascontiguousarray(T[k]), q[k], q[k], params, out)

@@ -60,6 +60,15 @@ class ClearanceTerm(Term):
         return out[:, None]
 
     def compiled(self):
+        """Not offered to the goal search yet: the compiled goal search computes only the
+        frame of ``index`` for a term, and clearance needs every link frame. Goals with
+        this term run on the numpy goal search; :meth:`compiled_form` is the kernel."""
+        raise NotImplementedError(f"term {self.name!r} (clearance) needs every link frame; "
+                                  "the compiled goal search computes one per term")
+
+    def compiled_form(self):
+        """``(njit function, params)`` in the goal terms' compiled signature (all link
+        frames of ``T`` must be computed)."""
         from ..collision.kernels import pack
 
         params = np.concatenate([self.scales, pack(self.checker.proxy, self.ctx.chain)])
