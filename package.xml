@@ -21,6 +21,8 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <!-- live obstacles from a MarkerArray (ros/markers.py) -->
+  <exec_depend>visualization_msgs</exec_depend>
   <!-- IkResult and ComputeIK (interfaces/): without it the node runs with no compute_ik
        service and no ik_result topic -->
   <exec_depend>blind_search_ik_interfaces</exec_depend>
@@ -28,6 +30,9 @@
   <!-- yourdfpy (URDF parsing) through rosdep's pip key -->
   <exec_depend>python3-yourdfpy-pip</exec_depend>
   <exec_depend>python3-lxml</exec_depend>
+  <!-- collision checking: coal (the exact check; ros-jazzy-coal) and trimesh (mesh files) -->
+  <exec_depend>coal</exec_depend>
+  <exec_depend>python3-trimesh</exec_depend>
   <!-- PyYAML: `blind-search-ik param set` reads values as YAML -->
   <exec_depend>python3-yaml</exec_depend>
   <!-- numba (the compiled kernels, optional: the numpy backend runs without it) is not

@@ -15,6 +15,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 # The top-level ROS modules (test_layout.py keeps the core and app free of them).
 ROS_MODULES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_msgs",
                "rcl_interfaces", "trajectory_msgs", "std_srvs", "builtin_interfaces",
+               "visualization_msgs",
                "blind_search_ik_interfaces")
 # Test dependencies the ROS-free venv lacks.
 NOT_THERE = ("yaml",)

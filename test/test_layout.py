@@ -15,6 +15,7 @@ PKG = pathlib.Path(blind_search_ik.__file__).resolve().parent
 TESTS = pathlib.Path(__file__).resolve().parent
 ROS_MODULES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_msgs",
                "rcl_interfaces", "trajectory_msgs", "std_srvs", "builtin_interfaces",
+               "visualization_msgs",
                "blind_search_ik_interfaces")
 # Each layer may import itself and the layers after it in this list, never those before.
 LAYERS = ("testing", "tools", "ros", "app", "core")

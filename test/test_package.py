@@ -14,7 +14,8 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = pathlib.Path(blind_search_ik.__file__).resolve().parent
 # Python modules the package imports, and the rosdep key that installs each.
 PYTHON_KEYS = {"numpy": "python3-numpy", "yourdfpy": "python3-yourdfpy-pip",
-               "lxml": "python3-lxml", "yaml": "python3-yaml"}
+               "lxml": "python3-lxml", "yaml": "python3-yaml", "coal": "coal",
+               "trimesh": "python3-trimesh"}
 # Imported only when present, with a fallback, and not declared (package.xml says why).
 OPTIONAL = {"numba"}
 # Imported only by the test kit (testing/), which pytest itself loads: a test_depend.

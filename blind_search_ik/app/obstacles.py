@@ -33,7 +33,8 @@ class MarkerSpec:
         action: ``ADD`` (0), ``DELETE`` (2) or ``DELETEALL`` (3).
         scale: ``(3,)`` sizes [m]: the cube's edges; the diameters in x, y and the
             height along z (sphere: three diameters).
-        T_frame_marker: ``(4, 4)`` the marker pose in ``frame_id``.
+        T_frame_marker: ``(4, 4)`` the marker pose in ``frame_id`` (None for DELETE
+            and DELETEALL).
         frame_id: the frame of the pose.
     """
 
