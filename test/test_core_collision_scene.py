@@ -120,3 +120,26 @@ def test_obstacle_frames_are_links_the_chain_does_not_move():
                        "the chain does not move \\(world, base_link, sensor_mount, post, pan, "
                        "camera\\)"):
         checker.T_base_frame("link2")
+
+
+def test_links_outside_the_chain_follow_measured_positions():
+    from collision_helpers import ARM4, ARM4_POSITIONS
+
+    g = load_geometry(ARM4)
+    chain = g.model.chain("base_link", "tool")
+    checker = CollisionChecker(g, chain, 0.0, positions=ARM4_POSITIONS)
+    camera = checker.bodies.links.index("camera")
+    q = np.zeros((1, chain.n))
+    for pan in (0.5, -1.2):
+        checker.set_positions({"pan_joint": pan})
+        T = g.model.T_link_link("base_link", "camera", {"pan_joint": pan})
+        np.testing.assert_allclose(checker.bodies.poses(q)[0, camera], T, atol=1e-15)
+        (shape,) = g.shapes["camera"]
+        T_shape = T @ shape.T_frame_shape  # the camera's box as the moving links see it
+        ks = [i for i, name in enumerate(checker.proxy.o_name) if name == "camera"]
+        assert len(ks) == 3  # against link3, link4 and tool (the checked camera pairs)
+        for k in ks:
+            np.testing.assert_allclose(checker.proxy.o_inv[k], np.linalg.inv(T_shape),
+                                       atol=1e-12)
+    assert checker.pairs.checked == CollisionChecker(g, chain, 0.0,
+                                                     positions=ARM4_POSITIONS).pairs.checked

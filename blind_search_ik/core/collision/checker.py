@@ -58,16 +58,27 @@ class CollisionChecker:
             load_geometry(geometry)
         self.chain, self.positions = chain, dict(positions or {})
         self.pairs = select_pairs(self.geometry, chain, self.positions, srdf, **pair_options)
+        self.static, self.live = list(obstacles), []
+        self._margin = margin
+        self._build()
+
+    def _build(self) -> None:
         links = sorted(self.geometry.shapes)
-        self.bodies = Bodies(self.geometry.model, chain, links, self.positions)
+        bodies = Bodies(self.geometry.model, self.chain, links, self.positions)
         checked = [p for p in self.pairs.checked
-                   if self.bodies.moving[links.index(p[0])]
-                   or self.bodies.moving[links.index(p[1])]]
-        self.static = list(obstacles)
-        self.live: list = []
-        self.proxy = ProxyClearance(self.bodies, self.geometry.shapes, checked, self.static,
-                                    margin)
-        self.exact = ExactChecker(self.bodies, self.geometry.shapes, checked, self.static)
+                   if bodies.moving[links.index(p[0])] or bodies.moving[links.index(p[1])]]
+        obstacles = self.static + self.live
+        self.bodies = bodies
+        self.proxy = ProxyClearance(bodies, self.geometry.shapes, checked, obstacles,
+                                    self._margin)
+        self.exact = ExactChecker(bodies, self.geometry.shapes, checked, obstacles)
+
+    def set_positions(self, positions: dict) -> None:
+        """Move the links outside the chain to measured joint positions (joint name ->
+        value; missing joints: 0). The checked pairs stay those selected at construction;
+        solves bound after this call see the new poses."""
+        self.positions = dict(positions)
+        self._build()
 
     @property
     def margin(self) -> float:
