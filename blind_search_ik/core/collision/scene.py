@@ -86,8 +86,9 @@ def obstacle_from_fields(name: str, fields: dict, T_base_frame=None) -> Obstacle
             raise ValueError(f"obstacle {name!r} field 'frame': {frame!r}; only the base "
                              "frame is known here")
         T = np.asarray(T_base_frame(str(frame)), dtype=float) @ T
+    size = _size(name, kind, fields)
     try:
-        return Obstacle(str(name), Shape(kind, _size(name, kind, fields), T, source=name))
+        return Obstacle(str(name), Shape(kind, size, T, source=name))
     except ValueError as exc:
         raise ValueError(f"obstacle {name!r}: {exc}") from exc
 
