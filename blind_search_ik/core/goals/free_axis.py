@@ -8,9 +8,11 @@ the target frame's same axis, ``target[:3, :3] @ axis``.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
+from ..kinematics import make_transform, skew
 from .term import METRE, RADIAN, Term, angle_between, frame
 
 
@@ -30,6 +32,19 @@ class FreeAxisTerm(Term):
         ori = angle_between(R @ self.fields["axis"], np.broadcast_to(self.direction, p.shape))
         return np.stack([pos, ori], -1)
 
+    def nearest_pose(self, T_link):
+        """The target turned about ``axis`` by the angle that brings it nearest ``T_link``."""
+        if self.link is not None and self.link != self.ctx.chain.tip_link:
+            return None
+        target = self.fields["target"]
+        N = T_link[:3, :3].T @ target[:3, :3]
+        K = skew(self.fields["axis"])
+        # tr(N Rot(axis, t)) = tr(N) + A sin t + B (1 - cos t): largest at t = atan2(A, -B)
+        A, B = np.trace(N @ K), np.trace(N @ K @ K)
+        t = math.atan2(A, -B)
+        R = np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K)
+        return make_transform(target[:3, :3] @ R, target[:3, 3])
+
     def compiled(self):
         params = np.concatenate([[self.index], self.scales, self.fields["target"][:3, 3],
                                  self.fields["axis"], self.direction])
@@ -38,15 +53,13 @@ class FreeAxisTerm(Term):
 
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import angle, distance, term_kernel
+    from .compiled import angle_to, distance, term_kernel
 
     @term_kernel
     def free_axis_kernel(T, q, seed, params, out):
         i = int(params[0])
         out[0] = distance(T, i, params[3], params[4], params[5])
-        a = np.empty(3)
-        for r in range(3):
-            a[r] = T[i, r, 0] * params[6] + T[i, r, 1] * params[7] + T[i, r, 2] * params[8]
-        out[1] = angle(a[0], a[1], a[2], params[9], params[10], params[11])
+        out[1] = angle_to(T, i, params[6], params[7], params[8], params[9], params[10],
+                          params[11])
         return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
     return free_axis_kernel
