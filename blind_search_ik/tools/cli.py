@@ -1,4 +1,4 @@
-"""``blind-search-ik``: solve from the shell, and the ROS tools (ik, demo, echo, load, ...).
+"""``blind-search-ik``: solve from the shell, reach studies, and the ROS tools (ik, demo, ...).
 
 Exit status of ``solve`` and ``batch`` (and of ``ik``, which asks a running node): 0
 solved (every pose), 1 error flag raised (for some pose) or a failure code (reason on
@@ -208,9 +208,13 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     _solve_parser(sub)
     _batch_parser(sub)
+    from . import reach
+    reach.add_parser(sub)
     for name, (_, help_text) in ROS_TOOLS.items():
         sub.add_parser(name, help=help_text, add_help=False)
     args = parser.parse_args(argv)
+    if args.command == "reach":
+        return reach.run(args)
     return _run_batch(args) if args.command == "batch" else _run_solve(args)
 
 

@@ -1,0 +1,144 @@
+"""``blind-search-ik reach``: a reach study from the shell (targets from a mesh, a file of
+poses or a grid), its results file, heat map and summary, and ``--optimise-base``.
+
+Exit status: 0 the study ran (whatever share it reached), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+
+def add_parser(sub) -> None:
+    """The ``reach`` subcommand's options."""
+    p = sub.add_parser("reach", help="reach study: which targets of a workpiece the arm "
+                       "reaches, with scores, a heat map and base placement")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--urdf", help="URDF file")
+    src.add_argument("--robot", help="bundled robot name")
+    p.add_argument("--base", help="base link (default: the bundled robot's)")
+    p.add_argument("--tip", help="tip link (default: the bundled robot's)")
+    tg = p.add_mutually_exclusive_group(required=True)
+    tg.add_argument("--mesh", help="workpiece mesh (STL, OBJ, PLY): targets on its surface, "
+                    "the tool axis against the normal")
+    tg.add_argument("--poses", help="file of poses, as for batch: .npy (k, 4, 4) or (k, 7), "
+                    "or CSV rows x y z qx qy qz qw (workpiece frame)")
+    tg.add_argument("--grid", nargs=9, type=float, metavar=("XLO", "YLO", "ZLO", "XHI", "YHI",
+                    "ZHI", "NX", "NY", "NZ"), help="a box of positions [m] (workpiece frame) "
+                    "and grid points per axis")
+    p.add_argument("--points", type=int, default=500, help="mesh: points sampled (default 500)")
+    p.add_argument("--sample-seed", type=int, default=0, help="mesh: sampling seed")
+    p.add_argument("--rpy", nargs=3, type=float, action="append", metavar=("R", "P", "Y"),
+                   help="grid: an orientation [rad] (repeat for several; default tool down)")
+    p.add_argument("--workpiece", nargs=6, type=float, default=[0.0] * 6,
+                   metavar=("X", "Y", "Z", "R", "P", "Y"),
+                   help="the workpiece frame in the base frame [m, rad] (default identity)")
+    p.add_argument("--tool-axis", nargs=3, type=float, default=[0.0, 0.0, 1.0],
+                   help="the tool axis in the tip frame (default 0 0 1)")
+    p.add_argument("--fixed-spin", action="store_true", help="mesh: the whole pose of each "
+                   "target (default: rotation about the tool axis free, --spins tried)")
+    p.add_argument("--spins", type=int, default=4, help="rotations about the tool axis tried "
+                   "for a free-axis target (default 4)")
+    p.add_argument("--weights", nargs="+", default=None, metavar="NAME=W",
+                   help="weights of the combined score (default manipulability=1 "
+                        "joint_margin=1)")
+    p.add_argument("--position-only", action="store_true", help="ignore the orientation")
+    p.add_argument("--restarts", type=int, default=10, help="solver restarts (default 10)")
+    p.add_argument("--chunk-size", type=int, default=256, help="targets per chunk")
+    p.add_argument("--workers", type=int, help="local threads (default: every core)")
+    p.add_argument("--scheduler", help="Dask scheduler address: run the chunks there")
+    p.add_argument("--checkpoint", help="directory of finished chunks: resume from it")
+    p.add_argument("--out", required=True, help="results file (.npz)")
+    p.add_argument("--heatmap", help="heat map (.png)")
+    p.add_argument("--optimise-base", action="store_true", help="search the base's x, y, yaw")
+    p.add_argument("--base-bounds", nargs=6, type=float, metavar=("XLO", "XHI", "YLO", "YHI",
+                   "YAWLO", "YAWHI"), help="bounds of the base search [m, m, rad]")
+    p.add_argument("--base-grid", nargs=3, type=int, default=[5, 5, 4],
+                   metavar=("NX", "NY", "NYAW"), help="grid points per axis (default 5 5 4)")
+    p.add_argument("--base-refine", type=int, default=2, help="finer grids (default 2)")
+    p.add_argument("--base-targets", type=int, help="targets per placement evaluated "
+                   "(default all)")
+
+
+def targets_of(args):
+    """The study's targets in the base frame, from ``--mesh``, ``--poses`` or ``--grid``."""
+    from ..core import kinematics as kin
+    from ..core.reach import Targets, from_grid, from_mesh
+    from .cli import _read_array, poses_to_transforms
+
+    W = kin.make_transform(kin.rpy_to_matrix(args.workpiece[3:]), args.workpiece[:3])
+    if args.mesh is not None:
+        return from_mesh(args.mesh, args.points, W, args.sample_seed, args.tool_axis,
+                         "pose" if args.fixed_spin else "free_axis")
+    if args.poses is not None:
+        return Targets(W @ poses_to_transforms(_read_array(args.poses)), "pose",
+                       args.tool_axis)
+    g = args.grid
+    if any(c != int(c) or c < 1 for c in g[6:]):
+        raise ValueError(f"--grid: NX NY NZ must be integers >= 1, got {g[6:]}")
+    rpys = args.rpy or [[np.pi, 0.0, 0.0]]
+    return from_grid(g[:3], g[3:6], [int(c) for c in g[6:]],
+                     [kin.rpy_to_matrix(r) for r in rpys], W)
+
+
+def parse_weights(items) -> dict | None:
+    """``["name=w", ...]`` -> ``{name: w}``."""
+    if items is None:
+        return None
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep:
+            raise ValueError(f"--weights: expected NAME=NUMBER, got {item!r}")
+    return out
+
+
+def run(args) -> int:
+    """Run the study (and the base search) the options describe."""
+    from ..core.reach import ReachStudy, study_config, summary
+    from ..core.reach.heatmap import heat_map
+    from ..core.reach.placement import optimise_base
+    from .cli import load_chain_of
+
+    try:
+        chain = load_chain_of(args)
+        targets = targets_of(args)
+        study = ReachStudy(chain, study_config(position_only=args.position_only,
+                                               restarts=args.restarts),
+                           parse_weights(args.weights), chunk_size=args.chunk_size,
+                           spins=args.spins)
+        if args.optimise_base and args.base_bounds is None:
+            raise ValueError("--optimise-base needs --base-bounds XLO XHI YLO YHI YAWLO YAWHI")
+        if args.checkpoint is not None and args.optimise_base:
+            raise ValueError("--checkpoint is for one study, not with --optimise-base")
+    except (ValueError, OSError) as exc:
+        print(f"blind-search-ik: error: {exc}", file=sys.stderr)
+        return 2
+
+    def progress(done, total):
+        print(f"# chunk {done} of {total}", file=sys.stderr, flush=True)
+
+    run_args = {"scheduler": args.scheduler, "workers": args.workers}
+    if args.optimise_base:
+        b = args.base_bounds
+        best = optimise_base(study, targets, [b[0:2], b[2:4], b[4:6]], args.base_grid,
+                             args.base_refine, args.base_targets, **run_args)
+        result = best.result
+        print(f"# best base placement x {best.xyyaw[0]:+.4f} m, y {best.xyyaw[1]:+.4f} m, "
+              f"yaw {best.xyyaw[2]:+.4f} rad: mean score {best.fitness:.4f}, reached "
+              f"{100 * best.reached:.1f} % ({len(best.history)} placements evaluated)")
+    else:
+        result = study.run(targets, checkpoint=args.checkpoint, progress=progress, **run_args)
+    result.save(args.out)
+    print(summary(result))
+    print(f"# wrote {args.out}")
+    if args.heatmap:
+        heat_map(result, chain, args.heatmap)
+        print(f"# wrote {args.heatmap}")
+    return 0
