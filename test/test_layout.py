@@ -15,7 +15,7 @@ PKG = pathlib.Path(blind_search_ik.__file__).resolve().parent
 TESTS = pathlib.Path(__file__).resolve().parent
 ROS_MODULES = ("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs", "diagnostic_msgs",
                "rcl_interfaces", "trajectory_msgs", "std_srvs", "builtin_interfaces",
-               "blind_search_ik_interfaces")
+               "blind_search_ik_interfaces", "visualization_msgs")
 # Each layer may import itself and the layers after it in this list, never those before.
 LAYERS = ("testing", "tools", "ros", "app", "core")
 # The layers that may import rclpy and the message packages (testing: the users' test kit).

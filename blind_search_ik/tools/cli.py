@@ -24,6 +24,8 @@ ROS_TOOLS = {
               "(ros2 param get/set without ros2cli)"),
     "load": ("blind_search_ik.tools.load", "stream targets at a high rate at a node and report "
              "latency, drops and memory"),
+    "reach-markers": ("blind_search_ik.tools.reach_markers", "publish a reach study's scored "
+                      "points as a visualization_msgs/MarkerArray (RViz's heat map)"),
     "mock-controller": ("blind_search_ik.tools.mock_controller", "a stock Jazzy controller's "
                         "acceptance rules and motion on perfect hardware (publishes "
                         "joint_states)"),
