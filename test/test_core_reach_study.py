@@ -141,3 +141,26 @@ def test_bad_study_settings_are_refused(arm):
         ReachStudy(arm, seed=[0.0, np.nan])
     with pytest.raises(ValueError, match="workers: expected an integer >= 1"):
         ReachStudy(arm).run(Targets(ring_poses((0.3,), 4)), workers=0)
+
+
+def test_a_free_axis_target_is_reached_at_the_spin_that_fits():
+    """A planar 3R arm, tool axis x (its heading; it cannot roll about it). A target frame
+    rolled pi about x leaves the pose error flat in the heading, so the whole-pose solve
+    (spin 0) ends at some other heading; the quarter turn (spin 1) is a heading error the
+    search removes: reached at spin 1, the tip's x along the target's, on its point. As
+    a pose target it is not reached."""
+    from blind_search_ik import chain_from_dh
+    from blind_search_ik.core.kinematics import make_transform, rot_x
+
+    arm3 = chain_from_dh([{"type": "rotary", "a": a, "alpha": 0.0, "d": 0.0, "theta": 0.0,
+                           "lower": -np.pi, "upper": np.pi} for a in (0.3, 0.2, 0.1)])
+    q = np.array([[0.4, 1.1, -0.5], [-1.0, 0.7, 0.9], [2.0, -1.3, 0.6]])
+    T = arm3.fk_batch(q) @ make_transform(rot_x(np.pi))
+    pose = ReachStudy(arm3, study_config(), stride=1).run(Targets(T, "pose"), workers=1)
+    free = ReachStudy(arm3, study_config(), stride=1, spins=4).run(
+        Targets(T, "free_axis", (1.0, 0.0, 0.0)), workers=1)
+    assert pose.reached.tolist() == [False] * 3
+    assert free.reached.tolist() == [True] * 3 and free.rows["spin"].tolist() == [1, 1, 1]
+    tip = arm3.fk_batch(free.q)
+    assert np.all(np.einsum("ki,ki->k", tip[:, :3, 0], T[:, :3, 0]) > np.cos(1e-4))
+    np.testing.assert_allclose(tip[:, :3, 3], T[:, :3, 3], atol=2e-5)

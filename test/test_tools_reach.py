@@ -38,7 +38,7 @@ def test_mesh_study_writes_results_heat_map_and_summary(tmp_path, capsys):
     assert code == 0
     result = ReachResult.load(str(out))
     k = int(result.reached.sum())
-    assert len(result) == 40 and result.kind == "free_axis" and k >= 36
+    assert len(result) == 40 and result.kind == "free_axis" and k == 40  # all in reach
     assert text.splitlines()[0] == f"reached {k} of 40 targets ({100 * k / 40:.1f} %)"
     chain = robot("ur5")
     tip = chain.fk_batch(result.q[result.reached])
