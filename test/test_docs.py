@@ -5,7 +5,8 @@ marker ``<!-- not run: REASON -->`` with a reason (a Jazzy install, hardware, a 
 node, a benchmark that takes minutes). Python blocks are executed in a fresh namespace.
 Shell blocks run in a subprocess from a temporary directory with this interpreter's bin
 directory first on PATH; only cheap, safe commands may run unmarked: each command must be
-``blind-search-ik solve ...`` or ``blind-search-ik batch ...``, or end in ``--help``.
+``blind-search-ik solve|batch|reach ...`` (a reach study in a doc is a small one), or end
+in ``--help``.
 Anything else without a marker fails the test, so no block can go stale unnoticed.
 """
 
@@ -23,7 +24,7 @@ FILES = [os.path.join(ROOT, "README.md")] + sorted(glob.glob(os.path.join(ROOT, 
 RUN_LANGS = ("python", "bash", "sh")
 MARKER = re.compile(r"^<!-- not run: (\S.*?) -->$")
 FENCE = re.compile(r"^```(\w*)\s*$")
-CHEAP = ("solve", "batch")
+CHEAP = ("solve", "batch", "reach")
 
 
 def code_blocks(path: str) -> list:

@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
     p.add_argument("--tip", help="tip link (default: the bundled robot's)")
     tg = p.add_mutually_exclusive_group(required=True)
     tg.add_argument("--mesh", help="workpiece mesh (STL, OBJ, PLY): targets on its surface, "
-                    "the tool axis against the normal")
+                    "the tool axis against the normal; 'example': the shipped curved panel")
     tg.add_argument("--poses", help="file of poses, as for batch: .npy (k, 4, 4) or (k, 7), "
                     "or CSV rows x y z qx qy qz qw (workpiece frame)")
     tg.add_argument("--grid", nargs=9, type=float, metavar=("XLO", "YLO", "ZLO", "XHI", "YHI",
@@ -70,7 +70,9 @@ def targets_of(args):
 
     W = kin.make_transform(kin.rpy_to_matrix(args.workpiece[3:]), args.workpiece[:3])
     if args.mesh is not None:
-        return from_mesh(args.mesh, args.points, W, args.sample_seed, args.tool_axis,
+        from ..core.reach.workpieces import PANEL
+
+        return from_mesh(PANEL if args.mesh == "example" else args.mesh, args.points, W, args.sample_seed, args.tool_axis,
                          "pose" if args.fixed_spin else "free_axis")
     if args.poses is not None:
         return Targets(W @ poses_to_transforms(_read_array(args.poses)), "pose",
