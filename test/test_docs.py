@@ -72,7 +72,8 @@ def shell_commands(code: str) -> list:
 
 
 def cheap(command: str) -> bool:
-    """A command safe and quick to run here: ``blind-search-ik solve|batch ...`` or ``... --help``."""
+    """A command safe and quick to run here: ``blind-search-ik solve|batch|reach ...`` or
+    ``... --help``."""
     words = shlex.split(command)
     if any(w in ("&&", "||", ";", "|", "&", ">", ">>") for w in words):
         return False
@@ -105,7 +106,7 @@ def test_code_block_runs_or_says_why_not(path, line, lang, code, reason, tmp_pat
     assert commands, f"{where}: an empty shell block"
     for command in commands:
         assert cheap(command), (
-            f"{where}: {command!r} is not a cheap, safe command (blind-search-ik solve/batch, "
+            f"{where}: {command!r} is not a cheap, safe command (blind-search-ik solve/batch/reach, "
             f"or --help); run it elsewhere and put '<!-- not run: REASON -->' above the block")
     env = dict(os.environ, PATH=os.pathsep.join([os.path.dirname(sys.executable),
                                                  os.environ.get("PATH", "")]))
