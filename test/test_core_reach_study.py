@@ -157,7 +157,7 @@ def test_a_free_axis_target_is_reached_at_the_spin_that_fits():
     q = np.array([[0.4, 1.1, -0.5], [-1.0, 0.7, 0.9], [2.0, -1.3, 0.6]])
     T = arm3.fk_batch(q) @ make_transform(rot_x(np.pi))
     pose = ReachStudy(arm3, study_config(), stride=1).run(Targets(T, "pose"), workers=1)
-    free = ReachStudy(arm3, study_config(), stride=1, spins=4).run(
+    free = ReachStudy(arm3, study_config(), stride=1, spins=4, free_axis_goal=False).run(
         Targets(T, "free_axis", (1.0, 0.0, 0.0)), workers=1)
     assert pose.reached.tolist() == [False] * 3
     assert free.reached.tolist() == [True] * 3 and free.rows["spin"].tolist() == [1, 1, 1]

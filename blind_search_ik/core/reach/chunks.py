@@ -39,6 +39,8 @@ class ChunkJob:
         key: a name of (chain, config) for the workers' solver cache.
         weights: the evaluators' weights; stride: anchors every ``stride`` targets;
         spins: rotations about the tool axis tried for ``free_axis`` targets (>= 1).
+        free_axis_goal: solve the ``free_axis`` targets that spin 0 misses as ``free_axis``
+            goals (``core.goals``) instead of trying the other spins.
     """
 
     index: int
@@ -51,6 +53,7 @@ class ChunkJob:
     weights: dict
     stride: int
     spins: int
+    free_axis_goal: bool = False
 
 
 def spatial_order(points: np.ndarray, cells: int | None = None) -> np.ndarray:
@@ -142,7 +145,8 @@ def _seeds(job: ChunkJob, out: dict, near: np.ndarray) -> np.ndarray:
 
 def _round(solver, job: ChunkJob, rows, seeds, out: dict, near=None, number: int = 0) -> None:
     """Solve ``rows`` of the chunk from ``seeds (len(rows), n)`` into ``out``; a
-    ``free_axis`` target not reached at spin 0 tries the other spins in turn."""
+    ``free_axis`` target not reached at spin 0 tries the other spins in turn, or is solved
+    as a ``free_axis`` goal (``spin`` -1) with ``job.free_axis_goal``."""
     if len(rows) == 0:
         return
     out["seed_from"][rows] = -1 if near is None else near
@@ -160,3 +164,23 @@ def _round(solver, job: ChunkJob, rows, seeds, out: dict, near=None, number: int
         todo = todo[~_reached(job, out)[todo]]
         if len(todo) == 0:
             return
+        if s == 0 and job.free_axis_goal and T.kind == "free_axis":
+            _goal_rows(solver, job, todo, seeds[np.searchsorted(rows, todo)], out)
+            return
+
+
+def _goal_rows(solver, job: ChunkJob, todo, seeds, out: dict) -> None:
+    """Rows ``todo`` solved one by one as ``free_axis`` goals (the tip on the point, its
+    tool axis along the target's), with the solver's tolerances."""
+    from ..goals import Goal
+    from ..goals.spec import build_term
+
+    T, cfg = job.targets, job.config
+    for i, seed in zip(todo, seeds):
+        goal = Goal([build_term("free_axis", target=T.T_base_target[i], axis=T.tool_axis,
+                                position_tolerance=cfg.etol,
+                                orientation_tolerance=cfg.orientation_tolerance)])
+        r = solver.solve(goal, seed)
+        out["q"][i], out["success"][i], out["reason"][i] = r.q, r.success, r.reason
+        out["iterations"][i] += r.iterations
+        out["spin"][i] = -1

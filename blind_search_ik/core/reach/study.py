@@ -37,10 +37,13 @@ class ReachStudy:
             and joint_margin, 1 each); names from ``evaluators.EVALUATORS``.
         seed: ``(n,)`` every chunk's first seed (default: mid-limits).
         chunk_size, stride, spins: see ``CHUNK_SIZE``, ``STRIDE``, ``SPINS``.
+        free_axis_goal: a ``free_axis`` target that spin 0 misses is solved as a
+            ``free_axis`` goal (rotation about the tool axis free) instead of at the other
+            spins; None: when ``blind_search_ik.core.goals`` is present.
     """
 
     def __init__(self, chain, config=None, weights=None, seed=None, chunk_size=CHUNK_SIZE,
-                 stride=STRIDE, spins=SPINS):
+                 stride=STRIDE, spins=SPINS, free_axis_goal=None):
         self.chain, self.config = chain, config or study_config()
         self.weights = dict(DEFAULT_WEIGHTS if weights is None else weights)
         make_evaluators(self.weights)  # raises for an unknown name or a bad weight
@@ -52,13 +55,17 @@ class ReachStudy:
             if int(value) != value or value < 1:
                 raise ValueError(f"{name}: expected an integer >= 1, got {value!r}")
         self.chunk_size, self.stride, self.spins = int(chunk_size), int(stride), int(spins)
+        self.free_axis_goal = goals_available() if free_axis_goal is None else \
+            bool(free_axis_goal)
+        if self.free_axis_goal and not goals_available():
+            raise ValueError("free_axis_goal: needs blind_search_ik.core.goals (not present)")
         self.key = hashlib.sha1(pickle.dumps((chain, self.config))).hexdigest()[:16]
 
     def jobs(self, targets) -> list:
         """The chunks of ``targets``: runs of ``chunk_size`` in spatial order."""
         order = spatial_order(targets.points)
         return [ChunkJob(i, rows, targets.take(rows), self.seed, self.chain, self.config,
-                         self.key, self.weights, self.stride, self.spins)
+                         self.key, self.weights, self.stride, self.spins, self.free_axis_goal)
                 for i, rows in enumerate(np.array_split(order, max(1, -(-len(order) //
                                                                        self.chunk_size))))]
 
@@ -117,6 +124,15 @@ class ReachStudy:
                                                      if n not in ("q", "score")})
 
 
+def goals_available() -> bool:
+    """Whether the goal terms (``blind_search_ik.core.goals``, with ``free_axis``) import."""
+    try:
+        from ..goals.spec import KINDS
+    except ImportError:
+        return False
+    return "free_axis" in KINDS
+
+
 def _run_local(jobs, workers, finished) -> None:
     from ..search.batch import default_threads
 
@@ -152,7 +168,7 @@ def _stamp(study: ReachStudy, targets) -> str:
     for part in (targets.T_base_target, targets.tool_axis, study.seed):
         h.update(np.ascontiguousarray(part).tobytes())
     h.update(repr((targets.kind, sorted(study.weights.items()), study.chunk_size,
-                   study.stride, study.spins)).encode())
+                   study.stride, study.spins, study.free_axis_goal)).encode())
     return h.hexdigest()[:16]
 
 
