@@ -164,3 +164,22 @@ def test_a_free_axis_target_is_reached_at_the_spin_that_fits():
     tip = arm3.fk_batch(free.q)
     assert np.all(np.einsum("ki,ki->k", tip[:, :3, 0], T[:, :3, 0]) > np.cos(1e-4))
     np.testing.assert_allclose(tip[:, :3, 3], T[:, :3, 3], atol=2e-5)
+
+
+def test_a_free_axis_target_missed_at_spin_0_is_solved_as_a_free_axis_goal():
+    """The same three rolled targets with free_axis_goal: each solved as a free_axis goal
+    (spin -1), reached, the tip's x along the target's, on its point (FK here)."""
+    from blind_search_ik import chain_from_dh
+    from blind_search_ik.core.kinematics import make_transform, rot_x
+
+    arm3 = chain_from_dh([{"type": "rotary", "a": a, "alpha": 0.0, "d": 0.0, "theta": 0.0,
+                           "lower": -np.pi, "upper": np.pi} for a in (0.3, 0.2, 0.1)])
+    q = np.array([[0.4, 1.1, -0.5], [-1.0, 0.7, 0.9], [2.0, -1.3, 0.6]])
+    T = arm3.fk_batch(q) @ make_transform(rot_x(np.pi))
+    study = ReachStudy(arm3, study_config(), stride=1, free_axis_goal=True)
+    free = study.run(Targets(T, "free_axis", (1.0, 0.0, 0.0)), workers=1)
+    assert free.reached.tolist() == [True] * 3 and free.rows["spin"].tolist() == [-1, -1, -1]
+    tip = arm3.fk_batch(free.q)
+    assert np.all(np.einsum("ki,ki->k", tip[:, :3, 0], T[:, :3, 0]) > np.cos(1e-4))
+    np.testing.assert_allclose(tip[:, :3, 3], T[:, :3, 3], atol=2e-5)
+    assert ReachStudy(arm3).free_axis_goal  # on by default where core.goals is present

@@ -41,6 +41,9 @@ def add_parser(sub) -> None:
                    "target (default: rotation about the tool axis free, --spins tried)")
     p.add_argument("--spins", type=int, default=4, help="rotations about the tool axis tried "
                    "for a free-axis target (default 4)")
+    p.add_argument("--free-axis", choices=("auto", "goal", "spins"), default="auto",
+                   help="a free-axis target missed at spin 0: solved as a free_axis goal, or "
+                        "at the other spins (auto: the goal where the goal terms are present)")
     p.add_argument("--weights", nargs="+", default=None, metavar="NAME=W",
                    help="weights of the combined score (default manipulability=1 "
                         "joint_margin=1)")
@@ -66,7 +69,7 @@ def targets_of(args):
     """The study's targets in the base frame, from ``--mesh``, ``--poses`` or ``--grid``."""
     from ..core import kinematics as kin
     from ..core.reach import Targets, from_grid, from_mesh
-    from .cli import _read_array, poses_to_transforms
+    from .inputs import poses_to_transforms, read_array
 
     W = kin.make_transform(kin.rpy_to_matrix(args.workpiece[3:]), args.workpiece[:3])
     if args.mesh is not None:
@@ -75,7 +78,7 @@ def targets_of(args):
         return from_mesh(PANEL if args.mesh == "example" else args.mesh, args.points, W, args.sample_seed, args.tool_axis,
                          "pose" if args.fixed_spin else "free_axis")
     if args.poses is not None:
-        return Targets(W @ poses_to_transforms(_read_array(args.poses)), "pose",
+        return Targets(W @ poses_to_transforms(read_array(args.poses)), "pose",
                        args.tool_axis)
     g = args.grid
     if any(c != int(c) or c < 1 for c in g[6:]):
@@ -106,7 +109,7 @@ def run(args) -> int:
     from ..core.reach import ReachStudy, study_config, summary
     from ..core.reach.heatmap import heat_map
     from ..core.reach.placement import optimise_base
-    from .cli import load_chain_of
+    from .inputs import load_chain_of
 
     try:
         chain = load_chain_of(args)
@@ -114,7 +117,9 @@ def run(args) -> int:
         study = ReachStudy(chain, study_config(position_only=args.position_only,
                                                restarts=args.restarts),
                            parse_weights(args.weights), chunk_size=args.chunk_size,
-                           spins=args.spins)
+                           spins=args.spins,
+                           free_axis_goal={"auto": None, "goal": True,
+                                           "spins": False}[args.free_axis])
         if args.optimise_base and args.base_bounds is None:
             raise ValueError("--optimise-base needs --base-bounds XLO XHI YLO YHI YAWLO YAWHI")
         if args.checkpoint is not None and args.optimise_base:
