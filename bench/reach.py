@@ -8,8 +8,10 @@ For each robot, the shipped curved panel (``core/reach/panel.stl``) in front of 
 ``--points`` targets sampled on it. Rows: a plain loop of ``solve`` from mid-limits over
 the whole-pose targets (no scores), the study (chunked ``solve_batch``, seeds from
 neighbouring answers, FK check and every evaluator) on 1 and 2 local workers over the
-same targets, and the study of the free-axis targets (4 spins). Prints targets per second
-of wall time and the share reached. Exits 1 when the study on 1 worker is slower than
+same targets, the study of the free-axis targets, and, where pytracik imports (the bench
+venv, README.md), a TRAC-IK loop from mid-limits over the whole-pose targets (its answers
+FK-checked with our tolerances). Prints targets per second of wall time and the share
+reached. Exits 1 when the study on 1 worker is slower than
 ``--pass-mark`` times the loop on a robot. Noisy on a shared machine: compare within a run.
 """
 
@@ -24,7 +26,7 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:0] = [os.path.dirname(HERE)]
+sys.path[:0] = [os.path.dirname(HERE), HERE]
 
 from blind_search_ik import BlindSearchSolver, load_robot  # noqa: E402
 from blind_search_ik.core import kinematics as kin  # noqa: E402
@@ -39,6 +41,33 @@ def timed(fn):
     t = time.perf_counter()
     out = fn()
     return out, time.perf_counter() - t
+
+
+def tracik_row(name, chain, pose, config) -> list:
+    """``[(label, seconds, share reached)]`` of a TRAC-IK loop, or ``[]`` without pytracik."""
+    try:
+        import models
+        import peers
+        from blind_search_ik.core.robots import ROBOTS, robot_path
+
+        spec = ROBOTS[name]
+        tracik = peers.TracIK(models.make_case(name, "bundled", robot_path(name),
+                                               spec.base_link, spec.tip_link))
+    except Exception as exc:  # pytracik missing, or it cannot model the robot
+        print(f"# TRAC-IK unavailable on {name}: {type(exc).__name__}: {exc}")
+        return []
+    out, t = timed(lambda: [tracik.solve(T, chain.mid, "far")[0] for T in pose.T_base_target])
+    ok = []
+    for T, q in zip(pose.T_base_target, out):
+        if q is None:
+            ok.append(False)
+            continue
+        tip = chain.fk(q)
+        R = tip[:3, :3].T @ T[:3, :3]
+        ok.append(np.linalg.norm(tip[:3, 3] - T[:3, 3]) <= config.etol and
+                  np.arccos(np.clip(0.5 * (np.trace(R) - 1), -1, 1)) <= config.orientation_tolerance)
+    return [(f"TRAC-IK loop from mid-limits (pose, {peers.TracIK.timeout * 1e3:.0f} ms)", t,
+             np.mean(ok))]
 
 
 def main(argv=None) -> int:
@@ -71,7 +100,8 @@ def main(argv=None) -> int:
             r, t = timed(lambda: ReachStudy(chain, config).run(pose, workers=workers))
             rows.append((f"study, {workers} worker(s) (pose)", t, r.reached.mean()))
         r, t = timed(lambda: ReachStudy(chain, config).run(free, workers=2))
-        rows.append(("study, 2 workers (free axis, 4 spins)", t, r.reached.mean()))
+        rows.append(("study, 2 workers (free axis)", t, r.reached.mean()))
+        rows += tracik_row(name, chain, pose, config)
         for label, t, share in rows:
             print(f"| {name} | {chain.n} | {label} | {args.points / t:.0f} | "
                   f"{100 * share:.1f} % |", flush=True)
