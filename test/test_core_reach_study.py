@@ -168,7 +168,8 @@ def test_a_free_axis_target_is_reached_at_the_spin_that_fits():
 
 def test_a_free_axis_target_missed_at_spin_0_is_solved_as_a_free_axis_goal():
     """The same three rolled targets with free_axis_goal: each solved as a free_axis goal
-    (spin -1), reached, the tip's x along the target's, on its point (FK here)."""
+    from its spin-0 answer (spin -1), reached, the tip's x along the target's, on its
+    point (FK here)."""
     from blind_search_ik import chain_from_dh
     from blind_search_ik.core.kinematics import make_transform, rot_x
 
@@ -182,4 +183,4 @@ def test_a_free_axis_target_missed_at_spin_0_is_solved_as_a_free_axis_goal():
     tip = arm3.fk_batch(free.q)
     assert np.all(np.einsum("ki,ki->k", tip[:, :3, 0], T[:, :3, 0]) > np.cos(1e-4))
     np.testing.assert_allclose(tip[:, :3, 3], T[:, :3, 3], atol=2e-5)
-    assert ReachStudy(arm3).free_axis_goal  # on by default where core.goals is present
+    assert not ReachStudy(arm3).free_axis_goal  # off by default

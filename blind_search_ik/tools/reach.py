@@ -41,9 +41,9 @@ def add_parser(sub) -> None:
                    "target (default: rotation about the tool axis free, --spins tried)")
     p.add_argument("--spins", type=int, default=4, help="rotations about the tool axis tried "
                    "for a free-axis target (default 4)")
-    p.add_argument("--free-axis", choices=("auto", "goal", "spins"), default="auto",
-                   help="a free-axis target missed at spin 0: solved as a free_axis goal, or "
-                        "at the other spins (auto: the goal where the goal terms are present)")
+    p.add_argument("--free-axis", choices=("spins", "goal"), default="spins",
+                   help="a free-axis target missed at spin 0: tried at the other spins "
+                        "(default), or solved as a free_axis goal from its spin-0 answer")
     p.add_argument("--weights", nargs="+", default=None, metavar="NAME=W",
                    help="weights of the combined score (default manipulability=1 "
                         "joint_margin=1)")
@@ -118,8 +118,7 @@ def run(args) -> int:
                                                restarts=args.restarts),
                            parse_weights(args.weights), chunk_size=args.chunk_size,
                            spins=args.spins,
-                           free_axis_goal={"auto": None, "goal": True,
-                                           "spins": False}[args.free_axis])
+                           free_axis_goal=args.free_axis == "goal")
         if args.optimise_base and args.base_bounds is None:
             raise ValueError("--optimise-base needs --base-bounds XLO XHI YLO YHI YAWLO YAWHI")
         if args.checkpoint is not None and args.optimise_base:

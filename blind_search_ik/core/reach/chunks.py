@@ -165,7 +165,7 @@ def _round(solver, job: ChunkJob, rows, seeds, out: dict, near=None, number: int
         if len(todo) == 0:
             return
         if s == 0 and job.free_axis_goal and T.kind == "free_axis":
-            _goal_rows(solver, job, todo, seeds[np.searchsorted(rows, todo)], out)
+            _goal_rows(solver, job, todo, out["q"][todo].copy(), out)  # from the spin-0 answers
             return
 
 

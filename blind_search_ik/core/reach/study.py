@@ -38,12 +38,14 @@ class ReachStudy:
         seed: ``(n,)`` every chunk's first seed (default: mid-limits).
         chunk_size, stride, spins: see ``CHUNK_SIZE``, ``STRIDE``, ``SPINS``.
         free_axis_goal: a ``free_axis`` target that spin 0 misses is solved as a
-            ``free_axis`` goal (rotation about the tool axis free) instead of at the other
-            spins; None: when ``blind_search_ik.core.goals`` is present.
+            ``free_axis`` goal (``core.goals``: rotation about the tool axis free), from
+            its spin-0 answer, instead of at the other spins. Off by default: one goal
+            solve at a target the arm cannot reach costs about 4 times the 3 other spins
+            (the panda, docs/reach.md).
     """
 
     def __init__(self, chain, config=None, weights=None, seed=None, chunk_size=CHUNK_SIZE,
-                 stride=STRIDE, spins=SPINS, free_axis_goal=None):
+                 stride=STRIDE, spins=SPINS, free_axis_goal=False):
         self.chain, self.config = chain, config or study_config()
         self.weights = dict(DEFAULT_WEIGHTS if weights is None else weights)
         make_evaluators(self.weights)  # raises for an unknown name or a bad weight
@@ -55,8 +57,7 @@ class ReachStudy:
             if int(value) != value or value < 1:
                 raise ValueError(f"{name}: expected an integer >= 1, got {value!r}")
         self.chunk_size, self.stride, self.spins = int(chunk_size), int(stride), int(spins)
-        self.free_axis_goal = goals_available() if free_axis_goal is None else \
-            bool(free_axis_goal)
+        self.free_axis_goal = bool(free_axis_goal)
         if self.free_axis_goal and not goals_available():
             raise ValueError("free_axis_goal: needs blind_search_ik.core.goals (not present)")
         self.key = hashlib.sha1(pickle.dumps((chain, self.config))).hexdigest()[:16]
