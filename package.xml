@@ -33,6 +33,10 @@
   <!-- numba: the compiled kernels (2-3x faster solves). Optional in the code: without it, or
        with a numba older than core/search/backend.py's MIN_NUMBA, the numpy kernels run. -->
   <exec_depend>python3-numba</exec_depend>
+  <!-- matplotlib: the heat maps of reach studies (blind-search-ik reach) -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- MarkerArray: blind-search-ik reach-markers (RViz's view of a reach study) -->
+  <exec_depend>visualization_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -22,6 +22,25 @@ python3-lxml:
       packages: [lxml]
   rhel: ['python%{python3_pkgversion}-lxml']
   ubuntu: [python3-lxml]
+python3-matplotlib:
+  alpine: [py3-matplotlib]
+  arch: [python-matplotlib]
+  debian: [python3-matplotlib]
+  fedora: [python3-matplotlib]
+  freebsd: [math/py-matplotlib]
+  gentoo: [dev-python/matplotlib]
+  nixos: [python3Packages.matplotlib]
+  openembedded: [python3-matplotlib@meta-python]
+  opensuse: [python3-matplotlib]
+  osx:
+    pip:
+      depends: [pkg-config, freetype, libpng12-dev]
+      packages: [matplotlib]
+  rhel:
+    '*': ['python%{python3_pkgversion}-matplotlib']
+    '7': null
+  slackware: [python3-matplotlib]
+  ubuntu: [python3-matplotlib]
 python3-numba:
   debian: [python3-numba]
   ubuntu: [python3-numba]

@@ -16,7 +16,13 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = pathlib.Path(blind_search_ik.__file__).resolve().parent
 # Python modules the package imports, and the rosdep key that installs each.
 PYTHON_KEYS = {"numpy": "python3-numpy", "yourdfpy": "python3-yourdfpy-pip",
-               "lxml": "python3-lxml", "yaml": "python3-yaml", "numba": "python3-numba"}
+               "lxml": "python3-lxml", "yaml": "python3-yaml", "numba": "python3-numba",
+               "matplotlib": "python3-matplotlib",
+               # trimesh (reach studies' meshes) is a dependency of yourdfpy: its pip key
+               "trimesh": "python3-yourdfpy-pip"}
+# Imported (lazily, by an optional feature) with no rosdep key at all: installed with pip
+# (requirements.txt), and named in the feature's docs.
+PIP_ONLY = {"distributed": "reach studies on a Dask cluster (--scheduler), docs/reach.md"}
 # rosdep's own definitions of those keys (an excerpt of ros/rosdistro's rosdep/python.yaml).
 ROSDEP_KEYS = pathlib.Path(__file__).resolve().parent / "rosdep_python_keys.yaml"
 # Imported only by the test kit (testing/), which pytest itself loads: a test_depend.
@@ -81,7 +87,7 @@ def test_exec_depends_cover_every_import():
     assert {"rclpy", "std_msgs", "blind_search_ik_interfaces"} <= ros_packages  # the walk works
     assert sorted(ros_packages - exec_deps) == []
     assert sorted({TEST_KEYS[m] for m in ros_side & set(TEST_KEYS)} - test_deps) == []
-    python_modules = _top_level_imports(PKG) - ros_packages - set(TEST_KEYS)
+    python_modules = _top_level_imports(PKG) - ros_packages - set(TEST_KEYS) - set(PIP_ONLY)
     unknown = python_modules - set(PYTHON_KEYS)
     assert unknown == set(), f"add the rosdep key of {sorted(unknown)} to PYTHON_KEYS and package.xml"
     assert sorted({PYTHON_KEYS[m] for m in python_modules} - exec_deps) == []
