@@ -76,6 +76,10 @@ def test_bad_target_inputs_name_the_field():
         tool_frames(np.zeros((1, 3)), [[0, 0, 1]], (0, 0, 0))
     with pytest.raises(ValueError, match=r"kind: expected one of \('pose', 'free_axis'\)"):
         Targets(np.tile(np.eye(4), (2, 1, 1)), "axis")
+    T = np.tile(np.eye(4), (3, 1, 1))
+    T[1, 0, 3] = np.nan
+    with pytest.raises(ValueError, match=r"T_base_target: row 1 contains NaN or inf \(1 rows\)"):
+        Targets(T)
     with pytest.raises(ValueError, match="counts"):
         from_grid([0, 0, 0], [1, 1, 1], [2, 0, 1], [np.eye(3)])
     with pytest.raises(ValueError, match="lower, upper"):

@@ -106,9 +106,7 @@ def parse_weights(items) -> dict | None:
 
 def run(args) -> int:
     """Run the study (and the base search) the options describe."""
-    from ..core.reach import ReachStudy, study_config, summary
-    from ..core.reach.heatmap import heat_map
-    from ..core.reach.placement import optimise_base
+    from ..core.reach import ReachStudy, study_config
     from .inputs import load_chain_of
 
     try:
@@ -129,6 +127,19 @@ def run(args) -> int:
 
     def progress(done, total):
         print(f"# chunk {done} of {total}", file=sys.stderr, flush=True)
+
+    try:
+        return _study(args, chain, study, targets, progress)
+    except (OSError, TimeoutError) as exc:  # a scheduler that does not answer, a file
+        print(f"blind-search-ik: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _study(args, chain, study, targets, progress) -> int:
+    """The study (or the base search) and its outputs."""
+    from ..core.reach import summary
+    from ..core.reach.heatmap import heat_map
+    from ..core.reach.placement import optimise_base
 
     run_args = {"scheduler": args.scheduler, "workers": args.workers}
     if args.optimise_base:

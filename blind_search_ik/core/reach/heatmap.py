@@ -24,10 +24,8 @@ def heat_map(result, chain, path: str, title: str = "") -> str:
     Returns:
         ``path``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend is left alone
+    from matplotlib.patches import Circle
 
     # everything in the nominal frame when the study was run at another base placement
     T = result.T_world_base
@@ -35,14 +33,15 @@ def heat_map(result, chain, path: str, title: str = "") -> str:
     E = envelope(chain) @ T[:3, :3].T + T[:3, 3]
     centre = T[:3, :3] @ chain.first_joint_origin() + T[:3, 3]
     reach = chain.reach()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5), constrained_layout=True)
+    fig = Figure(figsize=(11, 5), layout="constrained")
+    axes = fig.subplots(1, 2)
     ok = result.reached
     for ax, (i, j, name) in zip(axes, ((0, 1, "top (x, y)"), (0, 2, "side (x, z)"))):
         ax.scatter(E[:, i], E[:, j], s=2, c="0.85", label="reach envelope (FK samples)",
                    rasterized=True)
         if np.isfinite(reach):
-            ax.add_patch(plt.Circle((centre[i], centre[j]), reach, fill=False, ls="--",
-                                    color="0.5", label="reach bound"))
+            ax.add_patch(Circle((centre[i], centre[j]), reach, fill=False, ls="--",
+                                color="0.5", label="reach bound"))
         sc = ax.scatter(P[ok, i], P[ok, j], c=result.score[ok], cmap="viridis", vmin=0,
                         vmax=1, s=12, label="reached")
         ax.scatter(P[~ok, i], P[~ok, j], marker="x", c="red", s=12, label="not reached")
@@ -56,5 +55,4 @@ def heat_map(result, chain, path: str, title: str = "") -> str:
     share = 100.0 * ok.mean()
     fig.suptitle(title or f"reach: {int(ok.sum())} of {len(ok)} targets ({share:.1f} %)")
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

@@ -40,6 +40,10 @@ class Targets:
         if T.ndim != 3 or T.shape[1:] != (4, 4) or len(T) == 0:
             raise ValueError(f"T_base_target: expected shape (k, 4, 4) with k >= 1, "
                              f"got {T.shape}")
+        bad = np.flatnonzero(~np.all(np.isfinite(T), axis=(1, 2)))
+        if len(bad):
+            raise ValueError(f"T_base_target: row {int(bad[0])} contains NaN or inf "
+                             f"({len(bad)} rows)")
         if self.kind not in KINDS:
             raise ValueError(f"kind: expected one of {KINDS}, got {self.kind!r}")
         object.__setattr__(self, "T_base_target", T)
