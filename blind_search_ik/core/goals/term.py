@@ -120,6 +120,11 @@ class Term:
         """``(B,)`` what a soft term reports as its error (its unweighted cost)."""
         return self.cost(T_links, q, seed) / (self.weight or 1.0)
 
+    def links_read(self) -> list:
+        """Indices (in ``chain.link_names``) of the link frames the term reads, once bound:
+        the compiled search computes only those."""
+        return [self.index]
+
     def met(self, errors: np.ndarray) -> bool:
         """Whether the ``(P,)`` errors of one configuration are within the tolerances."""
         return bool(np.all(errors <= self.tolerances))
@@ -154,6 +159,9 @@ class SoftTerm(Term):
 
     hard = False
 
+    def links_read(self) -> list:
+        return []
+
     def errors(self, T_links, q):
         return np.zeros((len(q), 0))
 
@@ -169,4 +177,7 @@ def frame(T_links: np.ndarray, index: int):
 
 def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``(B,)`` angle [rad] between ``(B, 3)`` vectors, robust near 0 and pi."""
-    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.einsum("bi,bi->b", a, b))
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    cross = np.sqrt((ay * bz - az * by) ** 2 + (az * bx - ax * bz) ** 2 + (ax * by - ay * bx) ** 2)
+    return np.arctan2(cross, ax * bx + ay * by + az * bz)
