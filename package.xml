@@ -21,7 +21,7 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
-  <!-- live obstacles from a MarkerArray (ros/markers.py) -->
+  <!-- MarkerArray: live obstacles (ros/markers.py) and blind-search-ik reach-markers -->
   <exec_depend>visualization_msgs</exec_depend>
   <!-- IkResult and ComputeIK (interfaces/): without it the node runs with no compute_ik
        service and no ik_result topic -->
@@ -39,6 +39,8 @@
   <!-- numba: the compiled kernels (2-3x faster solves). Optional in the code: without it, or
        with a numba older than core/search/backend.py's MIN_NUMBA, the numpy kernels run. -->
   <exec_depend>python3-numba</exec_depend>
+  <!-- matplotlib: the heat maps of reach studies (blind-search-ik reach) -->
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -5,7 +5,8 @@ marker ``<!-- not run: REASON -->`` with a reason (a Jazzy install, hardware, a 
 node, a benchmark that takes minutes). Python blocks are executed in a fresh namespace.
 Shell blocks run in a subprocess from a temporary directory with this interpreter's bin
 directory first on PATH; only cheap, safe commands may run unmarked: each command must be
-``blind-search-ik solve ...`` or ``blind-search-ik batch ...``, or end in ``--help``.
+``blind-search-ik solve|batch|reach ...`` (a reach study in a doc is a small one), or end
+in ``--help``.
 Anything else without a marker fails the test, so no block can go stale unnoticed.
 """
 
@@ -23,7 +24,7 @@ FILES = [os.path.join(ROOT, "README.md")] + sorted(glob.glob(os.path.join(ROOT, 
 RUN_LANGS = ("python", "bash", "sh")
 MARKER = re.compile(r"^<!-- not run: (\S.*?) -->$")
 FENCE = re.compile(r"^```(\w*)\s*$")
-CHEAP = ("solve", "batch")
+CHEAP = ("solve", "batch", "reach")
 
 
 def code_blocks(path: str) -> list:
@@ -71,7 +72,8 @@ def shell_commands(code: str) -> list:
 
 
 def cheap(command: str) -> bool:
-    """A command safe and quick to run here: ``blind-search-ik solve|batch ...`` or ``... --help``."""
+    """A command safe and quick to run here: ``blind-search-ik solve|batch|reach ...`` or
+    ``... --help``."""
     words = shlex.split(command)
     if any(w in ("&&", "||", ";", "|", "&", ">", ">>") for w in words):
         return False
@@ -104,7 +106,7 @@ def test_code_block_runs_or_says_why_not(path, line, lang, code, reason, tmp_pat
     assert commands, f"{where}: an empty shell block"
     for command in commands:
         assert cheap(command), (
-            f"{where}: {command!r} is not a cheap, safe command (blind-search-ik solve/batch, "
+            f"{where}: {command!r} is not a cheap, safe command (blind-search-ik solve/batch/reach, "
             f"or --help); run it elsewhere and put '<!-- not run: REASON -->' above the block")
     env = dict(os.environ, PATH=os.pathsep.join([os.path.dirname(sys.executable),
                                                  os.environ.get("PATH", "")]))
