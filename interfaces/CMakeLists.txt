@@ -8,6 +8,7 @@ find_package(sensor_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/GoalTerm.msg"
   "msg/IkResult.msg"
   "srv/ComputeIK.srv"
   DEPENDENCIES std_msgs sensor_msgs geometry_msgs

@@ -6,7 +6,7 @@ int32 FAILURE=99999                # failed for a reason not listed below
 int32 NO_IK_SOLUTION=-31           # the search ended without meeting the tolerances
 int32 TIMED_OUT=-6                 # the time budget ran out
 int32 PREEMPTED=-7                 # a newer target or a cancel replaced this solve
-int32 INVALID_GOAL_CONSTRAINTS=-16 # the target pose is malformed (e.g. non-finite, zero quaternion)
+int32 INVALID_GOAL_CONSTRAINTS=-16 # the target or goal is malformed (e.g. non-finite, zero quaternion, zero axis)
 int32 INVALID_ROBOT_STATE=-17      # the seed joints are unusable (missing chain joints, non-finite)
 int32 FRAME_TRANSFORM_FAILURE=-21  # the target's frame is not the chain's base frame and cannot be mapped
 
@@ -18,3 +18,6 @@ float64 position_error             # distance from the chain tip to the target, 
 float64 orientation_error          # angle of the rotation from the tip to the target, radians
 uint32 iterations                  # search iterations used
 float64 solve_time                 # wall time of the solve, seconds
+string[] term_names                # the goal's terms (empty for a plain pose goal)
+float64[] term_errors              # each term's error at solution, in its unit (m, rad or its
+                                   # cost), one per term_names
