@@ -101,3 +101,15 @@
     command_joints: []
     # joints before the first setpoint, base to tip; unset or []: mid-limits [rad or m]
     initial_positions: []
+    # goal of a target_pose message, for goal_link: 'pose' (at the pose), 'position' (its origin at the position, any orientation), 'free_axis' (its goal_axis along the target's same axis, the rotation about it free), 'axis_bounds' (within goal_position_bounds and goal_rotation_bounds in the target frame), 'look_at' (its goal_axis pointing at the target's position); mode servo takes 'pose' only. Tolerances: etol and orientation_tolerance [-]; one of pose, position, free_axis, axis_bounds, look_at
+    goal: "pose"
+    # the chain link the goals of target_pose and target_point apply to; empty: the chain's tip [-]
+    goal_link: ""
+    # goal free_axis and look_at: the axis [x, y, z] in goal_link's frame (a tool axis, normalised; zero is refused); unset or []: [0, 0, 1] [-]
+    goal_axis: []
+    # goal axis_bounds: half-widths [x, y, z] of a box about the target position, in the target frame (.inf: free); required by goal axis_bounds [m]
+    goal_position_bounds: []
+    # goal axis_bounds: bounds [x, y, z] of the rotation vector from the target to goal_link, in the target frame (.inf: free); required by goal axis_bounds [rad]
+    goal_rotation_bounds: []
+    # goal of a target_point message (geometry_msgs/PointStamped), for goal_link: 'position' (its origin at the point) or 'look_at' (its goal_axis pointing at the point); mode direct only [-]; one of position, look_at
+    target_point_goal: "position"

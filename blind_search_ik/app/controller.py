@@ -32,6 +32,7 @@ from typing import Callable
 import numpy as np
 
 from ..core.config import SearchConfig
+from . import goals
 from . import outcomes as oc
 from .jobs import Job, Snapshot
 from .outputs import CommandOutputs
@@ -247,6 +248,21 @@ class IkController(MotionWork, CommandOutputs):
                         f"{v.max_target_age:g} s)"), oc.INVALID_GOAL_CONSTRAINTS
         return None
 
+    def _goal_of(self, T, point: bool):
+        """The goal of a target in the base frame (None: the plain pose ``T``).
+
+        Raises:
+            ValueError: for a goal the chain refuses, or one mode servo cannot stream.
+        """
+        chain, v = self.setup.chain, self.settings
+        goal = goals.point_goal(v, chain, T[:3, 3]) if point else goals.target_goal(
+            v, chain, T)
+        if goal is not None and v.mode != "direct":
+            what = f"target_point ({v.target_point_goal})" if point else f"goal {v.goal}"
+            raise ValueError(f"mode servo streams a straight line to a pose; {what} "
+                             f"needs mode direct")
+        return goal
+
     def _measured_outside(self) -> str:
         """Why the measured joints are outside the chain's limits (beyond MEASURED_SLACK), or
         ``""``: a motion from there would start with a jump to the limit."""
@@ -260,7 +276,7 @@ class IkController(MotionWork, CommandOutputs):
         return f"measured joints outside their limits: {', '.join(out)}" if out else ""
 
     def submit(self, T_frame, frame_id: str, info: dict, problem: str = "",
-               tag=None) -> bool:
+               tag=None, point: bool = False) -> bool:
         """Take a new target; an invalid one is rejected (flagged) at once.
 
         A target still waiting for the solver is superseded: it gets its
@@ -272,6 +288,8 @@ class IkController(MotionWork, CommandOutputs):
             info: fields for the diagnostics (frame_id, stamp).
             problem: why the pose is invalid, or ``""``.
             tag: handed back with the target's outcome (``emit_result``).
+            point: a target_point: ``T_frame`` is the point's translation, its goal
+                ``target_point_goal`` (else the goal is the ``goal`` parameters').
 
         Returns:
             True if the target was queued (call :meth:`work`).
@@ -283,13 +301,16 @@ class IkController(MotionWork, CommandOutputs):
                 reason, code = refusal
                 self._end(Job(None, info, tag, self.setup), "rejected", reason, [], code=code)
                 return False
-            code = oc.INVALID_GOAL_CONSTRAINTS
+            code, goal = oc.INVALID_GOAL_CONSTRAINTS, None
             if not problem:
                 try:
                     T = frame_transform(self.setup.model, self.setup.chain.base_link, frame_id,
                                         self._frame_joints()) @ T_frame
+                    goal = self._goal_of(T, point)
                 except UnknownFrame as exc:
                     problem, code = str(exc), oc.FRAME_TRANSFORM_FAILURE
+                except ValueError as exc:  # a goal parameter this robot's chain refuses
+                    problem = str(exc)
             if problem:
                 self._end(Job(None, info, tag, self.setup), "rejected",
                           f"invalid target: {problem}", [], code=code)
@@ -298,7 +319,7 @@ class IkController(MotionWork, CommandOutputs):
             if waiting:
                 self.stats["dropped"] += 1
                 self._preempt(self._pending, "superseded by a newer target before its solve")
-            self._pending = Job(T, info, tag, self.setup)
+            self._pending = Job(T, info, tag, self.setup, goal, point)
             if not waiting:
                 self._wake()
             return True

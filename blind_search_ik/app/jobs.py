@@ -37,12 +37,15 @@ class Snapshot:
 @dataclass(frozen=True)
 class Job:
     """A target in the base frame (None if rejected), its diagnostics fields, the caller's
-    tag and the robot it was taken for (None: no robot)."""
+    tag and the robot it was taken for (None: no robot); ``goal`` the core Goal it is solved
+    for (None: the pose ``T``), ``point`` True for a target_point (``T`` its translation)."""
 
     T: np.ndarray | None
     info: dict
     tag: object
     setup: RobotSetup | None
+    goal: object = None
+    point: bool = False
 
 
 __all__ = ["Snapshot", "Job"]

@@ -125,6 +125,8 @@ class IkOutcome:
             at ``positions``; NaN when the target could not be used.
         iterations: search iterations spent on the target.
         solve_time: wall time of the solves [s].
+        term_errors: ``((name, error), ...)`` of a goal's terms at ``positions`` (empty
+            for a plain pose target).
     """
 
     code: int
@@ -135,6 +137,7 @@ class IkOutcome:
     orientation_error: float
     iterations: int = 0
     solve_time: float = 0.0
+    term_errors: tuple = ()
 
     @property
     def code_name(self) -> str:
@@ -155,7 +158,7 @@ def pose_errors(T_tip: np.ndarray, T: np.ndarray) -> tuple:
 
 
 def make_outcome(chain: Chain, code: int, message: str, q, T=None, solves=(),
-                 T_tip=None) -> IkOutcome:
+                 T_tip=None, goal: bool = False, point: bool = False) -> IkOutcome:
     """An :class:`IkOutcome` whose errors are the forward kinematics of ``q`` against ``T``.
 
     Args:
@@ -167,15 +170,23 @@ def make_outcome(chain: Chain, code: int, message: str, q, T=None, solves=(),
             none (errors NaN).
         solves: the SearchResults spent on the target (iterations, solve time).
         T_tip: ``chain.fk(q)`` if the caller has it already.
+        goal: the target was a goal: the last solve's ``term_errors`` are reported.
+        point: ``T`` is a point's translation: the orientation error is NaN.
     """
     q = chain.clamp(np.asarray(q, dtype=float))
     p_err = o_err = math.nan
     if T is not None:
         p_err, o_err = pose_errors(chain.fk(q) if T_tip is None else T_tip, T)
+    if point:
+        o_err = math.nan
     iterations = min(sum(int(r.iterations) for r in solves), _MAX_ITERATIONS)
+    errors = ()
+    if goal and solves:
+        errors = tuple((str(k), float(v)) for k, v in
+                       (getattr(solves[-1], "term_errors", None) or {}).items())
     q.setflags(write=False)
     return IkOutcome(int(code), message, tuple(chain.joint_names), q, p_err, o_err,
-                     iterations, float(sum(r.solve_time for r in solves)))
+                     iterations, float(sum(r.solve_time for r in solves)), errors)
 
 
 def no_robot_outcome(code: int, message: str) -> IkOutcome:

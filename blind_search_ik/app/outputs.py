@@ -348,7 +348,7 @@ class CommandOutputs:
                 T_tip = chain.fk(chain.clamp(np.asarray(q, dtype=float)))
                 self._fk_cache = (chain, np.array(q, dtype=float), T_tip)
         self._emit_result(job.tag, oc.make_outcome(chain, code, message, q, job.T, solves,
-                                                   T_tip))
+                                                   T_tip, job.goal is not None, job.point))
 
 
 __all__ = ["CommandOutputs", "Plan", "Sent", "TRACKING_PERIODS"]

@@ -1,7 +1,7 @@
 """IK questions (the ``compute_ik`` service) answered without moving anything; no ROS import.
 
-A question is a target pose in a frame, an optional seed by joint name and an
-optional time budget. :class:`QueryAnswerer` answers it with its own solver
+A question is a target pose in a frame, or a goal's terms (:class:`.goals.TermRequest`),
+an optional seed by joint name and an optional time budget. :class:`QueryAnswerer` answers it with its own solver
 (never the controller's), from a :class:`~.controller.Snapshot` of the node's
 state taken under the controller's lock, and checks the answer like a
 setpoint (:func:`motion.setpoint_problem`).
@@ -17,6 +17,7 @@ import numpy as np
 from ..core.config import SearchConfig
 from ..core.search import BlindSearchSolver
 from . import outcomes as oc
+from .goals import request_goal
 from .motion import setpoint_problem
 from .targets import UnknownFrame, frame_transform, pose_matrix, pose_problem
 
@@ -33,6 +34,8 @@ class IkQuery:
             empty): the node's current joints.
         seed_positions: positions of the seed [rad or m], one per name.
         timeout: time budget [s]; 0: the node's own ``timeout``.
+        terms: :class:`~.goals.TermRequest` s; empty: the pose above is the goal, else
+            the pose is not used.
     """
 
     position: tuple
@@ -41,6 +44,7 @@ class IkQuery:
     seed_names: tuple = ()
     seed_positions: tuple = ()
     timeout: float = 0.0
+    terms: tuple = ()
 
 
 def seed_joints(chain, names, positions, current):
@@ -125,16 +129,26 @@ class QueryAnswerer:
         def refuse(code, message, T=None):
             return oc.make_outcome(chain, code, message, snapshot.q, T)
 
-        problem = pose_problem(query.position, query.quat_xyzw)
-        if problem:
-            return refuse(oc.INVALID_GOAL_CONSTRAINTS, f"invalid target: {problem}")
-        T = pose_matrix(query.position, query.quat_xyzw)
-        try:
-            if query.frame_id.lstrip("/") not in ("", chain.base_link):
-                T = frame_transform(snapshot.setup.model, chain.base_link, query.frame_id,
-                                    snapshot.frame_joints) @ T
-        except UnknownFrame as exc:
-            return refuse(oc.FRAME_TRANSFORM_FAILURE, f"invalid target: {exc}")
+        T, goal = None, None
+        if query.terms:
+            try:
+                goal = request_goal(query.terms, chain, snapshot.setup.model,
+                                    snapshot.frame_joints)
+            except UnknownFrame as exc:
+                return refuse(oc.FRAME_TRANSFORM_FAILURE, f"invalid goal: {exc}")
+            except ValueError as exc:
+                return refuse(oc.INVALID_GOAL_CONSTRAINTS, f"invalid goal: {exc}")
+        else:
+            problem = pose_problem(query.position, query.quat_xyzw)
+            if problem:
+                return refuse(oc.INVALID_GOAL_CONSTRAINTS, f"invalid target: {problem}")
+            T = pose_matrix(query.position, query.quat_xyzw)
+            try:
+                if query.frame_id.lstrip("/") not in ("", chain.base_link):
+                    T = frame_transform(snapshot.setup.model, chain.base_link, query.frame_id,
+                                        snapshot.frame_joints) @ T
+            except UnknownFrame as exc:
+                return refuse(oc.FRAME_TRANSFORM_FAILURE, f"invalid target: {exc}")
         timeout = float(query.timeout)
         config = snapshot.config
         if timeout != 0.0:
@@ -149,7 +163,13 @@ class QueryAnswerer:
             return refuse(oc.INVALID_ROBOT_STATE, f"invalid seed: {problem}", T)
         solver = self._solver(snapshot.setup, config)
         self.solves_started += 1
-        result = solver.solve(T, q0)
+        if goal is None:
+            result = solver.solve(T, q0)
+        else:
+            try:
+                result = solver.solve(goal, q0)
+            except ValueError as exc:  # refused when bound to the chain (a q_ref's length)
+                return refuse(oc.INVALID_GOAL_CONSTRAINTS, f"invalid goal: {exc}")
         code, message = oc.outcome_code(result.success, result.reason), result.reason
         problem = setpoint_problem(chain, result.q)
         if problem:
@@ -160,7 +180,8 @@ class QueryAnswerer:
         if still_current is not None and not still_current(snapshot):
             code = oc.PREEMPTED
             message = f"robot model replaced during the solve (it had: {message})"
-        return oc.make_outcome(chain, code, message, result.q, T, [result])
+        return oc.make_outcome(chain, code, message, result.q, T, [result],
+                               goal=goal is not None)
 
 
 __all__ = ["IkQuery", "seed_joints", "QueryAnswerer"]

@@ -14,6 +14,9 @@ from ..core.robots import ROBOTS
 from .commands import COMMAND_TYPES, CONTROLLER_TYPES
 
 MODES = ("direct", "servo")
+# Default goals (app.goals builds them): of a target_pose message, of a target_point message.
+TARGET_GOALS = ("pose", "position", "free_axis", "axis_bounds", "look_at")
+POINT_GOALS = ("position", "look_at")
 JOINT_STATE_USES = ("auto", "true", "false")
 # Defaults of parameters that are lists (of floats, of strings) and start unset.
 DOUBLE_ARRAY = "double array"
@@ -93,6 +96,27 @@ NODE_SPEC = {
     "initial_positions": (DOUBLE_ARRAY, None, None, "rad or m",
                           "joints before the first setpoint, base to tip; unset or []: "
                           "mid-limits"),
+    "goal": ("pose", None, None, "-", "goal of a target_pose message, for goal_link: 'pose' "
+             "(at the pose), 'position' (its origin at the position, any orientation), "
+             "'free_axis' (its goal_axis along the target's same axis, the rotation about it "
+             "free), 'axis_bounds' (within goal_position_bounds and goal_rotation_bounds in "
+             "the target frame), 'look_at' (its goal_axis pointing at the target's position); "
+             "mode servo takes 'pose' only. Tolerances: etol and orientation_tolerance"),
+    "goal_link": ("", None, None, "-", "the chain link the goals of target_pose and "
+                  "target_point apply to; empty: the chain's tip"),
+    "goal_axis": (DOUBLE_ARRAY, None, None, "-", "goal free_axis and look_at: the axis [x, y, "
+                  "z] in goal_link's frame (a tool axis, normalised; zero is refused); unset "
+                  "or []: [0, 0, 1]"),
+    "goal_position_bounds": (DOUBLE_ARRAY, None, None, "m", "goal axis_bounds: half-widths "
+                             "[x, y, z] of a box about the target position, in the target "
+                             "frame (.inf: free); required by goal axis_bounds"),
+    "goal_rotation_bounds": (DOUBLE_ARRAY, None, None, "rad", "goal axis_bounds: bounds [x, "
+                             "y, z] of the rotation vector from the target to goal_link, in "
+                             "the target frame (.inf: free); required by goal axis_bounds"),
+    "target_point_goal": ("position", None, None, "-", "goal of a target_point message "
+                          "(geometry_msgs/PointStamped), for goal_link: 'position' (its origin "
+                          "at the point) or 'look_at' (its goal_axis pointing at the point); "
+                          "mode direct only"),
 }
 MODEL_PARAMS = ("robot", "robot_description", "urdf_path", "base_link", "tip_link")
 
@@ -153,6 +177,12 @@ class NodeSettings:
             empty: mid-limits.
         command_out_type: one of :data:`commands.COMMAND_TYPES`.
         command_joints: output joint order; empty: chain order.
+        goal: default goal of target_pose, one of :data:`TARGET_GOALS`.
+        goal_link: the link of the default goals; empty: the tip.
+        goal_axis: ``(3,)`` axis of free_axis and look_at goals, link frame; empty: z.
+        goal_position_bounds: ``(3,)`` [m] of an axis_bounds goal; empty: unset.
+        goal_rotation_bounds: ``(3,)`` [rad] of an axis_bounds goal; empty: unset.
+        target_point_goal: goal of target_point, one of :data:`POINT_GOALS`.
     """
 
     mode: str = "direct"
@@ -171,10 +201,19 @@ class NodeSettings:
     initial_positions: tuple = ()
     command_out_type: str = "joint_state"
     command_joints: tuple = ()
+    goal: str = "pose"
+    goal_link: str = ""
+    goal_axis: tuple = ()
+    goal_position_bounds: tuple = ()
+    goal_rotation_bounds: tuple = ()
+    target_point_goal: str = "position"
 
     def __post_init__(self):
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        for name, choices in (("goal", TARGET_GOALS), ("target_point_goal", POINT_GOALS)):
+            if getattr(self, name) not in choices:
+                raise ValueError(f"{name} must be one of {choices}, got {getattr(self, name)!r}")
         if self.command_out_type not in COMMAND_TYPES:
             raise ValueError(f"command_out_type must be one of {COMMAND_TYPES}, got "
                              f"{self.command_out_type!r}")
@@ -198,6 +237,9 @@ class NodeSettings:
                            tuple(str(v) for v in (self.command_joints or ())))
         object.__setattr__(self, "velocity_limits",
                            tuple(str(v) for v in (self.velocity_limits or ())))
+        for name in ("goal_axis", "goal_position_bounds", "goal_rotation_bounds"):
+            object.__setattr__(self, name, tuple(float(v) for v in (getattr(self, name) or ())))
+        object.__setattr__(self, "goal_link", str(self.goal_link).strip())
         velocity_limit_entries(self.velocity_limits)
 
     @property

@@ -89,6 +89,11 @@ class MotionWork:
             job, self._pending = self._pending, None
             direct, local = self._get_solvers()
             servo = self.settings.mode != "direct"
+            if servo and job.goal is not None:  # the mode changed since it was taken
+                self.stats["dropped"] += 1
+                self._preempt(job, "superseded by a mode change to servo before its solve "
+                              "(a goal other than a pose needs mode direct)")
+                return self.motion is not None
             if servo:
                 now = self._replace_motion(lambda: self._start_servo(job, local))
             else:
@@ -97,7 +102,10 @@ class MotionWork:
         if servo:  # its first waypoint solve outside the lock
             return self.tick() if now else self.motion is not None
         try:
-            result, error = direct.solve(job.T, seed), ""
+            # a goal: the solver itself (the tracker's history is of poses)
+            result = direct.solve(job.T, seed) if job.goal is None else \
+                direct.solver.solve(job.goal, seed)
+            error = ""
         except Exception as exc:  # noqa: BLE001 - a solve that raises must not kill the node
             result, error = None, solver_error(exc)
         with self.lock:

@@ -17,9 +17,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PointStamped, PoseStamped
 
 from ..app.commands import command_order
+from ..app.goals import check_parameters
 from ..app.controller import IkController
 from ..app.robot_setup import load_robot_setup
 from . import params
@@ -120,6 +121,7 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
         setup = load_robot_setup(**self._model_args(values))
         if setup is not None:
             command_order(setup.chain.joint_names, values["command_joints"], setup.model.joints)
+            check_parameters(params.node_settings(values), setup.chain)
         self._wake = self.create_guard_condition(self._work, callback_group=self._motion)
         self.ik = IkController(setup, params.node_settings(values), params.search_config(values),
                                self._emit_setpoint, self._emit_outcome, self._log,
@@ -140,6 +142,10 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
                 f"({srv_type}): the compute_ik service and the ik_result topic are off")
         self._target_sub = self.create_subscription(
             PoseStamped, "target_pose", self._on_target, target_qos(),
+            callback_group=self._inputs,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        self._point_sub = self.create_subscription(
+            PointStamped, "target_point", self._on_point, target_qos(),
             callback_group=self._inputs,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)

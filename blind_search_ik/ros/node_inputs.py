@@ -3,7 +3,8 @@ of the motion group (solves and control ticks). A mixin of :class:`~.node.BlindS
 
 from __future__ import annotations
 
-from geometry_msgs.msg import PoseStamped
+import numpy as np
+from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.exceptions import InvalidHandle
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -12,6 +13,7 @@ from std_msgs.msg import String
 
 from ..app.controller import NO_MODEL
 from ..app.robot_setup import load_robot_setup
+from ..app.targets import pose_problem
 from ..core.text import cut
 from ..core.urdf import MAX_URDF_CHARS
 from . import conversions as conv
@@ -95,6 +97,27 @@ class NodeInputs:
                 "target_stamp": conv.stamp_text(msg.header.stamp),
                 "stamp_s": conv.stamp_seconds(msg.header.stamp)}
         self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
+
+    def _on_point(self, msg: PointStamped) -> None:
+        """A target_point (its goal: ``target_point_goal``), and those queued behind it, as
+        :meth:`_on_target` takes target_pose messages."""
+        self._submit_point(msg)
+        for _ in range(TAKE_BATCH - 1):
+            msg = self._take_queued(self._point_sub)
+            if msg is None:
+                return
+            self._submit_point(msg)
+
+    def _submit_point(self, msg: PointStamped) -> None:
+        p = (msg.point.x, msg.point.y, msg.point.z)
+        problem = pose_problem(p, (0.0, 0.0, 0.0, 1.0))
+        T = np.eye(4)
+        if not problem:
+            T[:3, 3] = p
+        info = {"frame_id": cut(msg.header.frame_id),
+                "target_stamp": conv.stamp_text(msg.header.stamp),
+                "stamp_s": conv.stamp_seconds(msg.header.stamp)}
+        self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header, point=True)
 
     @staticmethod
     def _take_queued(sub):

@@ -10,6 +10,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from ..app.commands import command_order
+from ..app.goals import check_parameters
 from ..app.robot_setup import initial_joints, load_robot_setup
 from . import params
 from .commands import MESSAGE_TYPES
@@ -19,6 +20,8 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
 TOPIC_SOURCES = ("robot", "robot_description", "urdf_path")
 OPEN_LOOP_WARNING = ("use_joint_states false: the measured joints are never read, every motion "
                      "starts from the last command; for simulation with no controller only")
+GOAL_PARAMS = {"goal", "goal_link", "goal_axis", "goal_position_bounds",
+               "goal_rotation_bounds", "target_point_goal", "mode"}
 # Depth of the command and result publishers: a burst of targets is answered whole.
 OUTPUT_DEPTH = 100
 
@@ -49,6 +52,8 @@ class NodeParameters:
                 initial_joints(setup.chain, values["initial_positions"])
             if setup is not None and (candidate or "command_joints" in names):
                 command_order(setup.chain.joint_names, values["command_joints"], setup.model.joints)
+            if setup is not None and (candidate or names & GOAL_PARAMS):
+                check_parameters(params.node_settings(values), setup.chain)
         except ValueError as exc:
             self.get_logger().warning(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))

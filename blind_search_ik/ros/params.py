@@ -18,7 +18,8 @@ from rclpy.validate_topic_name import validate_topic_name
 
 from ..app.commands import COMMAND_TYPES
 from ..app.settings import (DOUBLE_ARRAY, JOINT_STATE_USES, MODEL_PARAMS, MODES, NODE_SPEC,
-                            STRING_ARRAY, NodeSettings, joint_state_use)
+                            POINT_GOALS, STRING_ARRAY, TARGET_GOALS, NodeSettings,
+                            joint_state_use)
 from ..core.config import CHOICES, SPEC, SearchConfig
 from ..core.robots import ROBOTS
 
@@ -32,7 +33,11 @@ ALIASES = {"kinematics_solver_timeout": "timeout", "position_only_ik": "position
 CONFIG_DEFAULTS = {f.name: f.default for f in fields(SearchConfig)}
 ARRAY_TYPES = {DOUBLE_ARRAY: Parameter.Type.DOUBLE_ARRAY, STRING_ARRAY: Parameter.Type.STRING_ARRAY}
 CHOICE_PARAMS = {"mode": MODES, "command_out_type": COMMAND_TYPES,
-                 "use_joint_states": JOINT_STATE_USES}
+                 "use_joint_states": JOINT_STATE_USES, "goal": TARGET_GOALS,
+                 "target_point_goal": POINT_GOALS}
+# Parameters that are lists and start unset (None): the settings take () for them.
+LIST_PARAMS = ("initial_positions", "command_joints", "velocity_limits", "goal_axis",
+               "goal_position_bounds", "goal_rotation_bounds")
 # Fixed at startup (as in moveit_servo): the publisher's type and topic.
 READ_ONLY = ("command_out_type", "command_out_topic")
 
@@ -152,9 +157,8 @@ def search_config(values: dict) -> SearchConfig:
 
 def node_settings(values: dict) -> NodeSettings:
     """Build the node's NodeSettings from parameter values (raises ValueError naming it)."""
-    return NodeSettings.from_values(dict(values, initial_positions=values["initial_positions"]
-                                         or (), command_joints=values["command_joints"] or (),
-                                         velocity_limits=values["velocity_limits"] or ()))
+    return NodeSettings.from_values(dict(values, **{name: values.get(name) or ()
+                                                    for name in LIST_PARAMS}))
 
 
 def check_node_values(values: dict) -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib
 
 from ..app import outcomes as oc
+from ..app.goals import TermRequest
 from ..app.query import IkQuery, QueryAnswerer
 from .conversions import pose_arrays
 
@@ -38,6 +39,8 @@ def fill(msg, outcome: oc.IkOutcome):
     msg.orientation_error = float(outcome.orientation_error)
     msg.iterations = int(outcome.iterations)
     msg.solve_time = float(outcome.solve_time)
+    msg.term_names = [name for name, _ in outcome.term_errors]
+    msg.term_errors = [error for _, error in outcome.term_errors]
     return msg
 
 
@@ -56,12 +59,26 @@ def ik_result(result_type, header, outcome: oc.IkOutcome, msg=None):
     return fill(msg, outcome)
 
 
+def _xyz(v) -> tuple:
+    return (float(v.x), float(v.y), float(v.z))
+
+
+def term_request(msg) -> TermRequest:
+    """The plain values of a GoalTerm message (checked later, by the core's build_term)."""
+    position, quat = pose_arrays(msg.target)
+    return TermRequest(
+        msg.kind, msg.name, msg.link, msg.frame_id, (tuple(position), tuple(quat)),
+        _xyz(msg.point), _xyz(msg.axis), _xyz(msg.normal), _xyz(msg.direction),
+        _xyz(msg.position_bounds), _xyz(msg.rotation_bounds), float(msg.position_tolerance),
+        float(msg.orientation_tolerance), float(msg.weight), tuple(float(v) for v in msg.q_ref))
+
+
 def query_of(request) -> IkQuery:
     """The plain-values question of a ComputeIK request."""
     position, quat = pose_arrays(request.target.pose)
     return IkQuery(tuple(position), tuple(quat), request.target.header.frame_id,
                    tuple(request.seed.name), tuple(request.seed.position),
-                   float(request.timeout))
+                   float(request.timeout), tuple(term_request(t) for t in request.terms))
 
 
 class ComputeIkServer:
@@ -93,5 +110,6 @@ class ComputeIkServer:
         return fill(response, outcome)
 
 
-__all__ = ["INTERFACE_PACKAGE", "load_interfaces", "fill", "ik_result", "query_of",
+__all__ = ["INTERFACE_PACKAGE", "load_interfaces", "fill", "ik_result", "term_request",
+           "query_of",
            "ComputeIkServer"]
