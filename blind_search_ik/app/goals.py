@@ -15,7 +15,7 @@ chain's base frame.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -154,8 +154,8 @@ def _shown(value) -> str:
 
 def check_parameters(settings, chain) -> None:
     """Build both default goals (target_pose's and target_point's) once on a sample
-    target, so that a bad parameter is refused when it is set; mode servo takes the plain
-    pose goal only.
+    target, so that a bad parameter is refused when it is set; goal_axis and the bounds are
+    checked whenever they are set; mode servo takes the plain pose goal only.
 
     Raises:
         ValueError: naming the parameter.
@@ -168,6 +168,12 @@ def check_parameters(settings, chain) -> None:
                          "streams a straight line to a pose of the tip: goal pose, "
                          "goal_link empty)")
     point_goal(settings, chain, T[:3, 3] + 0.1)
+    if settings.goal_axis:  # checked when set, whichever goal is in force
+        target_goal(replace(settings, goal="free_axis"), chain, T)
+    bounds = {f"{k}_bounds": np.array(getattr(settings, f"goal_{k}_bounds"), dtype=float)
+              for k in ("position", "rotation") if getattr(settings, f"goal_{k}_bounds")}
+    if bounds:
+        _parameter_term(chain, "axis_bounds", settings.goal_link, dict(target=T, **bounds))
 
 
 def request_goal(terms, chain, model, frame_joints: dict):

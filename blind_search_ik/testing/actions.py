@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -28,7 +28,7 @@ class Outcome:
 
 class RigActions:
     """Actions of a :class:`~.harness.Rig` (which sets ``h``, ``client``, ``node``,
-    ``target_pub``, ``joint_pub``, ``ik_client``, ``srv_type``, ``params``, ``stop_client``,
+    ``target_pub``, ``point_pub``, ``joint_pub``, ``ik_client``, ``srv_type``, ``params``, ``stop_client``,
     ``start_client``, ``setpoints``, ``flags``, ``diags``, ``flag_index``, ``results``,
     ``result_type``, ``commands_sent``, ``kind``, ``problems``)."""
 
@@ -66,24 +66,28 @@ class RigActions:
 
     def send(self, T=None, frame_id: str = "", msg: PoseStamped = None,
              stamp=None) -> str:
-        """Publish a target (a (4, 4) pose or a ready message); returns its stamp text.
+        """Publish a target (a (4, 4) pose or a ready message: a PointStamped goes to
+        target_point); returns its stamp text.
 
         The stamp is ``stamp`` if given, else the client's clock now."""
         if msg is None:
             msg = pose_stamped(np.asarray(T, float), frame_id)
         msg.header.stamp = self.client.get_clock().now().to_msg() if stamp is None else stamp
-        self.target_pub.publish(msg)
+        (self.point_pub if isinstance(msg, PointStamped) else self.target_pub).publish(msg)
         return stamp_text(msg.header.stamp)
 
     def ask_async(self, T=None, frame_id: str = "", seed=None, timeout: float = 0.0,
-                  msg: PoseStamped = None):
-        """Call compute_ik (a (4, 4) pose or a ready PoseStamped); returns the future.
+                  msg: PoseStamped = None, terms=()):
+        """Call compute_ik (a (4, 4) pose or a ready PoseStamped, or GoalTerm ``terms``);
+        returns the future.
 
         ``seed`` is None (empty) or ``(names, positions)``."""
         assert self.ik_client is not None, "blind_search_ik_interfaces does not import"
         assert self.ik_client.wait_for_service(timeout_sec=TIMEOUT), "no compute_ik service"
         req = self.srv_type.Request()
-        req.target = msg if msg is not None else pose_stamped(np.asarray(T, float), frame_id)
+        if msg is not None or T is not None:
+            req.target = msg if msg is not None else pose_stamped(np.asarray(T, float), frame_id)
+        req.terms = list(terms)
         if seed is not None:
             req.seed.name = list(seed[0])
             req.seed.position = [float(v) for v in seed[1]]
@@ -97,8 +101,9 @@ class RigActions:
         return future.result()
 
     def solve(self, T=None, frame_id: str = "", msg: PoseStamped = None) -> Outcome:
-        """Send one target and wait for its flag, diagnostics, ik_result (when the interface
-        package imports) and (if solved) a setpoint."""
+        """Send one target (a pose, or a ready PoseStamped or PointStamped) and wait for its
+        flag, diagnostics, ik_result (when the interface package imports) and (if solved) a
+        setpoint."""
         # commands of earlier targets still in flight belong before this one's
         assert self.spin_until(lambda: len(self.setpoints) >= self.commands_sent), \
             "commands sent in process did not arrive"

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -171,6 +171,7 @@ class Rig(RigActions):
         self.logs = []  # (level, text, stamp [s]) of the node's log lines, from /rosout
         self.logger_name = self.node.get_logger().name
         self.target_pub = self.client.create_publisher(PoseStamped, "target_pose", 100)
+        self.point_pub = self.client.create_publisher(PointStamped, "target_point", 100)
         self.joint_pub = self.client.create_publisher(JointState, "joint_states", 10)
         self.description_pub = self.client.create_publisher(String, "robot_description", LATCHED)
         get = lambda name: self.node.get_parameter_or(name).value  # noqa: E731
@@ -204,7 +205,8 @@ class Rig(RigActions):
             harness.executor.add_node(self.node)
         harness.executor.add_node(self.client)
         results = getattr(self.node, "_results", None)  # the node skips ik_result unheard
-        assert harness.spin_until(lambda: self.target_pub.get_subscription_count() > 0 and all(
+        assert harness.spin_until(lambda: self.target_pub.get_subscription_count() > 0 and
+                                  self.point_pub.get_subscription_count() > 0 and all(
             s.get_publisher_count() > 0 for s in self.subs) and (
             results is None or results.get_subscription_count() > 0)), "client did not connect"
 
