@@ -4,8 +4,8 @@
   <name>blind_search_ik_interfaces</name>
   <version>0.1.0</version>
   <description>
-    Messages and services of blind_search_ik: IkResult (the outcome of one IK solve)
-    and ComputeIK (IK as a service).
+    Messages and services of blind_search_ik: IkResult (the outcome of one IK solve),
+    GoalTerm (one term of a goal) and ComputeIK (IK as a service).
   </description>
   <maintainer email="blind-search-ik@users.noreply.github.com">blind_search_ik maintainers</maintainer>
   <license>Apache-2.0</license>

@@ -83,9 +83,9 @@ def cheap(command: str) -> bool:
 def test_every_doc_file_is_found():
     """README.md and the docs/ files the README links to are all read."""
     names = {os.path.basename(p) for p in FILES}
-    for name in ("README.md", "interfaces.md", "parameters.md", "ros2_control.md",
-                 "algorithm.md", "performance.md", "reliability.md", "testing.md",
-                 "architecture.md"):
+    for name in ("README.md", "interfaces.md", "goals_ros.md", "parameters.md",
+                 "ros2_control.md", "algorithm.md", "performance.md", "reliability.md",
+                 "testing.md", "architecture.md"):
         assert name in names, name
 
 

@@ -253,5 +253,6 @@ def _fields(term: TermRequest) -> dict:
     return fields
 
 
-__all__ = ["TARGET_GOALS", "POINT_GOALS", "DEFAULT_AXIS", "MESSAGE_FIELDS", "TermRequest", "term_fields",
+__all__ = ["TARGET_GOALS", "POINT_GOALS", "DEFAULT_AXIS", "MESSAGE_FIELDS", "TermRequest",
+           "term_fields",
            "target_goal", "point_goal", "check_parameters", "request_goal"]

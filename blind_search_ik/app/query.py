@@ -1,10 +1,10 @@
 """IK questions (the ``compute_ik`` service) answered without moving anything; no ROS import.
 
 A question is a target pose in a frame, or a goal's terms (:class:`.goals.TermRequest`),
-an optional seed by joint name and an optional time budget. :class:`QueryAnswerer` answers it with its own solver
-(never the controller's), from a :class:`~.controller.Snapshot` of the node's
-state taken under the controller's lock, and checks the answer like a
-setpoint (:func:`motion.setpoint_problem`).
+an optional seed by joint name and an optional time budget. :class:`QueryAnswerer`
+answers it with its own solver (never the controller's), from a
+:class:`~.controller.Snapshot` of the node's state taken under the controller's lock, and
+checks the answer like a setpoint (:func:`motion.setpoint_problem`).
 """
 
 from __future__ import annotations

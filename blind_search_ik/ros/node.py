@@ -55,8 +55,10 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
     message, in finishing order, with the target's header, an error code
     (``app.outcomes``), the solution and its errors); ``/diagnostics`` out (one
     status per second, ``ros.diagnostics``); ``joint_states`` in (sensor data QoS)
-    unless ``use_joint_states`` is false. Services ``~/stop`` (brake to rest and
-    latch) and ``~/start`` (std_srvs/Trigger).
+    unless ``use_joint_states`` is false; ``target_point`` in (geometry_msgs/PointStamped,
+    as ``target_pose``: a position or look-at goal, ``target_point_goal``). The goal of a
+    target is the ``goal`` parameters' (``app.goals``; default: the pose of the tip).
+    Services ``~/stop`` (brake to rest and latch) and ``~/start`` (std_srvs/Trigger).
 
     Service ``~/compute_ik`` (blind_search_ik_interfaces/ComputeIK; ``/compute_ik``
     stays move_group's): answers an IK question with a solver of its own and moves

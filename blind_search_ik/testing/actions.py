@@ -28,8 +28,8 @@ class Outcome:
 
 class RigActions:
     """Actions of a :class:`~.harness.Rig` (which sets ``h``, ``client``, ``node``,
-    ``target_pub``, ``point_pub``, ``joint_pub``, ``ik_client``, ``srv_type``, ``params``, ``stop_client``,
-    ``start_client``, ``setpoints``, ``flags``, ``diags``, ``flag_index``, ``results``,
+    ``target_pub``, ``point_pub``, ``joint_pub``, ``ik_client``, ``srv_type``, ``params``,
+    ``stop_client``, ``start_client``, ``setpoints``, ``flags``, ``diags``, ``flag_index``, ``results``,
     ``result_type``, ``commands_sent``, ``kind``, ``problems``)."""
 
     def assert_setpoints_ok(self) -> None:
