@@ -25,13 +25,35 @@ T_TURNED = T_GOOD @ make_transform(rpy_to_matrix([0.0, 0.0, 1.0]), [0.0, 0.0, 0.
 UR5_LINKS = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link",
              "wrist_2_link", "wrist_3_link", "tool0")
 NAN = math.nan
-# The goal solves of these tests run on the numpy kernels (kernel auto also compiles them).
-KERNEL = {"kernel": "numpy"}
+# The node's kernel: the default (auto: numba when it imports, compiled goal search).
+KERNEL = {}
 
 
 @pytest.fixture(autouse=True)
 def _interfaces(ros):
     require_interfaces()
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _goal_kernels_compiled():
+    """One goal solve of each hard kind in this process first, so that the node's solves
+    (in process too) find the compiled goal search ready: a first compilation inside a
+    request would outlast the harness's wait for its answer."""
+    from blind_search_ik import BlindSearchSolver, SearchConfig, load_robot
+    from blind_search_ik.core.goals import Goal, build_term
+
+    chain, _ = load_robot("ur5")
+    solver = BlindSearchSolver(chain, SearchConfig(max_iterations=50, restarts=0))
+    p = T_GOOD[:3, 3]
+    for terms in ([build_term("free_axis", target=T_TURNED, axis=[0, 0, 1])],
+                  [build_term("axis_bounds", target=T_GOOD, position_bounds=[0.01] * 3,
+                              rotation_bounds=[0.01, 0.01, math.inf], link="wrist_3_link")],
+                  [build_term("look_at", point=p, axis=[0, 0, 1])],
+                  [build_term("pose", target=T_GOOD),
+                   build_term("plane", point=p, normal=[0, 0, 1], link="forearm_link")],
+                  [build_term("line", point=p, direction=[0, 0, 1]),
+                   build_term("posture", weight=0.1)]):
+        solver.solve(Goal(terms), chain.mid)
 
 
 @pytest.fixture(scope="module")
