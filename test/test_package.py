@@ -16,7 +16,8 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PKG = pathlib.Path(blind_search_ik.__file__).resolve().parent
 # Python modules the package imports, and the rosdep key that installs each.
 PYTHON_KEYS = {"numpy": "python3-numpy", "yourdfpy": "python3-yourdfpy-pip",
-               "lxml": "python3-lxml", "yaml": "python3-yaml", "numba": "python3-numba"}
+               "lxml": "python3-lxml", "yaml": "python3-yaml", "numba": "python3-numba",
+               "coal": "coal", "trimesh": "python3-trimesh-pip"}
 # rosdep's own definitions of those keys (an excerpt of ros/rosdistro's rosdep/python.yaml).
 ROSDEP_KEYS = pathlib.Path(__file__).resolve().parent / "rosdep_python_keys.yaml"
 # Imported only by the test kit (testing/), which pytest itself loads: a test_depend.
@@ -90,9 +91,12 @@ def test_exec_depends_cover_every_import():
 
 def _resolves_on_ubuntu_noble(rule) -> bool:
     """Whether one rosdep key's rules install something on Ubuntu 24.04 (noble): an apt
-    package for every Ubuntu release or for noble, or a pip package for every platform."""
+    package for every Ubuntu release or for noble, a pip package on Ubuntu, or a pip
+    package for every platform."""
     if "ubuntu" in rule:
         ubuntu = rule["ubuntu"]
+        if isinstance(ubuntu, dict) and "pip" in ubuntu:
+            return bool(ubuntu["pip"].get("packages"))
         if isinstance(ubuntu, dict):
             ubuntu = ubuntu.get("noble", ubuntu.get("*"))
         return bool(ubuntu)
