@@ -40,9 +40,6 @@ def test_without_the_term_the_answer_hits_the_table(arm):
 def test_with_the_term_the_answer_keeps_the_margin_exactly(arm):
     checker, solver = arm
     goal = Goal([build_term("position", point=POINT), ClearanceTerm(checker)])
-    with pytest.raises(NotImplementedError, match="needs every link frame"):
-        goal.bind(solver.chain, 1e-4, 1e-4, solver.length, solver.q_preferred,
-                  solver.joint_scale).hard[1].compiled()
     result = solver.solve(goal, SEED)
     assert result.success, result.reason
     assert result.term_errors["clearance"] == 0.0
@@ -87,3 +84,78 @@ def test_a_checker_of_another_chain_is_refused():
     with pytest.raises(ValueError, match=r"clearance: the collision checker is for the chain "
                        r"base -> probe \['x', 'y', 'z'\], not base_link -> tool"):
         Goal([ClearanceTerm(probe)]).bind(arm_chain, 1e-4, 1e-4, 1.0, np.zeros(4), np.ones(4))
+
+
+@pytest.fixture(scope="module")
+def compiled_arm(arm):
+    checker, _ = arm
+    return checker, BlindSearchSolver(checker.chain, untimed(max_iterations=1500,
+                                                             kernel="numba"))
+
+
+def test_clearance_is_a_kind_with_a_margin_field(arm):
+    checker, solver = arm
+    term = build_term("clearance", checker=checker, margin=0.05)
+    assert (term.kind, term.hard, term.margin, term.name) == ("clearance", True, 0.05,
+                                                              "clearance")
+    assert build_term("clearance", checker=checker).margin == MARGIN
+    for bad, match in ((dict(checker=checker, margin=-0.01), r"clearance\.margin: must be >= 0"),
+                       (dict(checker=checker, margin=float("inf")),
+                        r"clearance\.margin: must be >= 0 and finite"),
+                       (dict(margin=0.01), r"clearance\.checker: required field missing"),
+                       (dict(checker="arm"), r"clearance\.checker: expected a CollisionChecker"),
+                       (dict(checker=checker, link="link3"), r"clearance\.link: clearance "
+                        r"covers every link")):
+        with pytest.raises(ValueError, match=match):
+            build_term("clearance", **bad)
+
+
+def test_a_term_margin_wider_than_the_checker_shifts_the_error(arm):
+    checker, solver = arm
+    wide = Goal([build_term("clearance", checker=checker, margin=0.1)]).bind(
+        solver.chain, 1e-4, 1e-4, solver.length, solver.q_preferred, solver.joint_scale)
+    q = np.random.default_rng(7).uniform(solver.chain.lower, solver.chain.upper, (32, 4))
+    expected = np.maximum(0.0, -(checker.clearance(q) + MARGIN - 0.1))
+    np.testing.assert_allclose(wide.hard[0].errors(solver.chain.fk_links(q), q)[:, 0],
+                               expected, atol=1e-12)
+
+
+def test_the_compiled_search_takes_the_term_and_reads_every_proxy_frame(compiled_arm):
+    from blind_search_ik.core.search.goal_compiled import CompiledGoalSearch, compiled_terms
+    from blind_search_ik.core.search.goal_solve import searcher
+
+    checker, solver = compiled_arm
+    goal = Goal([build_term("position", point=POINT),
+                 build_term("clearance", checker=checker, margin=0.03)])
+    bound = goal.bind(solver.chain, 1e-4, 1e-4, solver.length, solver.q_preferred,
+                      solver.joint_scale)
+    term = bound.hard[1]
+    frames, _ = checker.proxy.link_frame_centers(solver.chain)
+    assert term.links_read() == sorted({int(f) for f in frames if f >= 0})
+    assert len(term.links_read()) >= 3
+    assert isinstance(searcher(solver, bound), CompiledGoalSearch)
+    fn, params = term.compiled()
+    assert params[1] == 0.03  # the header's margin is the term's
+    q = np.random.default_rng(11).uniform(solver.chain.lower, solver.chain.upper, (64, 4))
+    T = solver.chain.fk_links(q)
+    numpy_errors = term.errors(T, q)[:, 0]
+    out = np.zeros(1)
+    compiled_errors = []
+    for k in range(len(q)):
+        fn(np.ascontiguousarray(T[k]), q[k], q[k], params, out)
+        compiled_errors.append(out[0])
+    np.testing.assert_allclose(compiled_errors, numpy_errors, atol=1e-12)
+    assert 5 <= (numpy_errors > 0).sum() <= 60
+    assert compiled_terms(bound) is not None
+
+
+def test_the_compiled_goal_search_answer_keeps_the_margin_exactly(compiled_arm):
+    checker, solver = compiled_arm
+    goal = Goal([build_term("position", point=POINT),
+                 build_term("clearance", checker=checker)])
+    result = solver.solve(goal, SEED)
+    assert result.success, result.reason
+    assert result.term_errors["clearance"] == 0.0
+    verdict = checker.verify(result.q)
+    assert verdict.ok and verdict.distance >= MARGIN
+    np.testing.assert_allclose(solver.chain.fk(result.q)[:3, 3], POINT, atol=solver.config.etol)

@@ -35,7 +35,8 @@ def angle(a, b):  # arccos form, not the terms' atan2 one
 
 def test_kinds_and_fields_cover_each_other():
     assert KINDS == ("pose", "position", "free_axis", "axis_bounds", "look_at", "plane", "line",
-                     "posture", "displacement", "limit_margin", "manipulability", "user")
+                     "posture", "displacement", "limit_margin", "manipulability", "user",
+                     "clearance")
     assert set(FIELDS) == set(KINDS)
 
 

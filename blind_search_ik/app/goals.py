@@ -209,10 +209,11 @@ def term_fields(kind: str) -> tuple:
 
 
 def _request_term(term: TermRequest, chain, model, frame_joints: dict):
-    kinds = [k for k in KINDS if k != "user"]
+    kinds = [k for k in KINDS if k not in ("user", "clearance")]
     if term.kind not in kinds:
-        note = " (user terms take Python callables: Python API only)" if term.kind == \
-            "user" else ""
+        note = {"user": " (user terms take Python callables: Python API only)",
+                "clearance": " (the node adds clearance to every goal when check_collisions "
+                             "is on)"}.get(term.kind, "")
         raise ValueError(f"kind: unknown goal kind {term.kind!r}{note}; kinds: "
                          f"{', '.join(kinds)}")
     raw = _fields(term)

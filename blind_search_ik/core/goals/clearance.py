@@ -27,9 +27,13 @@ class ClearanceTerm(Term):
     kind = "clearance"
     parts = (("clearance", METRE),)
 
-    def __init__(self, checker, name=None):
-        super().__init__(name=name, link=None, checker=checker)
+    def __init__(self, checker, name=None, link=None, weight=1.0, margin=None):
+        if link is not None:
+            raise ValueError(f"clearance.link: clearance covers every link with geometry; "
+                             f"give no link (got {link!r})")
+        super().__init__(name=name, link=None, weight=weight, checker=checker, margin=margin)
         self.checker = checker
+        self.margin = checker.margin if margin is None else float(margin)
 
     def default_tolerances(self, ctx) -> list:
         return [0.0]
@@ -41,6 +45,12 @@ class ClearanceTerm(Term):
                              f"{chain.base_link} -> {chain.tip_link} {list(chain.joint_names)}, "
                              f"not {ctx.chain.base_link} -> {ctx.chain.tip_link}")
         self._frame, self._centers = self.checker.proxy.link_frame_centers(ctx.chain)
+        # proxy clearance is (distance - checker margin); this term's is (distance - margin)
+        self._shift = self.checker.margin - self.margin
+
+    def links_read(self) -> list:
+        """Every link frame that carries a proxy sphere."""
+        return sorted({int(f) for f in self._frame if f >= 0})
 
     def _proxy_centers(self, T_links: np.ndarray) -> np.ndarray:
         c = np.broadcast_to(self._centers, (len(T_links),) + self._centers.shape).copy()
@@ -53,25 +63,26 @@ class ClearanceTerm(Term):
 
     def errors(self, T_links, q):
         proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
-        out = np.maximum(0.0, -proxy)
+        out = np.maximum(0.0, -(proxy + self._shift))
         if len(q) == 1:
             exact = self.checker.verify(np.asarray(q[0], dtype=float))
-            out = np.maximum(out, max(0.0, self.checker.margin - exact.distance))
+            out = np.maximum(out, max(0.0, self.margin - exact.distance))
         return out[:, None]
 
     def compiled(self):
-        """Not offered to the goal search yet: the compiled goal search computes only the
-        frame of ``index`` for a term, and clearance needs every link frame. Goals with
-        this term run on the numpy goal search; :meth:`compiled_form` is the kernel."""
-        raise NotImplementedError(f"term {self.name!r} (clearance) needs every link frame; "
-                                  "the compiled goal search computes one per term")
+        """``(njit function, params)``: :meth:`compiled_form` (the compiled goal search
+        computes the frames of :meth:`links_read`, every link with proxy spheres). The
+        compiled form is the proxy alone; the result's report adds the exact check."""
+        return self.compiled_form()
 
     def compiled_form(self):
         """``(njit function, params)`` in the goal terms' compiled signature (all link
         frames of ``T`` must be computed)."""
         from ..collision.kernels import pack
 
-        params = np.concatenate([self.scales, pack(self.checker.proxy, self.ctx.chain)])
+        packed = pack(self.checker.proxy, self.ctx.chain)
+        packed[0] = self.margin  # the header's margin: this term's
+        params = np.concatenate([self.scales, packed])
         return _kernel(), params
 
 

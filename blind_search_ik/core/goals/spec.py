@@ -12,6 +12,7 @@ import numpy as np
 
 from ..checks import target_problem
 from .axis_bounds import AxisBoundsTerm
+from .clearance import ClearanceTerm
 from .displacement import DisplacementTerm
 from .free_axis import FreeAxisTerm
 from .line import LineTerm
@@ -27,7 +28,7 @@ from .user import UserTerm
 
 _CLASSES = (PoseTerm, PositionTerm, FreeAxisTerm, AxisBoundsTerm, LookAtTerm, PlaneTerm,
             LineTerm, PostureTerm, DisplacementTerm, LimitMarginTerm, ManipulabilityTerm,
-            UserTerm)
+            UserTerm, ClearanceTerm)
 KINDS = tuple(c.kind for c in _CLASSES)
 HARD_KINDS = tuple(c.kind for c in _CLASSES if c.hard)
 _BY_KIND = {c.kind: c for c in _CLASSES}
@@ -48,6 +49,7 @@ FIELDS = {
     "limit_margin": ((), ()),
     "manipulability": ((), ("link",)),
     "user": ((), ("function", "compiled", "links")),
+    "clearance": (("checker",), ("margin",)),
 }
 
 
@@ -67,7 +69,8 @@ def build_term(kind: str, chain=None, **fields):
     Raises:
         ValueError: naming the field: unknown kind (listing ``KINDS``), unknown or
             missing field, unknown link (listing the chain's links), zero axis,
-            negative or NaN tolerance, NaN target.
+            negative or NaN tolerance, NaN target, a negative or infinite clearance
+            margin, a ``checker`` that is not a collision checker.
     """
     if kind not in _BY_KIND:
         raise ValueError(f"kind: unknown goal kind {kind!r}; kinds: {', '.join(KINDS)}")
@@ -102,6 +105,9 @@ def _check_kind(kind: str, out: dict) -> None:
     if kind == "axis_bounds":
         out.setdefault("position_bounds", np.zeros(3))
         out.setdefault("rotation_bounds", np.zeros(3))
+    if kind == "clearance" and "link" in out:
+        raise ValueError(f"clearance.link: clearance covers every link with geometry; "
+                         f"give no link (got {out['link']!r})")
     if kind == "user" and ("function" in out) == ("compiled" in out):
         raise ValueError("user.function: give exactly one of function (a Python callable) or "
                          "compiled (a numba.njit callable)")
@@ -177,6 +183,13 @@ def _names(field, value):
     return tuple(value)
 
 
+def _checker(field, value):
+    if not all(hasattr(value, a) for a in ("verify", "proxy", "chain", "margin")):
+        raise ValueError(f"{field}: expected a CollisionChecker "
+                         f"(blind_search_ik.core.collision.checker), got {type(value).__name__}")
+    return value
+
+
 def _q(field, value):
     a = np.array(value, dtype=float)
     if a.ndim != 1 or not np.all(np.isfinite(a)):
@@ -190,4 +203,5 @@ _CHECKS = {
     "orientation_tolerance": _nonneg, "position_bounds": _bounds, "rotation_bounds": _bounds,
     "weight": lambda f, v: _nonneg(f, v, allow_inf=False), "name": _text, "link": _text,
     "function": _callable, "compiled": _callable, "q_ref": _q, "links": _names,
+    "checker": _checker, "margin": lambda f, v: _nonneg(f, v, allow_inf=False),
 }
