@@ -113,3 +113,13 @@
     goal_rotation_bounds: []
     # goal of a target_point message (geometry_msgs/PointStamped), for goal_link: 'position' (its origin at the point) or 'look_at' (its goal_axis pointing at the point); mode direct only [-]; one of position, look_at
     target_point_goal: "position"
+    # 'auto': answers are kept at least collision_margin from the robot itself and the obstacles whenever the model has collision geometry on the chain; 'true': the same, and a model without such geometry is refused; 'false': never [-]; one of auto, true, false
+    check_collisions: "auto"
+    # the smallest allowed distance between two checked bodies; an answer closer than this is refused and nothing moves [m]; range [0, 1]
+    collision_margin: 0.01
+    # directories collision meshes may come from, besides the AMENT_PREFIX_PATH share directories; no mesh outside them is opened [-]
+    mesh_path: []
+    # SRDF file whose <disable_collisions> pairs are not checked (the robot_description_semantic topic wins); empty: pairs sampled [-]
+    srdf_path: ""
+    # static obstacles, YAML text (docs/collisions.md): name -> {type, size|radius|length|normal, xyz, rpy, frame} [-]
+    collision_obstacles: ""

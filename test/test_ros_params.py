@@ -7,6 +7,7 @@ import pytest
 import yaml
 from rcl_interfaces.msg import ParameterType
 
+from blind_search_ik.app.collision_setup import COLLISION_SPEC
 from blind_search_ik.app.settings import DOUBLE_ARRAY, NODE_SPEC
 from blind_search_ik.core.config import SPEC, SearchConfig
 from blind_search_ik.ros.params import LIST_PARAMS
@@ -78,7 +79,8 @@ def test_yaml_lists_every_parameter_at_its_default(rig, ros):
     assert set(params) == declared - {"kinematics_solver_timeout", "position_only_ik"}, REGENERATE
     for name, value in params.items():
         if name in LIST_PARAMS:
-            kind = "DOUBLE" if NODE_SPEC[name][0] == DOUBLE_ARRAY else "STRING"
+            kind = "DOUBLE" if {**NODE_SPEC, **COLLISION_SPEC}[name][0] == DOUBLE_ARRAY \
+                else "STRING"
             assert value == [] and node.describe_parameter(name).type == \
                 getattr(ParameterType, f"PARAMETER_{kind}_ARRAY")
             continue

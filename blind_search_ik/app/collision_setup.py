@@ -8,7 +8,10 @@ that table when the node declares them; :func:`collision_checker` builds the
 
 from __future__ import annotations
 
+import math
 import os
+
+import numpy as np
 
 from ..core.collision.checker import CollisionChecker
 from ..core.collision.geometry import load_geometry
@@ -16,6 +19,7 @@ from ..core.collision.scene import load_obstacles
 from .settings import STRING_ARRAY
 
 CHECK_COLLISIONS = ("auto", "true", "false")
+PATH_STEP = 0.02  # [rad or m] largest joint step between exact checks along a motion
 
 # name -> (default, lower, upper, unit, description), as NODE_SPEC.
 COLLISION_SPEC = {
@@ -99,3 +103,53 @@ def answer_refusal(checker, q) -> str:
         return ""
     verdict = checker.verify(q)
     return "" if verdict.ok else f"answer refused: {verdict.reason}; nothing moves"
+
+
+def with_clearance(goal, T_base_target, checker, position_only: bool = False):
+    """``goal`` with the clearance term added (None: a tip pose, or position, goal at
+    ``T_base_target (4, 4)``); ``goal`` itself when ``checker`` is None."""
+    if checker is None:
+        return goal
+    from ..core.goals import Goal, build_term
+
+    if goal is None:
+        T = np.asarray(T_base_target, dtype=float)
+        goal = Goal([build_term("position", point=T[:3, 3]) if position_only
+                     else build_term("pose", target=T)])
+    return Goal(list(goal.terms) + [build_term("clearance", checker=checker)])
+
+
+def failure_refusal(checker, result) -> str:
+    """Why a failed solve is in collision (GOAL_IN_COLLISION), or ``""``: its best answer
+    fails the exact check, or its clearance term is unmet."""
+    if checker is None:
+        return ""
+    verdict = checker.verify(result.q)
+    unmet = (getattr(result, "term_errors", None) or {}).get("clearance", 0.0) > 0.0
+    if verdict.ok and not unmet:
+        return ""
+    return (f"answer refused: collision: no answer clear of collisions was found; the "
+            f"closest pair {verdict.body_a} and {verdict.body_b} at {verdict.distance:.4f} m "
+            f"(collision_margin {verdict.margin:.4f} m); nothing moves (the search: "
+            f"{result.reason})")
+
+
+def path_refusal(checker, q_from, q_to, step: float = PATH_STEP,
+                 ending: str = "nothing moves", end_clear: bool = True) -> str:
+    """Why the straight joint-space motion ``q_from (n,) -> q_to (n,)`` must not run (the
+    exact check at every ``step`` [rad or m] of the largest joint move, and at its end),
+    or ``""``; the reason ends with ``ending``. From a start already closer than the margin
+    (an obstacle came), only moves that come no closer pass; ``end_clear``: the end must be
+    clear even then."""
+    if checker is None:
+        return ""
+    q_from, q_to = np.asarray(q_from, float), np.asarray(q_to, float)
+    start = checker.verify(q_from)  # already too close (an obstacle came): may only move away
+    floor = checker.margin if start.ok else start.distance
+    k = max(1, int(math.ceil(float(np.max(np.abs(q_to - q_from), initial=0.0)) / step)))
+    for s in np.linspace(0.0, 1.0, k + 1)[1:]:
+        verdict = checker.verify(q_from + s * (q_to - q_from))
+        if verdict.distance < floor or (end_clear and s == 1.0 and not verdict.ok):
+            return (f"answer refused: {verdict.reason} on the way there "
+                    f"({100 * s:.0f} % of the motion); {ending}")
+    return ""

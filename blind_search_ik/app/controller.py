@@ -36,6 +36,7 @@ from . import goals
 from . import outcomes as oc
 from .jobs import Job, Snapshot
 from .outputs import CommandOutputs
+from .collision_setup import with_clearance
 from .robot_setup import RobotSetup, initial_joints
 from .settings import NodeSettings
 from .status import COUNTERS, OutcomeWindow
@@ -117,6 +118,7 @@ class IkController(MotionWork, CommandOutputs):
         self.stopped = False  # latched by stop(), released by start()
         self.start_timer = False  # work() started a motion from rest: (re)start the timer
         self._fk_cache = None  # (chain, q, chain.fk(q)) of the last outcome
+        self.checker = None  # the robot's CollisionChecker (app.collision_setup), or None
         if setup is None:
             self._log("warning", f"{NO_MODEL}: waiting for robot_description")
         else:
@@ -135,8 +137,16 @@ class IkController(MotionWork, CommandOutputs):
                 # a run in progress keeps going under the new caps
                 self.motion.caps, self.motion.acc = self.caps(), self._acc()
 
-    def install(self, setup: RobotSetup | None, strict: bool = False) -> None:
+    def set_checker(self, checker) -> None:
+        """Replace the collision checker of the current robot (None: checking off); solves
+        that start after this call use it."""
+        with self.lock:
+            self.checker = checker
+
+    def install(self, setup: RobotSetup | None, strict: bool = False, checker=None) -> None:
         """Switch robots (None: no robot); keep the joints when the joint names match.
+
+        ``checker``: the new robot's collision checker (None: checking off).
 
         A motion or direct solve in progress ends with the flag raised and
         PREEMPTED; a target still waiting is superseded (PREEMPTED, no flag).
@@ -144,6 +154,7 @@ class IkController(MotionWork, CommandOutputs):
         with self.lock:
             old, q_old = self.setup, self.q
             self.setup, self._solvers, self._sent = setup, None, None
+            self.checker = checker
             if self.motion is not None:
                 run, self.motion = self.motion, None
                 self._end(self._motion_job, "failed", "robot model replaced during the motion",
@@ -216,7 +227,7 @@ class IkController(MotionWork, CommandOutputs):
         """The robot, configuration and joints now, for an IK question (:mod:`.query`)."""
         with self.lock:
             q = None if self.setup is None else np.array(self.current_q(), dtype=float)
-            return Snapshot(self.setup, self.config, q, self.measured)
+            return Snapshot(self.setup, self.config, q, self.measured, self.checker)
 
     def is_current(self, snapshot: Snapshot) -> bool:
         """True while the robot of ``snapshot`` is still the controller's."""
@@ -257,6 +268,8 @@ class IkController(MotionWork, CommandOutputs):
         chain, v = self.setup.chain, self.settings
         goal = goals.point_goal(v, chain, T[:3, 3]) if point else goals.target_goal(
             v, chain, T)
+        if v.mode == "direct":  # servo checks each waypoint (app.work)
+            goal = with_clearance(goal, T, self.checker, self.config.position_only)
         if goal is not None and v.mode != "direct":
             what = f"target_point ({v.target_point_goal})" if point else f"goal {v.goal}"
             raise ValueError(f"mode servo streams a straight line to a pose; {what} "

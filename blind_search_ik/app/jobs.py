@@ -20,12 +20,14 @@ class Snapshot:
         config: the search configuration.
         q: ``(n,)`` the current joints (measured if known, else commanded), or None.
         measured: the measured joints by name (other chains' included), or None.
+        checker: the robot's collision checker, or None (checking off).
     """
 
     setup: RobotSetup | None
     config: SearchConfig
     q: np.ndarray | None
     measured: dict | None
+    checker: object = None
 
     @property
     def frame_joints(self) -> dict:

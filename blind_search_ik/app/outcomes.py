@@ -51,12 +51,16 @@ PREEMPTED = -7
 INVALID_GOAL_CONSTRAINTS = -16
 INVALID_ROBOT_STATE = -17
 FRAME_TRANSFORM_FAILURE = -21
+GOAL_IN_COLLISION = -12
 
 CODE_NAMES = {SUCCESS: "SUCCESS", FAILURE: "FAILURE", NO_IK_SOLUTION: "NO_IK_SOLUTION",
               TIMED_OUT: "TIMED_OUT", PREEMPTED: "PREEMPTED",
               INVALID_GOAL_CONSTRAINTS: "INVALID_GOAL_CONSTRAINTS",
               INVALID_ROBOT_STATE: "INVALID_ROBOT_STATE",
-              FRAME_TRANSFORM_FAILURE: "FRAME_TRANSFORM_FAILURE"}
+              FRAME_TRANSFORM_FAILURE: "FRAME_TRANSFORM_FAILURE",
+              GOAL_IN_COLLISION: "GOAL_IN_COLLISION"}
+# The start of every refusal of an answer, or a motion, in collision (app.collision_setup).
+IN_COLLISION = "answer refused: collision"
 
 NO_MODEL = "no robot model yet"
 NO_JOINT_STATES = ("no joint_states yet: targets wait for the measured joints "
@@ -75,6 +79,7 @@ def outcome_code(ok: bool, reason: str) -> int:
       budget, cmax), "out of reach" and "held at the joint limits";
     * ``INVALID_GOAL_CONSTRAINTS`` for "invalid target" (a matrix that is not
       a rigid transform);
+    * ``GOAL_IN_COLLISION`` for "answer refused: collision ..." (the exact check);
     * ``FAILURE`` for anything else (for example a setpoint that failed the checks).
     """
     if ok:
@@ -86,6 +91,8 @@ def outcome_code(ok: bool, reason: str) -> int:
         return NO_IK_SOLUTION
     if reason.startswith(INVALID_TARGET):
         return INVALID_GOAL_CONSTRAINTS
+    if reason.startswith(IN_COLLISION):
+        return GOAL_IN_COLLISION
     return FAILURE
 
 
@@ -197,6 +204,6 @@ def no_robot_outcome(code: int, message: str) -> IkOutcome:
 
 
 __all__ = ["NO_MODEL", "NO_JOINT_STATES", "kind_code", "no_robot_outcome",
-           "SUCCESS", "FAILURE", "NO_IK_SOLUTION", "TIMED_OUT", "PREEMPTED",
+           "SUCCESS", "FAILURE", "NO_IK_SOLUTION", "TIMED_OUT", "PREEMPTED", "GOAL_IN_COLLISION",
            "INVALID_GOAL_CONSTRAINTS", "INVALID_ROBOT_STATE", "FRAME_TRANSFORM_FAILURE",
            "CODE_NAMES", "outcome_code", "IkOutcome", "pose_errors", "make_outcome"]

@@ -17,6 +17,7 @@ import numpy as np
 from ..core.config import SearchConfig
 from ..core.search import BlindSearchSolver
 from . import outcomes as oc
+from .collision_setup import answer_refusal, failure_refusal, with_clearance
 from .goals import request_goal
 from .motion import setpoint_problem
 from .targets import UnknownFrame, frame_transform, pose_matrix, pose_problem
@@ -162,6 +163,7 @@ class QueryAnswerer:
         if problem:
             return refuse(oc.INVALID_ROBOT_STATE, f"invalid seed: {problem}", T)
         solver = self._solver(snapshot.setup, config)
+        goal = with_clearance(goal, T, snapshot.checker, config.position_only)
         self.solves_started += 1
         if goal is None:
             result = solver.solve(T, q0)
@@ -171,6 +173,10 @@ class QueryAnswerer:
             except ValueError as exc:  # refused when bound to the chain (a q_ref's length)
                 return refuse(oc.INVALID_GOAL_CONSTRAINTS, f"invalid goal: {exc}")
         code, message = oc.outcome_code(result.success, result.reason), result.reason
+        collision = answer_refusal(snapshot.checker, result.q) if result.success else \
+            failure_refusal(snapshot.checker, result)
+        if collision:
+            code, message = oc.GOAL_IN_COLLISION, collision
         problem = setpoint_problem(chain, result.q)
         if problem:
             code, message = oc.FAILURE, f"the answer failed the setpoint checks: {problem}"

@@ -19,6 +19,7 @@ from ..core.checks import reach_problem
 from ..core.config import UNTIMED
 from ..core.search import BlindSearchSolver, Tracker
 from . import outcomes as oc
+from .collision_setup import failure_refusal, path_refusal, with_clearance
 from .commands import BrakeRun, JointRun
 from .jobs import Job
 from .motion import ServoRun, ServoStep, setpoint_problem
@@ -67,6 +68,11 @@ class MotionWork:
         waypoint = waypoint_timeout(cfg.timeout, self._period())
         for config in (cfg, cfg.replace(restarts=0, timeout=waypoint)):
             warm_solves(BlindSearchSolver(chain, config), batch=False)
+        with self.lock:
+            checker = self.checker
+        if checker is not None:  # the clearance kernel, compiled or loaded
+            solver = BlindSearchSolver(chain, cfg.replace(timeout=UNTIMED, max_iterations=5))
+            solver.solve(with_clearance(None, chain.fk(chain.mid), checker), chain.mid)
         return time.perf_counter() - t0
 
     def work(self) -> bool:
@@ -113,7 +119,10 @@ class MotionWork:
                 return self.motion is not None
             self._solving = None
             if error or not result.success:
-                self._end(job, "failed", error or result.reason, [] if error else [result],
+                reason = error or result.reason
+                collision = "" if error else failure_refusal(self.checker, result)
+                reason = collision or reason
+                self._end(job, "failed", reason, [] if error else [result],
                           code=oc.FAILURE if error else None)
                 return self.motion is not None
             return self._move_to(job, result)
@@ -136,6 +145,8 @@ class MotionWork:
         bad = setpoint_problem(self.setup.chain, result.q)
         too_far = f"setpoint failed the checks: {bad}" if bad else self._displacement_problem(
             result.q)
+        if not too_far:  # the exact check along the joint run and at its end
+            too_far = path_refusal(self.checker, self.current_q(), result.q)
         if too_far:
             if bad:
                 self._log("error", f"setpoint not published: {bad}")
@@ -234,6 +245,8 @@ class MotionWork:
     def _advance(self, run, plan, steps) -> bool:
         """Publish the steps of ``run`` (the current motion); finish the target at its end."""
         job = self._motion_job if not isinstance(run, BrakeRun) else None
+        if job is not None and self.checker is not None:
+            steps = self._clear_steps(steps)
         moves = [(s.q, dq) for s, dq in steps if s.q is not None and not s.failed]
         last = steps[-1][0]
         self.stats["overruns"] += sum(1 for s, _ in steps if s.overrun)
@@ -257,6 +270,21 @@ class MotionWork:
             if job is not None:
                 self._end(job, "solved", run.solves[-1].reason, run.solves, q=last.q)
         return self.motion is not None
+
+    def _clear_steps(self, steps) -> list:
+        """``steps`` up to the first whose move from the previous setpoint fails the exact
+        collision check, which becomes a failed step naming the two bodies."""
+        out, q = [], self.q
+        for step, dq in steps:
+            if step.q is not None and not step.failed:
+                why = path_refusal(self.checker, q, step.q, ending="the motion stops before it",
+                                   end_clear=False)
+                if why:
+                    out.append((ServoStep(None, False, True, step.result, why), None))
+                    return out
+                q = step.q
+            out.append((step, dq))
+        return out
 
     def _brake(self) -> str:
         """Bring the arm to rest under the acceleration cap from where it is, then hold: one

@@ -27,6 +27,7 @@ from . import params
 from . import service
 from .diagnostics import DiagnosticsTask
 from .executor import make_executor, tune_interpreter
+from .node_collisions import NodeCollisions
 from .node_inputs import TARGET_DEPTH, TARGET_QOS, NodeInputs, target_qos
 from .node_outputs import NodeOutputs
 from .node_params import LATCHED, OUTPUT_DEPTH, TOPIC_SOURCES, NodeParameters
@@ -35,7 +36,7 @@ __all__ = ["BlindSearchIkNode", "main", "make_executor", "LATCHED", "TARGET_DEPT
            "TARGET_QOS", "TOPIC_SOURCES"]
 
 
-class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
+class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, NodeCollisions, Node):
     """Inverse kinematics by blind search for one serial chain (node ``blind_search_ik``).
 
     Robot model: the ``robot_description`` parameter (URDF XML), else
@@ -59,6 +60,12 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
     as ``target_pose``: a position or look-at goal, ``target_point_goal``). The goal of a
     target is the ``goal`` parameters' (``app.goals``; default: the pose of the tip).
     Services ``~/stop`` (brake to rest and latch) and ``~/start`` (std_srvs/Trigger).
+
+    Collisions (docs/collisions.md): with ``check_collisions`` on, every goal carries the
+    clearance term and every answer and motion is checked exactly before it is commanded
+    (GOAL_IN_COLLISION when not); ``robot_description_semantic`` in (std_msgs/String,
+    TRANSIENT_LOCAL: the SRDF) and ``~/obstacles`` and ``collision_objects`` in
+    (visualization_msgs/MarkerArray: live obstacles, ``ros.node_collisions``).
 
     Service ``~/compute_ik`` (blind_search_ik_interfaces/ComputeIK; ``/compute_ik``
     stays move_group's): answers an IK question with a solver of its own and moves
@@ -121,9 +128,12 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
             self._result_type = result_type
             self._results = self.create_publisher(result_type, "ik_result", OUTPUT_DEPTH)
         setup = load_robot_setup(**self._model_args(values))
+        self._collision_state()
+        checker = None
         if setup is not None:
             command_order(setup.chain.joint_names, values["command_joints"], setup.model.joints)
             check_parameters(params.node_settings(values), setup.chain)
+            checker = self._checker_for(setup, values)
         self._wake = self.create_guard_condition(self._work, callback_group=self._motion)
         self.ik = IkController(setup, params.node_settings(values), params.search_config(values),
                                self._emit_setpoint, self._emit_outcome, self._log,
@@ -132,6 +142,7 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
                                clock=lambda: self.get_clock().now().nanoseconds * 1e-9)
         if self._results is not None:
             self.ik.results_wanted = self._results_wanted
+        self.ik.set_checker(checker)
         self.ready = False
         self.warm_up()  # before target_pose and compute_ik exist: nothing waits in their queues
         self.compute_ik = None
@@ -150,6 +161,7 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
             PointStamped, "target_point", self._on_point, target_qos(),
             callback_group=self._inputs,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        self._collision_topics()
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)
         self.create_service(Trigger, "~/start", self._on_start, callback_group=self._inputs)
         self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)

@@ -56,13 +56,14 @@ class NodeInputs:
             return
         try:
             setup = load_robot_setup(**self._model_args(self._values), topic_xml=msg.data)
+            checker = self._checker_for(setup, self._values)
         except ValueError as exc:
             keeping = self.ik.setup.label if self.ik.setup is not None else "none"
             self.get_logger().error(f"robot_description message ignored, keeping robot "
                                     f"{keeping}: {exc}")
             return
         self._topic_xml = msg.data
-        self.ik.install(setup)
+        self.ik.install(setup, checker=checker)
         self.warm_up()
 
     def _on_joint_states(self, msg: JointState) -> None:
@@ -77,6 +78,8 @@ class NodeInputs:
         if problem:
             self.get_logger().warning(f"joint_states message ignored: {problem}",
                                       throttle_duration_sec=2.0)
+        else:
+            self._outside_joints(positions)
 
     def _on_target(self, msg: PoseStamped) -> None:
         """Take a target and those queued behind it, at most a queue's worth (a burst in one

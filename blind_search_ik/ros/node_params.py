@@ -54,20 +54,27 @@ class NodeParameters:
                 command_order(setup.chain.joint_names, values["command_joints"], setup.model.joints)
             if setup is not None and (candidate or names & GOAL_PARAMS):
                 check_parameters(params.node_settings(values), setup.chain)
+            checker = None
+            if candidate or self._collision_changed(names):
+                checker = (self._checker_for(setup, values),)
         except ValueError as exc:
             self.get_logger().warning(f"parameter change refused: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         if "use_joint_states" in names and params.node_settings(values).use_joint_states \
                 == "false":
             self.get_logger().warning(OPEN_LOOP_WARNING)
-        self._candidate = candidate
+        self._candidate, self._checker_candidate = candidate, checker
         return SetParametersResult(successful=True)
 
     def _post_set(self, changed: list) -> None:
         candidate, self._candidate = self._candidate, None
+        checker, self._checker_candidate = getattr(self, "_checker_candidate", None), None
         self._apply(dict(self._values, **{p.name: p.value for p in changed}))
         if candidate is not None:
-            self.ik.install(candidate[0])
+            self.ik.install(candidate[0], checker=checker[0] if checker else None)
+            self.warm_up()
+        elif checker is not None:
+            self.ik.set_checker(checker[0])
             self.warm_up()
 
     def _log_joint_state_use(self, values: dict) -> None:

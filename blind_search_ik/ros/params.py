@@ -16,6 +16,7 @@ from rclpy.exceptions import InvalidTopicNameException
 from rclpy.parameter import Parameter
 from rclpy.validate_topic_name import validate_topic_name
 
+from ..app.collision_setup import CHECK_COLLISIONS, COLLISION_SPEC
 from ..app.commands import COMMAND_TYPES
 from ..app.settings import (DOUBLE_ARRAY, JOINT_STATE_USES, MODEL_PARAMS, MODES, NODE_SPEC,
                             POINT_GOALS, STRING_ARRAY, TARGET_GOALS, NodeSettings,
@@ -34,10 +35,10 @@ CONFIG_DEFAULTS = {f.name: f.default for f in fields(SearchConfig)}
 ARRAY_TYPES = {DOUBLE_ARRAY: Parameter.Type.DOUBLE_ARRAY, STRING_ARRAY: Parameter.Type.STRING_ARRAY}
 CHOICE_PARAMS = {"mode": MODES, "command_out_type": COMMAND_TYPES,
                  "use_joint_states": JOINT_STATE_USES, "goal": TARGET_GOALS,
-                 "target_point_goal": POINT_GOALS}
+                 "target_point_goal": POINT_GOALS, "check_collisions": CHECK_COLLISIONS}
 # Parameters that are lists and start unset (None): the settings take () for them.
 LIST_PARAMS = ("initial_positions", "command_joints", "velocity_limits", "goal_axis",
-               "goal_position_bounds", "goal_rotation_bounds")
+               "goal_position_bounds", "goal_rotation_bounds", "mesh_path")
 # Fixed at startup (as in moveit_servo): the publisher's type and topic.
 READ_ONLY = ("command_out_type", "command_out_topic")
 
@@ -51,7 +52,7 @@ def all_specs() -> dict:
         _, lo, hi, unit, _, choices = out[field]
         out[alias] = (CONFIG_DEFAULTS[field], lo, hi, unit, f"MoveIt name of {field}; "
                       f"setting either sets both", choices)
-    for name, (default, lo, hi, unit, text) in NODE_SPEC.items():
+    for name, (default, lo, hi, unit, text) in {**NODE_SPEC, **COLLISION_SPEC}.items():
         default = ARRAY_TYPES.get(default, default)
         out[name] = (default, lo, hi, unit, text, CHOICE_PARAMS.get(name))
     return out
@@ -240,7 +241,8 @@ def parameters_markdown() -> str:
              "     Regenerate: python -c \"from blind_search_ik.ros.params import "
              "parameters_markdown as m; print(m(), end='')\" > docs/parameters.md -->", "",
              "Every parameter of the node, at its default. The same table "
-             "(`core.config.SPEC` for the search, `app.settings.NODE_SPEC` for the node) "
+             "(`core.config.SPEC` for the search, `app.settings.NODE_SPEC` for the node, "
+             "`app.collision_setup.COLLISION_SPEC` for collision checking) "
              "gives the ROS parameter descriptors (units, ranges; `ros2 param describe`) and "
              "`config/blind_search_ik.yaml`; a test keeps this file equal to it.", "",
              "A bad value is refused with the reason when it is set; an accepted search value "
@@ -249,7 +251,8 @@ def parameters_markdown() -> str:
              "the command line (`-p timeout:=2.0`; `timeout:=2` is an integer and refused). "
              f"MoveIt's names ({', '.join(f'`{a}` for `{f}`' for a, f in ALIASES.items())}) "
              "are aliases: setting either name of a pair sets both.", ""]
-    groups = (("Search", [n for n in SPEC]), ("Node", [n for n in NODE_SPEC]))
+    groups = (("Search", [n for n in SPEC]), ("Node", [n for n in NODE_SPEC]),
+              ("Collisions (docs/collisions.md)", [n for n in COLLISION_SPEC]))
     specs = all_specs()
     for title, names in groups:
         lines += [f"## {title}", "", "| parameter | default | unit | allowed | meaning |",
