@@ -20,6 +20,9 @@ from .settings import STRING_ARRAY
 
 CHECK_COLLISIONS = ("auto", "true", "false")
 PATH_STEP = 0.02  # [rad or m] largest joint step between exact checks along a motion
+# Along a motion the distance may not fall below this share of collision_margin (an answer
+# at the margin is approached along a curve that can graze it); the answer keeps all of it.
+PATH_SHARE = 0.5
 
 # name -> (default, lower, upper, unit, description), as NODE_SPEC.
 COLLISION_SPEC = {
@@ -138,14 +141,15 @@ def path_refusal(checker, q_from, q_to, step: float = PATH_STEP,
                  ending: str = "nothing moves", end_clear: bool = True) -> str:
     """Why the straight joint-space motion ``q_from (n,) -> q_to (n,)`` must not run (the
     exact check at every ``step`` [rad or m] of the largest joint move, and at its end),
-    or ``""``; the reason ends with ``ending``. From a start already closer than the margin
-    (an obstacle came), only moves that come no closer pass; ``end_clear``: the end must be
-    clear even then."""
+    or ``""``; the reason ends with ``ending``. On the way the distance must stay at least
+    ``PATH_SHARE`` x the margin; from a start already closer than that (an obstacle came),
+    only moves that come no closer pass. ``end_clear``: the end keeps the whole margin."""
     if checker is None:
         return ""
     q_from, q_to = np.asarray(q_from, float), np.asarray(q_to, float)
     start = checker.verify(q_from)  # already too close (an obstacle came): may only move away
-    floor = checker.margin if start.ok else start.distance
+    floor = PATH_SHARE * checker.margin if start.ok else min(start.distance,
+                                                              PATH_SHARE * checker.margin)
     k = max(1, int(math.ceil(float(np.max(np.abs(q_to - q_from), initial=0.0)) / step)))
     for s in np.linspace(0.0, 1.0, k + 1)[1:]:
         verdict = checker.verify(q_from + s * (q_to - q_from))
