@@ -9,6 +9,7 @@ int32 PREEMPTED=-7                 # a newer target or a cancel replaced this so
 int32 INVALID_GOAL_CONSTRAINTS=-16 # the target or goal is malformed (e.g. non-finite, zero quaternion, zero axis)
 int32 INVALID_ROBOT_STATE=-17      # the seed joints are unusable (missing chain joints, non-finite)
 int32 FRAME_TRANSFORM_FAILURE=-21  # the target's frame is not the chain's base frame and cannot be mapped
+int32 GOAL_IN_COLLISION=-12        # no answer clear of collisions (collision_margin): nothing moves
 
 std_msgs/Header header             # the target's header, copied verbatim
 int32 error_code                   # one of the constants above
