@@ -31,3 +31,23 @@ def test_readme_python_api_example_runs():
     assert bool(np.all(ns["batch"].success)) and ns["batch"].q.shape == (5, chain.n)
     assert ns["step"].success and ns["reached"].success
     assert ns["scara"].joint_names == ("joint1", "elbow", "joint3")
+
+
+def test_readme_table_top_scene_is_a_parameter_file_the_checker_takes():
+    """The README's YAML block: a parameter file whose collision parameters build a checker
+    with the table (on the collision fixture arm)."""
+    import yaml
+
+    from blind_search_ik.app.collision_setup import collision_checker
+    from blind_search_ik.app.robot_setup import load_robot_setup
+
+    with open(README, encoding="utf-8") as f:
+        (block,) = re.findall(r"```yaml\n(.*?)```", f.read(), re.S)
+    values = yaml.safe_load(block)["/**"]["ros__parameters"]
+    assert sorted(values) == ["collision_margin", "collision_obstacles"]
+    arm = os.path.join(os.path.dirname(__file__), "urdf", "collision", "arm4_collision.urdf")
+    setup = load_robot_setup(urdf_path=arm, base_link="base_link", tip_link="tool")
+    checker, _ = collision_checker(setup, dict(values, urdf_path=arm))
+    assert checker.margin == 0.02 and [o.name for o in checker.static] == ["table"]
+    assert checker.static[0].shape.kind == "box"
+    np.testing.assert_allclose(checker.static[0].shape.size, [1.0, 0.8, 0.04])
