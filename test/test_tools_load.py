@@ -34,9 +34,10 @@ def test_a_short_load_run_answers_every_target_once_and_stops_the_node_cleanly()
     assert run.returncode in (0, 1), run.stdout + run.stderr
     assert r["node_exit_code"] == "0" and r["node_stderr_tracebacks"] == "0", run.stdout
     sent, answered = int(r["targets_sent"]), int(r["targets_answered"])
-    # a loaded machine may leave answers in flight when the 4 s end: the tool's own pass
-    # marks judge that; every answer here is to a target sent, and none comes twice
-    assert sent > 50 and 0 < answered <= sent
+    # how many targets the sender managed in 4 s is a rate (on a busy machine a few dozen of
+    # the 200 asked), and answers may be in flight when the 4 s end: the tool's own pass marks
+    # judge both; here every answer is to a target sent, and none comes twice
+    assert 0 < answered <= sent
     assert r["targets_answered_twice"] == "0"
     codes = ast.literal_eval(r["target_codes"])
     # on a loaded machine some are superseded (PREEMPTED) or too old when taken (a stale
