@@ -20,10 +20,40 @@ def api_example() -> str:
 
 
 def test_readme_python_api_example_runs():
-    """The block runs on its own; its solve, batch, path and D-H chain all succeed, and the
-    single solve's joints reach the target within the default tolerances."""
+    """The block runs on its own: the pose solve reaches the target within the default
+    tolerances, and every goal's answer meets it, checked by FK here (not by the terms)."""
     ns = {"__name__": "readme_example"}
     exec(compile(api_example(), "README.md (Python API)", "exec"), ns)  # noqa: S102
+    result, chain, answers = ns["result"], ns["chain"], ns["answers"]
+    assert result.success, result.reason
+    T = ns["T_base_target"]
+    assert np.linalg.norm(chain.fk(result.q)[:3, 3] - T[:3, 3]) <= 2e-5
+    assert [name for name, a in answers.items() if not a.success] == []
+    tip = {name: chain.fk(a.q) for name, a in answers.items()}
+    for name in ("position", "free_axis", "axis_bounds", "look_at", "soft"):
+        assert np.linalg.norm(tip[name][:3, 3] - T[:3, 3]) <= 2e-5, name
+    for name in ("free_axis", "soft"):  # the tool's z axis down, as the target's
+        assert tip[name][:3, 2] @ T[:3, 2] >= np.cos(1e-4), name
+    z = tip["axis_bounds"][:3, :3].T @ T[:3, :3]  # free about z only: z axes aligned
+    assert z[2, 2] >= np.cos(1e-4)
+    view = np.array([0.6, 0.1, 0.0]) - tip["look_at"][:3, 3]
+    assert tip["look_at"][:3, 2] @ view / np.linalg.norm(view) >= np.cos(1e-4)
+    assert abs(tip["plane"][2, 3] - 0.3) <= 2e-5
+    assert np.linalg.norm(tip["line"][[0, 2], 3] - [0.4, 0.3]) <= 2e-5
+
+
+def python_api_doc() -> str:
+    """The python block of docs/python_api.md."""
+    path = os.path.join(os.path.dirname(README), "docs", "python_api.md")
+    with open(path, encoding="utf-8") as f:
+        return re.findall(r"```python\n(.*?)```", f.read(), re.S)[0]
+
+
+def test_python_api_doc_example_runs():
+    """docs/python_api.md's block: its solve, batch, path and D-H chain all succeed, and the
+    single solve's joints reach the target within the default tolerances."""
+    ns = {"__name__": "python_api_doc"}
+    exec(compile(python_api_doc(), "docs/python_api.md", "exec"), ns)  # noqa: S102
     result, chain = ns["result"], ns["chain"]
     assert result.success, result.reason
     T = ns["T_base_target"]

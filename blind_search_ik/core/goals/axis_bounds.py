@@ -71,45 +71,27 @@ class AxisBoundsTerm(Term):
         return _kernel(), params
 
 
+def _axis_bounds_kernel(T, q, seed, params, out):
+    """The compiled cost (numba; its helpers are bound by ``compile_term``)."""
+    i = int(params[0])
+    tg = params[3:19]
+    # R_target^T R_link: the transpose of relative_rotation's R_link^T R_target
+    w = rotvec(relative_rotation(T, i, tg).T.copy())
+    sp, so = 0.0, 0.0
+    for c in range(3):
+        d = 0.0
+        for r in range(3):
+            d += (T[i, r, 3] - tg[4 * r + 3]) * tg[4 * r + c]
+        ep = max(abs(d) - params[19 + c], 0.0)
+        eo = max(abs(w[c]) - params[22 + c], 0.0)
+        sp += ep * ep
+        so += eo * eo
+    out[0], out[1] = math.sqrt(sp), math.sqrt(so)
+    return sp / params[1] ** 2 + so / params[2] ** 2
+
+
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import helper, relative_rotation, rotation_angle as angle_of, term_kernel
+    from .compiled import compile_term
 
-    @helper
-    def rotvec(M):
-        angle = angle_of(M)
-        w = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
-        if angle < 1e-9:
-            return 0.5 * w
-        if angle < math.pi - 1e-6:
-            return w * (angle / (2.0 * math.sin(angle)))
-        i = 0
-        for k in range(1, 3):
-            if M[k, k] > M[i, i]:
-                i = k
-        a = np.empty(3)
-        for k in range(3):
-            a[k] = 0.5 * (M[k, i] + (1.0 if k == i else 0.0))
-        a /= math.sqrt(max(a[i], 1e-300))
-        if a[0] * w[0] + a[1] * w[1] + a[2] * w[2] < 0:
-            a = -a
-        return a / math.sqrt(a[0] ** 2 + a[1] ** 2 + a[2] ** 2) * angle
-
-    @term_kernel
-    def axis_bounds_kernel(T, q, seed, params, out):
-        i = int(params[0])
-        tg = params[3:19]
-        # R_target^T R_link: the transpose of relative_rotation's R_link^T R_target
-        w = rotvec(relative_rotation(T, i, tg).T.copy())
-        sp, so = 0.0, 0.0
-        for c in range(3):
-            d = 0.0
-            for r in range(3):
-                d += (T[i, r, 3] - tg[4 * r + 3]) * tg[4 * r + c]
-            ep = max(abs(d) - params[19 + c], 0.0)
-            eo = max(abs(w[c]) - params[22 + c], 0.0)
-            sp += ep * ep
-            so += eo * eo
-        out[0], out[1] = math.sqrt(sp), math.sqrt(so)
-        return sp / params[1] ** 2 + so / params[2] ** 2
-    return axis_bounds_kernel
+    return compile_term(_axis_bounds_kernel, "relative_rotation", "rotvec")

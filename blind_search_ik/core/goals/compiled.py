@@ -22,6 +22,18 @@ def term_kernel(fn, cache: bool = True):
     return njit(SIGNATURE, cache=cache, nogil=True)(fn)
 
 
+def compile_term(fn, *helpers: str):
+    """Compile ``fn``, a module-level kernel of a term's file, to the term signature, with the
+    named ``helpers`` of this module bound among its globals first.
+
+    A kernel defined inside a function closes over the helpers it calls, and numba's disk
+    cache never hits on such a closure: every process compiled it again (seconds a term). A
+    module-level function that finds them among its globals is cached like any kernel.
+    """
+    fn.__globals__.update({name: globals()[name] for name in helpers})
+    return term_kernel(fn)
+
+
 def helper(fn):
     """Compile a helper the term kernels call (inlined by numba's type inference)."""
     return njit(cache=True, nogil=True, inline="always")(fn)
@@ -83,3 +95,25 @@ def angle_to(T, i, ax, ay, az, bx, by, bz):
     y = T[i, 1, 0] * ax + T[i, 1, 1] * ay + T[i, 1, 2] * az
     z = T[i, 2, 0] * ax + T[i, 2, 1] * ay + T[i, 2, 2] * az
     return angle(x, y, z, bx, by, bz)
+
+
+@helper
+def rotvec(M):
+    """The rotation vector [rad] ``(3,)`` of a ``(3, 3)`` rotation, robust near 0 and pi."""
+    angle = rotation_angle(M)
+    w = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    if angle < 1e-9:
+        return 0.5 * w
+    if angle < math.pi - 1e-6:
+        return w * (angle / (2.0 * math.sin(angle)))
+    i = 0
+    for k in range(1, 3):
+        if M[k, k] > M[i, i]:
+            i = k
+    a = np.empty(3)
+    for k in range(3):
+        a[k] = 0.5 * (M[k, i] + (1.0 if k == i else 0.0))
+    a /= math.sqrt(max(a[i], 1e-300))
+    if a[0] * w[0] + a[1] * w[1] + a[2] * w[2] < 0:
+        a = -a
+    return a / math.sqrt(a[0] ** 2 + a[1] ** 2 + a[2] ** 2) * angle

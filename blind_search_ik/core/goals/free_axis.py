@@ -51,15 +51,17 @@ class FreeAxisTerm(Term):
         return _kernel(), params
 
 
+def _free_axis_kernel(T, q, seed, params, out):
+    """The compiled cost (numba; its helpers are bound by ``compile_term``)."""
+    i = int(params[0])
+    out[0] = distance(T, i, params[3], params[4], params[5])
+    out[1] = angle_to(T, i, params[6], params[7], params[8], params[9], params[10],
+                      params[11])
+    return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
+
+
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import angle_to, distance, term_kernel
+    from .compiled import compile_term
 
-    @term_kernel
-    def free_axis_kernel(T, q, seed, params, out):
-        i = int(params[0])
-        out[0] = distance(T, i, params[3], params[4], params[5])
-        out[1] = angle_to(T, i, params[6], params[7], params[8], params[9], params[10],
-                          params[11])
-        return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
-    return free_axis_kernel
+    return compile_term(_free_axis_kernel, "distance", "angle_to")

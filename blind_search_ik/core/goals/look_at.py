@@ -26,14 +26,16 @@ class LookAtTerm(Term):
         return _kernel(), params
 
 
+def _look_at_kernel(T, q, seed, params, out):
+    """The compiled cost (numba; its helpers are bound by ``compile_term``)."""
+    i = int(params[0])
+    out[0] = angle_to(T, i, params[5], params[6], params[7], params[2] - T[i, 0, 3],
+                      params[3] - T[i, 1, 3], params[4] - T[i, 2, 3])
+    return (out[0] / params[1]) ** 2
+
+
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import angle_to, term_kernel
+    from .compiled import compile_term
 
-    @term_kernel
-    def look_at_kernel(T, q, seed, params, out):
-        i = int(params[0])
-        out[0] = angle_to(T, i, params[5], params[6], params[7], params[2] - T[i, 0, 3],
-                          params[3] - T[i, 1, 3], params[4] - T[i, 2, 3])
-        return (out[0] / params[1]) ** 2
-    return look_at_kernel
+    return compile_term(_look_at_kernel, "angle_to")

@@ -39,14 +39,16 @@ class PoseTerm(Term):
         return _kernel(), params
 
 
+def _pose_kernel(T, q, seed, params, out):
+    """The compiled cost (numba; its helpers are bound by ``compile_term``)."""
+    i = int(params[0])
+    out[0] = distance(T, i, params[6], params[10], params[14])
+    out[1] = relative_angle(T, i, params[3:])
+    return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
+
+
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import distance, relative_angle, term_kernel
+    from .compiled import compile_term
 
-    @term_kernel
-    def pose_kernel(T, q, seed, params, out):
-        i = int(params[0])
-        out[0] = distance(T, i, params[6], params[10], params[14])
-        out[1] = relative_angle(T, i, params[3:])
-        return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
-    return pose_kernel
+    return compile_term(_pose_kernel, "distance", "relative_angle")

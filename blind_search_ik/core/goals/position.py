@@ -34,12 +34,14 @@ class PositionTerm(Term):
         return _kernel(), np.concatenate([[self.index], self.scales, self.fields["point"]])
 
 
+def _position_kernel(T, q, seed, params, out):
+    """The compiled cost (numba; its helpers are bound by ``compile_term``)."""
+    out[0] = distance(T, int(params[0]), params[2], params[3], params[4])
+    return (out[0] / params[1]) ** 2
+
+
 @functools.lru_cache(maxsize=None)
 def _kernel():
-    from .compiled import distance, term_kernel
+    from .compiled import compile_term
 
-    @term_kernel
-    def position_kernel(T, q, seed, params, out):
-        out[0] = distance(T, int(params[0]), params[2], params[3], params[4])
-        return (out[0] / params[1]) ** 2
-    return position_kernel
+    return compile_term(_position_kernel, "distance")

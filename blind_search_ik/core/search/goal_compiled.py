@@ -24,7 +24,7 @@ _CAP = 64.0  # the solver's PATTERN_CAP
 def compiled_terms(bound):
     """``(functions, params, param offsets, error offsets, hard flags)`` of a bound goal's
     compiled forms, or None when a term has none (the goal then runs on numpy)."""
-    fns, params, poffs, eoffs, hard = typed.List.empty_list(FUNCTION_TYPE), [], [0], [0], []
+    fns, params, poffs, eoffs, hard = [], [], [0], [0], []
     for t in bound.terms:
         try:
             fn, p = t.compiled()
@@ -35,11 +35,28 @@ def compiled_terms(bound):
         poffs.append(poffs[-1] + len(p))
         eoffs.append(eoffs[-1] + len(t.parts) if t.hard else eoffs[-1])
         hard.append(t.hard)
-    return (fns, np.ascontiguousarray(np.concatenate(params)), np.array(poffs, np.int64),
+    return (_function_list(tuple(fns)), np.ascontiguousarray(np.concatenate(params)),
+            np.array(poffs, np.int64),
             np.array(eoffs, np.int64), np.array(hard, np.bool_))
 
 
+@njit(cache=True)
+def _function_list(fns):
+    """A typed List of the term kernels of the tuple ``fns`` (one function type).
+
+    Built in a cached compiled function: appending to a typed List from Python compiles
+    its methods again in every process (about a second), this loads from numba's cache
+    (one version per number of terms)."""
+    out = typed.List.empty_list(FUNCTION_TYPE)
+    for i in range(len(fns)):
+        out.append(fns[i])
+    return out
+
+
 _LOADED: list = []
+# Goals of up to this many terms find their typed List's code in the cache after the
+# warm-up (preload): a longer goal compiles it once (a second or two), then it is cached.
+PRELOADED_TERMS = 6
 
 
 def preload(solver) -> None:
@@ -59,7 +76,11 @@ def preload(solver) -> None:
         ("line", dict(point=[0, 0, 0], direction=[1, 0, 0])), ("posture", {}),
         ("displacement", {}), ("limit_margin", {}))])
     bound = goal.bind(ch, 1e-5, 1e-4, solver.length, solver.q_preferred, solver.joint_scale)
-    CompiledGoalSearch(solver, bound, compiled_terms(bound))
+    forms = compiled_terms(bound)
+    CompiledGoalSearch(solver, bound, forms)
+    kernels = tuple(t.compiled()[0] for t in bound.terms)  # a tuple: no typed List in Python
+    for k in range(1, PRELOADED_TERMS + 1):
+        _function_list(kernels[:k])
     _LOADED.append(True)
 
 
