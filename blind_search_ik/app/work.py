@@ -57,7 +57,7 @@ class MotionWork:
 
         The solvers used here are thrown away: the first target meets fresh ones (a
         :class:`Tracker` keeps a history)."""
-        from ..core.search.warm import warm_solves  # the set-up's own warm-up solves
+        from ..core.search.warm import warm_goals, warm_solves  # the set-up's own warm-up
 
         with self.lock:
             if self.setup is None:
@@ -67,6 +67,8 @@ class MotionWork:
         waypoint = waypoint_timeout(cfg.timeout, self._period())
         for config in (cfg, cfg.replace(restarts=0, timeout=waypoint)):
             warm_solves(BlindSearchSolver(chain, config), batch=False)
+        if cfg.kernel != "numpy":
+            warm_goals(chain)  # goals on compute_ik and target_point: their kernels too
         return time.perf_counter() - t0
 
     def work(self) -> bool:
