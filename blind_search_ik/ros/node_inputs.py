@@ -1,6 +1,5 @@
-"""The node's inputs: robot_description, joint_states, targets, ``~/stop``, and the wake-ups
-of the motion group (solves and control ticks). A mixin of :class:`~.node.BlindSearchIkNode`."""
-
+"""The node's inputs: robot_description, joint_states, targets (taken and solved on the
+target thread), control ticks and ``~/stop``. A mixin of :class:`~.node.BlindSearchIkNode`."""
 from __future__ import annotations
 
 from geometry_msgs.msg import PoseStamped
@@ -28,9 +27,9 @@ def target_qos() -> QoSProfile:
     """A fresh copy of :data:`TARGET_QOS` (rclpy's QoS overrides change the profile they are
     given in place)."""
     return QoSProfile(depth=TARGET_QOS.depth, reliability=TARGET_QOS.reliability)
-# At most this many queued targets are taken in one callback, then the thread goes back to
-# the executor (parameters and ~/stop are served between batches).
-TAKE_BATCH = 10
+# At most this many queued targets are taken in one callback (a queue's worth: the loop ends
+# even while targets keep coming as fast as they are taken).
+TAKE_BATCH = TARGET_DEPTH
 
 
 class NodeInputs:
@@ -77,13 +76,19 @@ class NodeInputs:
                                       throttle_duration_sec=2.0)
 
     def _on_target(self, msg: PoseStamped) -> None:
-        """Take a target and those queued behind it, at most a queue's worth (a burst in one
-        go: the newest is left pending, the others are superseded at once). The bound hands
-        the thread back to the executor: targets that keep coming as fast as they are taken
-        would otherwise hold up the parameter services and ``~/stop`` for as long as they
-        come."""
-        self._submit_target(msg)
-        for _ in range(TAKE_BATCH - 1):  # the controller wakes _work when it queues one
+        """Take a target and every one queued behind it (at most :data:`TAKE_BATCH`), then
+        solve the newest on this thread: the older ones are superseded (PREEMPTED) as each
+        newer one is taken. This runs on the target thread, not the one serving parameters
+        and ``~/stop`` (``worker_groups``); during a long solve the watch takes the targets
+        (``ros.long_solves``)."""
+        with self._watch.lock:
+            self._submit_target(msg)
+            self._take_batch(TAKE_BATCH - 1)
+        self._work()
+
+    def _take_batch(self, limit: int = TAKE_BATCH) -> None:
+        """Take and submit up to ``limit`` queued targets (with the watch's lock held)."""
+        for _ in range(limit):
             msg = self._take_queued(self._target_sub)
             if msg is None:
                 return
@@ -96,20 +101,28 @@ class NodeInputs:
                 "stamp_s": conv.stamp_seconds(msg.header.stamp)}
         self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
 
-    @staticmethod
-    def _take_queued(sub):
-        """The next message already waiting on ``sub``, or None (never blocks)."""
-        try:
+    def _take_queued(self, sub):
+        """The next message already waiting on ``sub``, or None (never blocks; None as well
+        once the subscription or the context is gone)."""
+        def take():
             with sub.handle:
                 got = sub.handle.take_message(sub.msg_type, sub.raw)
+            return None if got is None else got[0]
+        try:
+            return self._quietly(take)
         except InvalidHandle:
             return None
-        return None if got is None else got[0]
 
     def _work(self) -> None:
-        if self.ik.work() and self.ik.start_timer:  # a motion from rest: ticks from now on
-            with self._timer_lock:
-                self._timer.reset()
+        """Solve (or start the motion of) the pending target, and then any target the watch
+        took meanwhile."""
+        self._watch.begin()
+        while True:
+            if self.ik.work() and self.ik.start_timer:  # a motion from rest: ticks from now on
+                with self._timer_lock:
+                    self._timer.reset()
+            if self._watch.end(self.ik.has_pending):
+                return
 
     def _tick(self) -> None:
         if not self.ik.tick():
