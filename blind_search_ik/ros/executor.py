@@ -22,11 +22,23 @@ import gc
 import sys
 import threading
 
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import (ConditionReachedException, Executor, ExternalShutdownException,
                              ShutdownException, TimeoutException)
 
 _ENDED = (ExternalShutdownException, ShutdownException, TimeoutException,
           ConditionReachedException)
+
+
+class _NoWake:
+    """A guard condition's ``trigger`` that does nothing (:meth:`GroupLoop._make_handler`)."""
+
+    @staticmethod
+    def trigger() -> None:
+        pass
+
+
+_NO_WAKE = _NoWake()
 
 
 class GroupLoop(Executor):
@@ -36,7 +48,26 @@ class GroupLoop(Executor):
     def __init__(self, parent: "GroupExecutor", group, index: int):
         super().__init__(context=parent.context)
         self._parent, self._group, self._stop = parent, group, threading.Event()
+        self._wake_guard = self._guard
         self.thread = threading.Thread(target=self._run, name=f"ros-group{index}", daemon=True)
+
+    def wake(self) -> None:
+        if self._guard is None:  # shut down
+            return
+        try:
+            self._wake_guard.trigger()
+        except InvalidHandle:  # destroyed meanwhile
+            pass
+
+    def _make_handler(self, entity, node, take_from_wait_list):
+        """rclpy's handler, minus its two wake-ups of this executor after the callback: the
+        loop runs each callback itself and builds its next wait set after it anyway, so they
+        would only cost one more empty wait-set cycle per callback."""
+        guard, self._guard = self._guard, _NO_WAKE
+        try:
+            return super()._make_handler(entity, node, take_from_wait_list)
+        finally:
+            self._guard = guard
 
     def get_nodes(self) -> list:
         return self._parent.get_nodes()
