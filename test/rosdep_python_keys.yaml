@@ -52,6 +52,16 @@ python3-pytest:
       packages: [pytest]
   rhel: ['python%{python3_pkgversion}-pytest']
   ubuntu: [python3-pytest]
+python3-trimesh-pip:
+  debian:
+    pip:
+      packages: [trimesh]
+  fedora:
+    pip:
+      packages: [trimesh]
+  ubuntu:
+    pip:
+      packages: [trimesh]
 python3-yaml:
   alpine: [py3-yaml]
   arch: [python-yaml]
