@@ -117,12 +117,16 @@ class NodeInputs:
         """Solve (or start the motion of) the pending target, and then any target the watch
         took meanwhile."""
         self._watch.begin()
-        while True:
-            if self.ik.work() and self.ik.start_timer:  # a motion from rest: ticks from now on
-                with self._timer_lock:
-                    self._timer.reset()
-            if self._watch.end(self.ik.has_pending):
-                return
+        try:
+            while True:
+                if self.ik.work() and self.ik.start_timer:  # a motion from rest: ticks now
+                    with self._timer_lock:
+                        self._timer.reset()
+                if self._watch.end(self.ik.has_pending):
+                    return
+        except BaseException:  # the watch must not go on taking beside this thread
+            self._watch.end(lambda: False)
+            raise
 
     def _tick(self) -> None:
         if not self.ik.tick():
