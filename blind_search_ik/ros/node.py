@@ -17,9 +17,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PointStamped, PoseStamped
 
 from ..app.commands import command_order
+from ..app.goals import check_parameters
 from ..app.controller import IkController
 from ..app.robot_setup import load_robot_setup
 from . import params
@@ -55,8 +56,10 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
     message, in finishing order, with the target's header, an error code
     (``app.outcomes``), the solution and its errors); ``/diagnostics`` out (one
     status per second, ``ros.diagnostics``); ``joint_states`` in (sensor data QoS)
-    unless ``use_joint_states`` is false. Services ``~/stop`` (brake to rest and
-    latch) and ``~/start`` (std_srvs/Trigger).
+    unless ``use_joint_states`` is false; ``target_point`` in (geometry_msgs/PointStamped,
+    as ``target_pose``: a position or look-at goal, ``target_point_goal``). The goal of a
+    target is the ``goal`` parameters' (``app.goals``; default: the pose of the tip).
+    Services ``~/stop`` (brake to rest and latch) and ``~/start`` (std_srvs/Trigger).
 
     Service ``~/compute_ik`` (blind_search_ik_interfaces/ComputeIK; ``/compute_ik``
     stays move_group's): answers an IK question with a solver of its own and moves
@@ -127,6 +130,7 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
         setup = load_robot_setup(**self._model_args(values))
         if setup is not None:
             command_order(setup.chain.joint_names, values["command_joints"], setup.model.joints)
+            check_parameters(params.node_settings(values), setup.chain)
         self.ik = IkController(setup, params.node_settings(values), params.search_config(values),
                                self._emit_setpoint, self._emit_outcome, self._log,
                                self._emit_result if self._results is not None else None,
@@ -146,6 +150,10 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, Node):
                 f"({srv_type}): the compute_ik service and the ik_result topic are off")
         self._target_sub = self.create_subscription(
             PoseStamped, "target_pose", self._on_target, target_qos(),
+            callback_group=self._motion,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        self._point_sub = self.create_subscription(
+            PointStamped, "target_point", self._on_point, target_qos(),
             callback_group=self._motion,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._watch = LongSolveWatch(self._take_batch)
