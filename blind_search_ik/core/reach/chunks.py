@@ -41,6 +41,7 @@ class ChunkJob:
         spins: rotations about the tool axis tried for ``free_axis`` targets (>= 1).
         free_axis_goal: solve the ``free_axis`` targets that spin 0 misses as ``free_axis``
             goals (``core.goals``) instead of trying the other spins.
+        clearance: the ``ClearanceSpec`` of the ``clearance`` evaluator, or None.
     """
 
     index: int
@@ -54,6 +55,7 @@ class ChunkJob:
     stride: int
     spins: int
     free_axis_goal: bool = False
+    clearance: object = None
 
 
 def spatial_order(points: np.ndarray, cells: int | None = None) -> np.ndarray:
@@ -106,7 +108,8 @@ def solve_chunk(job: ChunkJob) -> dict:
             v[rows[~better]] = before[k][rows[~better]]
     tip = job.chain.fk_batch(out["q"])
     ctx = Context(job.chain, T, out["q"], tip, job.config.etol, _orientation_tol(job))
-    out.update(evaluate(ctx, make_evaluators(job.weights), job.weights))
+    out.update(evaluate(ctx, make_evaluators(job.weights, job.clearance),
+                        job.weights))
     out["fk_position_error"], out["fk_orientation_error"] = fk_errors(ctx)
     out["seed_from"] = np.where(out["seed_from"] >= 0, job.rows[out["seed_from"]], -1)
     out["reason"] = out["reason"].astype(str)

@@ -2,10 +2,12 @@
 
 An evaluator maps the answers of ``k`` targets to a raw value per target and a score in
 ``[0, 1]`` (1 best). ``reached`` is checked on the answers' forward kinematics, not on the
-solver's flag. The combined score of a target is 0 when it is not reached, else the
-weighted mean of the other evaluators' scores (1 with no other weight). A clearance
-evaluator (the distance to collision) plugs in the same way: a class with ``name``,
-``raw(ctx)`` and ``score(raw)``, added to ``EVALUATORS`` or passed to the study.
+solver's flag. The combined score of a target is 0 when it is not reached or, with
+``clearance``, when its answer is in collision (below the margin, whatever the weight),
+else the weighted mean of the other evaluators' scores (1 with no other weight). Another
+evaluator plugs in the same way: a class with ``name``, ``raw(ctx)`` and ``score(raw)``,
+added to ``EVALUATORS``. ``clearance`` needs a :class:`ClearanceSpec` (the collision
+geometry and the obstacles), which travels with each chunk.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..kinematics import rotation_angle
+from .clearance import ClearanceSpec, checker_of
 
 FD_STEP = 1e-6  # central-difference step of the Jacobian [rad or m]
 REFERENCE_SAMPLES = 4096  # joint samples of a chain's reference manipulability
@@ -143,13 +146,40 @@ class JointMargin:
         return raw
 
 
+class Clearance:
+    """Raw: the exact smallest distance [m] (coal, ``CollisionChecker.verify``) of the
+    checked self pairs (the collision core's pair selection) and of the moving links to
+    the obstacles, at each answer (negative: penetration; inf: nothing checked). Score:
+    ``(raw - margin) / span`` clipped to ``[0, 1]``: 0 in collision (below the margin),
+    1 from ``span`` above it."""
+
+    name = "clearance"
+
+    def __init__(self, spec: ClearanceSpec):
+        if not isinstance(spec, ClearanceSpec):
+            raise ValueError("weights['clearance']: needs a ClearanceSpec (clearance_spec: "
+                             "the URDF's collision geometry and the obstacles)")
+        self.spec = spec
+
+    def raw(self, ctx: Context) -> np.ndarray:
+        checker = checker_of(self.spec, ctx.chain)
+        return np.array([checker.verify(q).distance for q in ctx.q], dtype=float)
+
+    def score(self, raw: np.ndarray) -> np.ndarray:
+        return np.clip((raw - self.spec.margin) / self.spec.span, 0.0, 1.0)
+
+    def feasible(self, raw: np.ndarray) -> np.ndarray:
+        """``(k,)`` 1 where the answer is collision-free (at least the margin), else 0."""
+        return (raw >= self.spec.margin).astype(float)
+
+
 EVALUATORS = {"reached": Reached, "manipulability": Manipulability,
-              "joint_margin": JointMargin}
+              "joint_margin": JointMargin, "clearance": Clearance}
 DEFAULT_WEIGHTS = {"manipulability": 1.0, "joint_margin": 1.0}
 
 
-def make_evaluators(weights: dict) -> list:
-    """``reached`` plus one evaluator per weighted name (a name or an evaluator object)."""
+def make_evaluators(weights: dict, clearance: ClearanceSpec | None = None) -> list:
+    """``reached`` plus one evaluator per weighted name; ``clearance`` gets the spec."""
     out = [Reached()]
     for name in weights:
         if name == "reached":
@@ -160,7 +190,7 @@ def make_evaluators(weights: dict) -> list:
         if not (np.isfinite(weights[name]) and weights[name] >= 0):
             raise ValueError(f"weights[{name!r}]: expected a finite number >= 0, "
                              f"got {weights[name]!r}")
-        out.append(EVALUATORS[name]())
+        out.append(Clearance(clearance) if name == "clearance" else EVALUATORS[name]())
     return out
 
 
@@ -176,4 +206,7 @@ def evaluate(ctx: Context, evaluators: list, weights: dict) -> dict:
     mean = (sum(weights[name] * out[f"{name}_score"] for name in others) / total
             if others else np.ones(len(ctx.q)))
     out["score"] = out["reached"] * mean
+    for e in evaluators:
+        if hasattr(e, "feasible"):
+            out["score"] = out["score"] * e.feasible(out[e.name])
     return out

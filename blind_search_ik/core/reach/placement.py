@@ -82,7 +82,8 @@ def optimise_base(study, targets, bounds, counts=(5, 5, 4), refine=2, max_target
     def fitness(p):
         key = tuple(np.round(p, 12))
         if key not in seen:
-            result = study.run(sample.moved(np.linalg.inv(planar_pose(*p))), **run)
+            T = planar_pose(*p)
+            result = study.placed(T).run(sample.moved(np.linalg.inv(T)), **run)
             seen[key] = float(result.score.mean())
             history.append([*p, seen[key]])
         return seen[key]
@@ -96,7 +97,7 @@ def optimise_base(study, targets, bounds, counts=(5, 5, 4), refine=2, max_target
         box = np.stack([np.maximum(best - cells, check_bounds(bounds)[:, 0]),
                         np.minimum(best + cells, check_bounds(bounds)[:, 1])], axis=1)
     T = planar_pose(*best)
-    result = study.run(targets.moved(np.linalg.inv(T)), **run)
+    result = study.placed(T).run(targets.moved(np.linalg.inv(T)), **run)
     result = replace(result, T_world_base=T)
     return Placement(best, float(result.score.mean()), float(result.reached.mean()), result,
                      np.array(history))

@@ -3,6 +3,7 @@ cluster, with a progress callback and a checkpoint directory to resume from."""
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import os
 import pickle
@@ -42,13 +43,18 @@ class ReachStudy:
             its spin-0 answer, instead of at the other spins. Off by default: one goal
             solve at a target the arm cannot reach costs about 4 times the 3 other spins
             (the panda, docs/reach.md).
+        clearance: a ``ClearanceSpec`` (``clearance_spec``): score the exact distance to
+            collision too; its weight is 1 unless ``weights`` names ``clearance``.
     """
 
     def __init__(self, chain, config=None, weights=None, seed=None, chunk_size=CHUNK_SIZE,
-                 stride=STRIDE, spins=SPINS, free_axis_goal=False):
+                 stride=STRIDE, spins=SPINS, free_axis_goal=False, clearance=None):
         self.chain, self.config = chain, config or study_config()
         self.weights = dict(DEFAULT_WEIGHTS if weights is None else weights)
-        make_evaluators(self.weights)  # raises for an unknown name or a bad weight
+        if clearance is not None:
+            self.weights.setdefault("clearance", 1.0)
+        self.clearance = clearance
+        make_evaluators(self.weights, clearance)  # raises: unknown name, bad weight
         self.seed = chain.mid if seed is None else np.asarray(seed, dtype=float)
         if self.seed.shape != (chain.n,) or not np.all(np.isfinite(self.seed)):
             raise ValueError(f"seed: expected {chain.n} finite joint values for "
@@ -66,9 +72,20 @@ class ReachStudy:
         """The chunks of ``targets``: runs of ``chunk_size`` in spatial order."""
         order = spatial_order(targets.points)
         return [ChunkJob(i, rows, targets.take(rows), self.seed, self.chain, self.config,
-                         self.key, self.weights, self.stride, self.spins, self.free_axis_goal)
+                         self.key, self.weights, self.stride, self.spins, self.free_axis_goal,
+                         self.clearance)
                 for i, rows in enumerate(np.array_split(order, max(1, -(-len(order) //
                                                                        self.chunk_size))))]
+
+    def placed(self, T_base0_base: np.ndarray) -> "ReachStudy":
+        """This study with its base at ``T_base0_base`` (the obstacles, given in the
+        nominal base frame, seen from the moved base); the targets are moved by the
+        caller."""
+        if self.clearance is None:
+            return self
+        other = copy.copy(self)
+        other.clearance = self.clearance.moved(np.linalg.inv(T_base0_base))
+        return other
 
     def run(self, targets, scheduler=None, workers=None, checkpoint=None, progress=None):
         """Solve and score every target.
@@ -169,7 +186,8 @@ def _stamp(study: ReachStudy, targets) -> str:
     for part in (targets.T_base_target, targets.tool_axis, study.seed):
         h.update(np.ascontiguousarray(part).tobytes())
     h.update(repr((targets.kind, sorted(study.weights.items()), study.chunk_size,
-                   study.stride, study.spins, study.free_axis_goal)).encode())
+                   study.stride, study.spins, study.free_axis_goal,
+                   study.clearance.key if study.clearance else None)).encode())
     return h.hexdigest()[:16]
 
 
