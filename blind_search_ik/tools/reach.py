@@ -47,6 +47,14 @@ def add_parser(sub) -> None:
     p.add_argument("--weights", nargs="+", default=None, metavar="NAME=W",
                    help="weights of the combined score (default manipulability=1 "
                         "joint_margin=1)")
+    p.add_argument("--clearance", action="store_true", help="score the exact distance to "
+                   "collision (the URDF's collision geometry; weight 1 unless --weights "
+                   "names clearance); an answer in collision scores 0")
+    p.add_argument("--obstacles", help="with --clearance: obstacle scene (YAML, base frame)")
+    p.add_argument("--collision-margin", type=float, default=0.0,
+                   help="with --clearance: the smallest allowed distance [m] (default 0)")
+    p.add_argument("--clearance-span", type=float, default=0.05, help="with --clearance: "
+                   "the clearance above the margin that scores 1 [m] (default 0.05)")
     p.add_argument("--position-only", action="store_true", help="ignore the orientation")
     p.add_argument("--restarts", type=int, default=10, help="solver restarts (default 10)")
     p.add_argument("--chunk-size", type=int, default=256, help="targets per chunk")
@@ -104,6 +112,42 @@ def parse_weights(items) -> dict | None:
     return out
 
 
+def clearance_of(args, chain):
+    """The ``ClearanceSpec`` of ``--clearance`` (None without it)."""
+    from ..core.reach import clearance_spec
+    from ..core.robots import robot_path
+
+    if not args.clearance:
+        for flag, value, default in (("--obstacles", args.obstacles, None),
+                                     ("--collision-margin", args.collision_margin, 0.0),
+                                     ("--clearance-span", args.clearance_span, 0.05)):
+            if value != default:
+                raise ValueError(f"{flag} needs --clearance")
+        return None
+    urdf = robot_path(args.robot) if args.robot is not None else args.urdf
+    try:
+        return clearance_spec(chain, urdf, args.obstacles or (), args.collision_margin,
+                              args.clearance_span)
+    except ValueError as exc:
+        raise ValueError(f"--clearance: {exc}") from exc
+
+
+def progress_printer(stream, width: int = 30):
+    """``progress(done, total)`` for a study: one bar on a single line, redrawn, when
+    ``stream`` is a terminal; one ``# chunk i of N`` line per chunk otherwise (logs)."""
+    tty = bool(getattr(stream, "isatty", lambda: False)())
+
+    def progress(done, total):
+        if not tty:
+            print(f"# chunk {done} of {total}", file=stream, flush=True)
+            return
+        full, end = width * done // max(total, 1), "\n" if done >= total else ""
+        stream.write(f"\r[{'#' * full}{'.' * (width - full)}] {done}/{total} chunks{end}")
+        stream.flush()
+
+    return progress
+
+
 def run(args) -> int:
     """Run the study (and the base search) the options describe."""
     from ..core.reach import ReachStudy, study_config
@@ -116,7 +160,8 @@ def run(args) -> int:
                                                restarts=args.restarts),
                            parse_weights(args.weights), chunk_size=args.chunk_size,
                            spins=args.spins,
-                           free_axis_goal=args.free_axis == "goal")
+                           free_axis_goal=args.free_axis == "goal",
+                           clearance=clearance_of(args, chain))
         if args.optimise_base and args.base_bounds is None:
             raise ValueError("--optimise-base needs --base-bounds XLO XHI YLO YHI YAWLO YAWHI")
         if args.checkpoint is not None and args.optimise_base:
@@ -125,11 +170,8 @@ def run(args) -> int:
         print(f"blind-search-ik: error: {exc}", file=sys.stderr)
         return 2
 
-    def progress(done, total):
-        print(f"# chunk {done} of {total}", file=sys.stderr, flush=True)
-
     try:
-        return _study(args, chain, study, targets, progress)
+        return _study(args, chain, study, targets, progress_printer(sys.stderr))
     except (OSError, TimeoutError) as exc:  # a scheduler that does not answer, a file
         print(f"blind-search-ik: error: {exc}", file=sys.stderr)
         return 2
