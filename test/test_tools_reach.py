@@ -116,3 +116,70 @@ def test_console_script_help_lists_reach():
                           capture_output=True, text=True, cwd=IMPORT_ROOT, env=package_env(),
                           timeout=120)
     assert proc.returncode == 0 and "reach" in proc.stdout and "reach-markers" in proc.stdout
+
+
+def test_clearance_on_the_command_line(tmp_path, capsys):
+    """The probe (a sphere of radius 0.05 centred on q) at 3 positions near a ball obstacle
+    (radius 0.2 at (0.6, 0, 0)): the results file holds the closed-form distances; the one
+    inside the ball scores 0. The non-terminal progress is one line per chunk, exactly."""
+    from collision_helpers import PROBE
+
+    poses, scene, out = tmp_path / "p.csv", tmp_path / "scene.yaml", tmp_path / "c.npz"
+    p = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.5, 0.0, 0.0]])
+    np.savetxt(poses, np.hstack([p, np.tile([0, 0, 0, 1.0], (3, 1))]), delimiter=",")
+    scene.write_text("ball: {type: sphere, radius: 0.2, xyz: [0.6, 0, 0]}\n")
+    code = main(["reach", "--urdf", PROBE, "--base", "base", "--tip", "probe", "--poses",
+                 str(poses), "--position-only", "--clearance", "--obstacles", str(scene),
+                 "--collision-margin", "0.01", "--chunk-size", "2", "--workers", "1",
+                 "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0 and captured.err == "# chunk 1 of 2\n# chunk 2 of 2\n"
+    r = ReachResult.load(str(out))
+    ball = np.linalg.norm(r.q - [0.6, 0, 0], axis=1) - 0.25
+    pillar = np.linalg.norm(r.q - [-0.5, 0, 0], axis=1) - 0.15
+    np.testing.assert_allclose(r.scores["clearance"], np.minimum(ball, pillar), atol=1e-6)
+    np.testing.assert_allclose(r.scores["clearance_score"],
+                               np.clip((np.minimum(ball, pillar) - 0.01) / 0.05, 0, 1),
+                               atol=1e-4)
+    assert r.reached.tolist() == [True] * 3 and r.score[2] == 0.0 and r.score[0] > 0.5
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--clearance"], "--clearance: clearance: no link that the chain base_link -> tool0"),
+    (["--obstacles", "scene.yaml"], "--obstacles needs --clearance"),
+    (["--collision-margin", "0.02"], "--collision-margin needs --clearance"),
+])
+def test_clearance_errors_exit_2(tmp_path, capsys, args, message):
+    code = main(["reach", "--robot", "ur5", "--mesh", PANEL, "--points", "5", "--out",
+                 str(tmp_path / "x.npz")] + args)
+    assert code == 2 and message in capsys.readouterr().err
+
+
+class _Terminal:
+    """A stream that says it is a terminal and keeps what is written."""
+
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_progress_is_a_bar_on_a_terminal_and_lines_otherwise():
+    import io
+
+    from blind_search_ik.tools.reach import progress_printer
+
+    term, log = _Terminal(), io.StringIO()
+    for stream in (term, log):
+        bar = progress_printer(stream, width=4)
+        for done in (1, 2, 3):
+            bar(done, 3)
+    assert term.text == "\r[#...] 1/3 chunks\r[##..] 2/3 chunks\r[####] 3/3 chunks\n"
+    assert log.getvalue() == "# chunk 1 of 3\n# chunk 2 of 3\n# chunk 3 of 3\n"
