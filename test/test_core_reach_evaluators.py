@@ -103,8 +103,10 @@ def test_combined_score_is_the_weighted_mean_of_the_reached_targets_scores():
 
 
 def test_unknown_evaluator_and_bad_weight_are_refused():
-    with pytest.raises(ValueError, match="unknown evaluator 'clearance'; known: reached, "
-                                         "manipulability, joint_margin"):
+    with pytest.raises(ValueError, match="unknown evaluator 'speed'; known: reached, "
+                                         "manipulability, joint_margin, clearance"):
+        make_evaluators({"speed": 1.0})
+    with pytest.raises(ValueError, match=r"weights\['clearance'\]: needs a ClearanceSpec"):
         make_evaluators({"clearance": 1.0})
     with pytest.raises(ValueError, match=r"weights\['joint_margin'\]"):
         make_evaluators({"joint_margin": -1.0})
