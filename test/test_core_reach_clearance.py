@@ -119,3 +119,25 @@ def _urdf_without_geometry() -> str:
 
     return dh_to_urdf([{"type": "rotary", "a": 0.3, "alpha": 0.0, "d": 0.0, "theta": 0.0,
                         "lower": -1.0, "upper": 1.0}], "bare")
+
+
+def test_a_pickled_chunk_scores_the_same_and_checkpoints_name_the_spec(probe, tmp_path):
+    """A chunk job travels pickled (as to a Dask worker) and scores the same; a checkpoint
+    of the study without clearance is not reused by the study with it."""
+    import pickle
+
+    from blind_search_ik.core.reach.chunks import solve_chunk
+
+    spec = clearance_spec(probe, PROBE, SCENE)
+    T = np.tile(np.eye(4), (3, 1, 1))
+    T[:, :3, 3] = [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.5, 0.0, 0.0]]
+    targets = Targets(T, "pose", [0, 0, 1])
+    study = ReachStudy(probe, study_config(position_only=True), clearance=spec)
+    job = study.jobs(targets)[0]
+    here, there = solve_chunk(job), solve_chunk(pickle.loads(pickle.dumps(job)))
+    np.testing.assert_array_equal(here["clearance"], there["clearance"])
+    np.testing.assert_array_equal(here["score"], there["score"])
+    plain = ReachStudy(probe, study_config(position_only=True))
+    plain.run(targets, workers=1, checkpoint=str(tmp_path))
+    r = study.run(targets, workers=1, checkpoint=str(tmp_path))
+    np.testing.assert_allclose(r.scores["clearance"], closed_form(r.q), atol=1e-6)
