@@ -58,7 +58,7 @@ class MotionWork:
 
         The solvers used here are thrown away: the first target meets fresh ones (a
         :class:`Tracker` keeps a history)."""
-        from ..core.search.warm import warm_solves  # the set-up's own warm-up solves
+        from ..core.search.warm import warm_goals, warm_solves  # the set-up's own warm-up
 
         with self.lock:
             if self.setup is None:
@@ -68,6 +68,8 @@ class MotionWork:
         waypoint = waypoint_timeout(cfg.timeout, self._period())
         for config in (cfg, cfg.replace(restarts=0, timeout=waypoint)):
             warm_solves(BlindSearchSolver(chain, config), batch=False)
+        if cfg.kernel != "numpy":
+            warm_goals(chain)  # goals on compute_ik and target_point: their kernels too
         with self.lock:
             checker = self.checker
         if checker is not None:  # the clearance kernel, compiled or loaded
