@@ -150,12 +150,17 @@ class Rig(RigActions):
 
         self.flag_index = {}  # target stamp -> index in self.flags of the flag its outcome sends
 
+        order = threading.Lock()
+
         def record(ok, rejected, reason, values):  # the outcome sink, seen in process
             stamp = values.get("target_stamp")
-            self.flag_index[stamp] = self._flags_sent
-            self._flags_sent += 1  # emit publishes exactly one ik_error per call
-            self.diags[stamp] = dict(values, message=reason)
-            emit(ok, rejected, reason, values)
+            # outcomes come from more than one thread (targets, the control timer): the index
+            # and the publish under one lock, so flags arrive in the order of their indices
+            with order:
+                self.flag_index[stamp] = self._flags_sent
+                self._flags_sent += 1  # emit publishes exactly one ik_error per call
+                self.diags[stamp] = dict(values, message=reason)
+                emit(ok, rejected, reason, values)
 
         self._flags_sent = 0
         send_command = self.node.ik._emit_setpoint
