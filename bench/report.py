@@ -79,7 +79,7 @@ def ratios(cells) -> dict:
 
     The ratios are of the medians (wall, CPU) and p95s over all solves, and,
     for path workloads, of each path's median: ``worst_path`` is the largest
-    of those (the issue's stateless bar holds on every path).
+    of those (the stateless bar holds on every path).
 
     Returns:
         ``{workload: {robot or "geomean": {"wall", "cpu", "p95", "worst_path"}}}``.

@@ -163,7 +163,7 @@ def cells_of(case, workload, results, total):
                 "continuous": int(wl.continuous_mask(case.chain).sum()),
                 **wl.summarize(recs, jump if paths else None),
                 "times_us": [round(r[0] * 1e6, 1) for r in recs]}
-        if paths:  # one median per path: the bar holds on every path
+        if paths:  # one median per path: the bar holds on every path
             cell["path_median_us"] = [float(np.median([r[0] for r in item])) * 1e6
                                       for item in per_item if item]
         if cut:
