@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The ROS-free part of the package (core and app) on CPython 3.12, the Python of Ubuntu 24.04's
 # Jazzy (the ROS wheels of scripts/setup.sh exist for 3.11 only). Makes .venv312 with
-# numpy, yourdfpy, lxml, numba, pytest(-xdist) and hypothesis (requirements.txt's pins, no ROS) and
-# runs the ROS-free test files (test/ros_free.py picks them from their imports).
+# numpy, yourdfpy, lxml, numba, coal, trimesh, PyYAML, matplotlib, pytest(-xdist) and hypothesis
+# (requirements.txt's pins, no ROS) and runs the ROS-free test files (test/ros_free.py picks them from their imports).
 # Usage: scripts/core_py312.sh [pytest args]     PYTHON312=/path/to/python3.12 to choose one
 # Exits 2 if no CPython 3.12 is found (it does not pretend: nothing ran).
 set -euo pipefail
@@ -28,7 +28,7 @@ V=.venv312
 [ -x "$V/bin/python" ] && is312 "$V/bin/python" || { rm -rf "$V"; "$PY" -m venv "$V"; }
 # requirements.txt's pins of the ROS-free dependencies (no ros-jazzy-* wheel: 3.11 only);
 # pytest-xdist for setup.cfg's addopts (-n 2).
-pins=$(grep -E '^(numpy|yourdfpy|lxml|numba|coal|trimesh|pytest|pytest-xdist|execnet|hypothesis)==' requirements.txt)
+pins=$(grep -E '^(numpy|yourdfpy|lxml|numba|coal|trimesh|PyYAML|matplotlib|pytest|pytest-xdist|execnet|hypothesis)==' requirements.txt)
 # shellcheck disable=SC2086
 "$V/bin/python" -m pip install -q --disable-pip-version-check $pins
 
