@@ -14,7 +14,8 @@ import sys
 import numpy as np
 
 from .cli_goals import add_goal_options, goal_terms
-from .inputs import load_chain_of, poses_to_transforms, read_array as _read_array  # noqa: F401
+from .inputs import (add_robot_options, load_chain_of, poses_to_transforms,  # noqa: F401
+                     read_array as _read_array)
 
 ROS_TOOLS = {
     "demo": ("blind_search_ik.tools.demo", "start the node on a bundled arm plus a client that "
@@ -37,11 +38,7 @@ ROS_TOOLS = {
 
 def _solve_parser(sub) -> None:
     p = sub.add_parser("solve", help="solve IK for one pose and print the joints")
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--urdf", help="URDF file")
-    src.add_argument("--robot", help="bundled robot name")
-    p.add_argument("--base", help="base link (default: the bundled robot's)")
-    p.add_argument("--tip", help="tip link (default: the bundled robot's)")
+    add_robot_options(p)
     p.add_argument("--xyz", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
                    help="target position in the base frame [m]")
     rot = p.add_mutually_exclusive_group()
@@ -58,11 +55,7 @@ def _solve_parser(sub) -> None:
 def _batch_parser(sub) -> None:
     p = sub.add_parser("batch", help="solve IK for every pose of a file (in parallel) and "
                        "write the joints to an .npz")
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--urdf", help="URDF file")
-    src.add_argument("--robot", help="bundled robot name")
-    p.add_argument("--base", help="base link (default: the bundled robot's)")
-    p.add_argument("--tip", help="tip link (default: the bundled robot's)")
+    add_robot_options(p)
     p.add_argument("--poses", required=True,
                    help=".npy of shape (k, 4, 4) or (k, 7), or a CSV with k rows of 7 numbers "
                         "x y z qx qy qz qw (base frame, m; quaternions are normalised)")

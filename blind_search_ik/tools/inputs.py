@@ -6,6 +6,16 @@ from __future__ import annotations
 import numpy as np
 
 
+def add_robot_options(p) -> None:
+    """The robot options every solving subcommand takes, which :func:`load_chain_of` reads:
+    ``--urdf`` or ``--robot`` (one of them), ``--base`` and ``--tip``."""
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--urdf", help="URDF file")
+    src.add_argument("--robot", help="bundled robot name")
+    p.add_argument("--base", help="base link (default: the bundled robot's)")
+    p.add_argument("--tip", help="tip link (default: the bundled robot's)")
+
+
 def load_chain_of(args):
     """The chain of ``--robot`` (a bundled robot) or ``--urdf`` with ``--base``/``--tip``."""
     from ..core.robots import ROBOTS, robot_path

@@ -10,16 +10,14 @@ import sys
 
 import numpy as np
 
+from .inputs import add_robot_options
+
 
 def add_parser(sub) -> None:
     """The ``reach`` subcommand's options."""
     p = sub.add_parser("reach", help="reach study: which targets of a workpiece the arm "
                        "reaches, with scores, a heat map and base placement")
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--urdf", help="URDF file")
-    src.add_argument("--robot", help="bundled robot name")
-    p.add_argument("--base", help="base link (default: the bundled robot's)")
-    p.add_argument("--tip", help="tip link (default: the bundled robot's)")
+    add_robot_options(p)
     tg = p.add_mutually_exclusive_group(required=True)
     tg.add_argument("--mesh", help="workpiece mesh (STL, OBJ, PLY): targets on its surface, "
                     "the tool axis against the normal; 'example': the shipped curved panel")
