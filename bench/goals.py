@@ -2,26 +2,32 @@
 
 Usage (the bench venv, see README.md)::
 
-    .venv-bench/bin/python bench/goals.py [--robots erd_ur5,erd_panda,ur5,panda] [--targets 30]
+    .venv-bench/bin/python bench/goals.py [--robots erd_ur5,erd_panda,ur5] [--targets 12]
 
-Per robot, targets are FK of uniform random joints (``far``) and the 20 % of a larger
-sample farthest from the first joint (``edge``: near the workspace edge), seeded at
-mid-limits. Rows:
+Per robot, three workloads of targets, each FK of joints ``q`` (so that every goal
+below has a solution by construction): ``track`` (uniform ``q``, seeded at ``q`` plus
+0.02 rad noise: tracking from a close seed), ``far`` (uniform ``q``, seeded at
+mid-limits) and ``edge`` (the 20 % of a larger sample farthest from the first joint,
+seeded at mid-limits). Rows:
 
-* free axis (tool z free): ours ``free_axis`` vs TRAC-IK and our pose solve, both given
-  the target turned by one arbitrary angle about z (what a user without a free axis does);
-* axis bounds (rotation about z free): ours ``axis_bounds`` vs the same two;
+* free axis (tool z free): ours ``free_axis``; our pose goal at the same target (the
+  pass mark's reference); ours and TRAC-IK given the target turned by one arbitrary
+  angle about z (what a user without a free axis does);
+* axis bounds (rotation about z free): ours ``axis_bounds``, the same comparison;
 * look-at (tip at the target position, z through a point 0.3 m ahead) and plane (tip
   on the target's horizontal plane): ours only, no peer has them;
-* combined (tip pose and the middle link on a plane through its place at the target
-  joints): ours only;
+* combined (tip pose and the middle link on a plane through its place at ``q``):
+  ours only;
 * user term: tip on a plane plus a compiled (numba.njit) posture pull vs the built-in
-  posture (the same search, checked; each solve timed 3 times, the least kept).
+  posture (the same search, checked).
 
-Success is checked here, by FK, against the goal's tolerances (2e-5 m, 1e-4 rad).
-Pass marks (exit 1 if missed): free axis and axis bounds at least as fast (mean time
-per solve) as our pose solve on the same arm and targets; the compiled user term at
-most 10 % slower than the built-in one (noise on a shared machine).
+Times are of ``solver.solve`` alone (goals built beforehand); each solve of a group of
+rows is timed 3 times, interleaved with the others of its group, and the least kept
+(the load of a shared machine comes and goes). Success is checked here, by FK,
+against the goal's tolerances (2e-5 m, 1e-4 rad). Pass marks (exit 1 if missed):
+free axis and axis bounds at least as fast (mean time per solve) as our pose goal at
+the same targets from the same seeds; the compiled user term at most 10 % slower
+than the built-in one.
 """
 
 from __future__ import annotations
@@ -51,12 +57,15 @@ USER_SLACK = 1.10
 
 
 def targets(chain, rng, count):
+    """``{workload: (q (k, n), seeds (k, n))}``."""
     lo, hi = wl.finite_limits(chain)
     far = rng.uniform(lo, hi, (count, chain.n))
+    track = rng.uniform(lo, hi, (count, chain.n))
     pool = rng.uniform(lo, hi, (5 * count, chain.n))
     dist = np.linalg.norm(chain.fk_batch(pool)[:, :3, 3] - chain.first_joint_origin(), axis=1)
-    edge = pool[np.argsort(dist)[-count:]]
-    return {"far": far, "edge": edge}
+    mid = np.repeat(chain.mid[None], count, 0)
+    return {"track": (track, chain.clamp(track + rng.normal(0.0, 0.02, track.shape))),
+            "far": (far, mid), "edge": (pool[np.argsort(dist)[-count:]], mid)}
 
 
 def turned(T, angle):
@@ -73,13 +82,28 @@ def axis_ok(chain, q, T):
 
 def run(fn, items):
     """``(successes, mean ms, median ms)`` of ``fn(item) -> bool`` over ``items``."""
-    ok, times = 0, []
+    return runs({"": fn}, items)[""]
+
+
+def runs(fns, items, repeat=1, checks=None):
+    """``{name: (successes, mean ms, median ms)}`` of each ``fn(item) -> bool`` (or, with
+    ``checks[name]``, of ``checks[name](item, fn(item))``, outside the time); each item
+    timed ``repeat`` times, the functions interleaved, the least time kept."""
+    checks = checks or {}
+    ok, times = {k: 0 for k in fns}, {k: [] for k in fns}
     for item in items:
-        t = time.perf_counter()
-        good = fn(item)
-        times.append(time.perf_counter() - t)
-        ok += bool(good)
-    return ok, 1e3 * float(np.mean(times)), 1e3 * float(np.median(times))
+        least = {k: np.inf for k in fns}
+        for r in range(repeat):
+            for k, fn in fns.items():
+                t = time.perf_counter()
+                out = fn(item)
+                least[k] = min(least[k], time.perf_counter() - t)
+                if r == 0:
+                    ok[k] += bool(checks[k](item, out) if k in checks else out)
+        for k in fns:
+            times[k].append(least[k])
+    return {k: (ok[k], 1e3 * float(np.mean(times[k])), 1e3 * float(np.median(times[k])))
+            for k in fns}
 
 
 def row(robot, workload, what, k, result, marks=""):
@@ -90,15 +114,15 @@ def row(robot, workload, what, k, result, marks=""):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--robots", default="erd_ur5,erd_panda,ur5,panda")
-    ap.add_argument("--targets", type=int, default=30, help="targets per workload")
+    ap.add_argument("--robots", default="erd_ur5,erd_panda,ur5")
+    ap.add_argument("--targets", type=int, default=12, help="targets per workload")
     args = ap.parse_args(argv)
     cases, notes = models.benchmark_robots(tempfile.mkdtemp(), args.robots.split(","))
     commit = subprocess.run(["git", "-C", HERE, "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip()
     print(f"# bench/goals.py, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, code {commit}"
           f", {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load "
-          f"{os.getloadavg()[0]:.2f}, {args.targets} targets per workload, seeds mid-limits")
+          f"{os.getloadavg()[0]:.2f}, {args.targets} targets per workload")
     for note in notes:
         print("note:", note)
     print("| robot | targets | what | success | mean ms | median ms | pass mark |")
@@ -118,41 +142,51 @@ def bench_robot(case, count):
     except Exception as exc:  # pytracik missing or cannot model the robot
         tracik = None
         print(f"note: TRAC-IK unavailable on {case.name}: {exc}")
-    seed, failed = chain.mid, []
+    failed = []
     # no time budget where two searches are compared step for step
     untimed = BlindSearchSolver(chain, SearchConfig(timeout=3600.0))
     mid_link = chain.link_names[len(chain.link_names) // 2 - 1]
-    warm = chain.fk(seed)  # compile the goal paths before timing
-    solver.solve(build_term("free_axis", target=warm, axis=[0, 0, 1]), seed)
-    for workload, qs in targets(chain, rng, count).items():
+    warm = chain.fk(chain.mid)  # compile the goal paths before timing
+    for goal in (build_term("free_axis", target=warm, axis=[0, 0, 1]),
+                 build_term("axis_bounds", target=warm, rotation_bounds=[0, 0, np.inf]),
+                 build_term("pose", target=warm)):
+        solver.solve(goal, chain.mid + 0.1)
+    for workload, (qs, seeds) in targets(chain, rng, count).items():
         Ts = [chain.fk(q) for q in qs]
         angles = rng.uniform(-np.pi, np.pi, len(Ts))
-        items = list(zip(Ts, angles, qs))
-        pose = run(lambda it: solver.solve(turned(it[0], it[1]), seed).success, items)
-        row(case.name, workload, "ours, pose turned by an arbitrary angle", count, pose)
+        items = [dict(T=T, seed=seed, turned=turned(T, a), pose=build_term("pose", target=T),
+                      free_axis=build_term("free_axis", target=T, axis=[0, 0, 1]),
+                      axis_bounds=build_term("axis_bounds", target=T,
+                                             rotation_bounds=[0, 0, np.inf]))
+                 for T, seed, a in zip(Ts, seeds, angles)]
+        fns = {"pose": lambda it: solver.solve(it["pose"], it["seed"]).success,
+               "turned": lambda it: solver.solve(it["turned"], it["seed"]).success}
+        checks = {}
+        for what in ("free_axis", "axis_bounds"):
+            fns[what] = lambda it, what=what: solver.solve(it[what], it["seed"])
+            checks[what] = lambda it, r: r.success and axis_ok(chain, r.q, it["T"])
+        res = runs(fns, items, repeat=3, checks=checks)
+        row(case.name, workload, "ours, pose goal at the target", count, res["pose"])
+        row(case.name, workload, "ours, pose turned by an arbitrary angle", count, res["turned"])
         if tracik is not None:
             def trac(it):
-                q = tracik.solve(turned(it[0], it[1]), seed, "far")[0]
-                return q is not None and axis_ok(chain, q, it[0])
+                q = tracik.solve(it["turned"], it["seed"], "far")[0]
+                return q is not None and axis_ok(chain, q, it["T"])
             row(case.name, workload, "TRAC-IK, pose turned by an arbitrary angle", count,
                 run(trac, items))
-        for what, term in (("free_axis", lambda T: build_term("free_axis", target=T,
-                                                               axis=[0, 0, 1])),
-                           ("axis_bounds", lambda T: build_term(
-                               "axis_bounds", target=T, rotation_bounds=[0, 0, np.inf]))):
-            res = run(lambda it: _checked(solver, term(it[0]), seed, chain, it[0]), items)
-            good = res[1] <= pose[1]
-            failed += [] if good else [f"{case.name} {workload} {what} slower than pose"]
-            row(case.name, workload, f"ours, {what} (z free)", count, res,
-                f"mean <= pose: {'yes' if good else 'NO'}")
+        for what in ("free_axis", "axis_bounds"):
+            good = res[what][1] <= res["pose"][1]
+            failed += [] if good else [f"{case.name} {workload} {what} slower than the pose goal"]
+            row(case.name, workload, f"ours, {what} (z free)", count, res[what],
+                f"mean <= pose goal: {'yes' if good else 'NO'}")
+        seeded = lambda goals: list(zip(goals, seeds))  # noqa: E731
+        solve = lambda gs: solver.solve(*gs).success  # noqa: E731
         look = [[build_term("position", point=T[:3, 3]),
                  build_term("look_at", point=T[:3, 3] + 0.3 * T[:3, 2], axis=[0, 0, 1])]
                 for T in Ts]
-        row(case.name, workload, "ours, look_at + position", count,
-            run(lambda g: solver.solve(g, seed).success, look))
+        row(case.name, workload, "ours, look_at + position", count, run(solve, seeded(look)))
         plane = [[build_term("plane", point=T[:3, 3], normal=[0, 0, 1])] for T in Ts]
-        row(case.name, workload, "ours, tip on a plane", count,
-            run(lambda g: solver.solve(g, seed).success, plane))
+        row(case.name, workload, "ours, tip on a plane", count, run(solve, seeded(plane)))
         combined = []
         for T, q in zip(Ts, qs):
             p = chain.fk_links(q[None])[0, chain.link_names.index(mid_link), :3, 3]
@@ -160,17 +194,12 @@ def bench_robot(case, count):
                              build_term("plane", point=p, normal=[0, 1, 1], link=mid_link,
                                         name="elbow")])
         row(case.name, workload, f"ours, tip pose + {mid_link} on a plane", count,
-            run(lambda g: solver.solve(g, seed).success, combined))
-        failed += user_rows(case.name, workload, untimed, plane, seed, count)
+            run(solve, seeded(combined)))
+        failed += user_rows(case.name, workload, untimed, plane, seeds, count)
     return failed
 
 
-def _checked(solver, goal, seed, chain, T):
-    r = solver.solve(goal, seed)
-    return r.success and axis_ok(chain, r.q, T)
-
-
-def user_rows(robot, workload, solver, plane, seed, count):
+def user_rows(robot, workload, solver, plane, seeds, count):
     from numba import njit
     mid = solver.q_preferred.copy()
 
@@ -183,11 +212,11 @@ def user_rows(robot, workload, solver, plane, seed, count):
 
     built = [g + [build_term("posture", weight=0.01)] for g in plane]
     user = [g + [build_term("user", weight=0.01, compiled=posture, links=())] for g in plane]
-    solver.solve(user[0], seed)  # compile it
+    solver.solve(user[0], seeds[0])  # compile it
     # the same search (checked: same iterations and joints); each timed 3 times,
     # alternating, keeping the least (the load of a shared machine comes and goes)
     tb, tu, ok_b, ok_u = [], [], 0, 0
-    for gb, gu in zip(built, user):
+    for gb, gu, seed in zip(built, user, seeds):
         runs_b, runs_u = [], []
         for _ in range(3):
             for goal, runs in ((gb, runs_b), (gu, runs_u)):

@@ -63,6 +63,14 @@ class AxisBoundsTerm(Term):
             return None
         return target @ make_transform(rotvec_to_matrix(w), d)
 
+    def nearest_compiled(self):
+        if self.link is not None and self.link != self.ctx.chain.tip_link:
+            return None
+        big = 1e300  # inf bounds as a finite number the kernel compares against
+        return _nearest(), np.concatenate([self.fields["target"].ravel(),
+                                           np.minimum(self.fields["position_bounds"], big),
+                                           np.minimum(self.fields["rotation_bounds"], big)])
+
     def compiled(self):
         big = 1e300  # inf bounds as a finite number the kernel compares against
         params = np.concatenate([[self.index], self.scales, self.fields["target"].ravel(),
@@ -95,3 +103,37 @@ def _kernel():
     from .compiled import compile_term
 
     return compile_term(_axis_bounds_kernel, "relative_rotation", "rotvec")
+
+
+def _axis_bounds_nearest(T, params, out):
+    """:meth:`AxisBoundsTerm.nearest_pose` compiled; ``params``: the target (row-major
+    ``(16,)``), the position and the rotation bounds."""
+    tg = params[:16]
+    d, M, R = np.empty(3), np.empty((3, 3)), np.empty((3, 3))
+    for c in range(3):
+        s = 0.0
+        for r in range(3):
+            s += tg[4 * r + c] * (T[r, 3] - tg[4 * r + 3])
+            M[r, c] = tg[r] * T[0, c] + tg[4 + r] * T[1, c] + tg[8 + r] * T[2, c]
+        d[c] = min(max(s, -params[16 + c]), params[16 + c])
+    w = rotvec(M)
+    for c in range(3):
+        w[c] = min(max(w[c], -params[19 + c]), params[19 + c])
+    if math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) > math.pi:
+        return False  # outside the rotation vectors' ball: no such pose
+    rodrigues(w, R)
+    for r in range(3):
+        for c in range(3):
+            out[r, c] = tg[4 * r] * R[0, c] + tg[4 * r + 1] * R[1, c] + tg[4 * r + 2] * R[2, c]
+        out[r, 3] = tg[4 * r + 3] + tg[4 * r] * d[0] + tg[4 * r + 1] * d[1] + \
+            tg[4 * r + 2] * d[2]
+        out[3, r] = 0.0
+    out[3, 3] = 1.0
+    return True
+
+
+@functools.lru_cache(maxsize=None)
+def _nearest():
+    from .compiled import compile_nearest
+
+    return compile_nearest(_axis_bounds_nearest, "rotvec", "rodrigues")

@@ -14,6 +14,9 @@ from numba import njit, types
 SIGNATURE = types.float64(types.float64[:, :, ::1], types.float64[::1], types.float64[::1],
                           types.float64[::1], types.float64[::1])
 FUNCTION_TYPE = types.FunctionType(SIGNATURE)
+# f(T_link (4, 4), params (k,), out (4, 4)) -> found: a term's nearest pose
+NEAREST_SIGNATURE = types.boolean(types.float64[:, ::1], types.float64[::1],
+                                  types.float64[:, ::1])
 
 
 def term_kernel(fn, cache: bool = True):
@@ -32,6 +35,12 @@ def compile_term(fn, *helpers: str):
     """
     fn.__globals__.update({name: globals()[name] for name in helpers})
     return term_kernel(fn)
+
+
+def compile_nearest(fn, *helpers: str):
+    """:func:`compile_term` for a term's nearest-pose kernel (:data:`NEAREST_SIGNATURE`)."""
+    fn.__globals__.update({name: globals()[name] for name in helpers})
+    return njit(NEAREST_SIGNATURE, cache=True, nogil=True)(fn)
 
 
 def helper(fn):
@@ -117,3 +126,19 @@ def rotvec(M):
     if a[0] * w[0] + a[1] * w[1] + a[2] * w[2] < 0:
         a = -a
     return a / math.sqrt(a[0] ** 2 + a[1] ** 2 + a[2] ** 2) * angle
+
+
+@helper
+def rodrigues(w, out):
+    """The rotation of the rotation vector ``w (3,)`` [rad] into ``out (3, 3)``."""
+    angle = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    if angle < 1e-12:
+        s, v, kx, ky, kz = 1.0, 0.0, w[0], w[1], w[2]
+    else:
+        s, v = math.sin(angle), 1.0 - math.cos(angle)
+        kx, ky, kz = w[0] / angle, w[1] / angle, w[2] / angle
+    K = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
+    for r in range(3):
+        for c in range(3):
+            kk = K[r, 0] * K[0, c] + K[r, 1] * K[1, c] + K[r, 2] * K[2, c]
+            out[r, c] = (1.0 if r == c else 0.0) + s * K[r, c] + v * kk

@@ -12,7 +12,6 @@ import math
 
 import numpy as np
 
-from ..kinematics import make_transform, skew
 from .term import METRE, RADIAN, Term, angle_between, frame
 
 
@@ -36,14 +35,22 @@ class FreeAxisTerm(Term):
         """The target turned about ``axis`` by the angle that brings it nearest ``T_link``."""
         if self.link is not None and self.link != self.ctx.chain.tip_link:
             return None
-        target = self.fields["target"]
-        N = T_link[:3, :3].T @ target[:3, :3]
-        K = skew(self.fields["axis"])
-        # tr(N Rot(axis, t)) = tr(N) + A sin t + B (1 - cos t): largest at t = atan2(A, -B)
-        A, B = np.trace(N @ K), np.trace(N @ K @ K)
-        t = math.atan2(A, -B)
-        R = np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K)
-        return make_transform(target[:3, :3] @ R, target[:3, 3])
+        target, (x, y, z) = self.fields["target"], self.fields["axis"]
+        K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])  # K v = axis x v
+        RK, RKK = target[:3, :3] @ K, target[:3, :3] @ K @ K
+        # tr(R_link^T R_t Rot(axis, t)) = tr(R_link^T R_t) + A sin t + B (1 - cos t):
+        # largest at t = atan2(A, -B)
+        R_link = T_link[:3, :3]
+        t = math.atan2(np.vdot(R_link, RK), -np.vdot(R_link, RKK))
+        out = np.eye(4)
+        out[:3, :3] = target[:3, :3] + math.sin(t) * RK + (1.0 - math.cos(t)) * RKK
+        out[:3, 3] = target[:3, 3]
+        return out
+
+    def nearest_compiled(self):
+        if self.link is not None and self.link != self.ctx.chain.tip_link:
+            return None
+        return _nearest(), np.concatenate([self.fields["axis"], self.fields["target"].ravel()])
 
     def compiled(self):
         params = np.concatenate([[self.index], self.scales, self.fields["target"][:3, 3],
@@ -65,3 +72,37 @@ def _kernel():
     from .compiled import compile_term
 
     return compile_term(_free_axis_kernel, "distance", "angle_to")
+
+
+def _free_axis_nearest(T, params, out):
+    """:meth:`FreeAxisTerm.nearest_pose` compiled; ``params``: the axis ``(3,)`` and the
+    target (row-major ``(16,)``)."""
+    x, y, z = params[0], params[1], params[2]
+    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    RK, RKK = np.empty((3, 3)), np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            RK[r, c] = params[3 + 4 * r] * K[0, c] + params[4 + 4 * r] * K[1, c] + \
+                params[5 + 4 * r] * K[2, c]
+    a, b = 0.0, 0.0
+    for r in range(3):
+        for c in range(3):
+            RKK[r, c] = RK[r, 0] * K[0, c] + RK[r, 1] * K[1, c] + RK[r, 2] * K[2, c]
+            a += T[r, c] * RK[r, c]
+            b += T[r, c] * RKK[r, c]
+    t = math.atan2(a, -b)
+    s, v = math.sin(t), 1.0 - math.cos(t)
+    for r in range(3):
+        for c in range(3):
+            out[r, c] = params[3 + 4 * r + c] + s * RK[r, c] + v * RKK[r, c]
+        out[r, 3] = params[3 + 4 * r + 3]
+        out[3, r] = 0.0
+    out[3, 3] = 1.0
+    return True
+
+
+@functools.lru_cache(maxsize=None)
+def _nearest():
+    from .compiled import compile_nearest
+
+    return compile_nearest(_free_axis_nearest)

@@ -150,7 +150,11 @@ class BoundGoal:
         if len(self.hard) != 1:
             return None
         term = self.hard[0]
-        T = term.nearest_pose(T_links_seed[term.index])
+        return self.toward(term.nearest_pose(T_links_seed[term.index]))
+
+    def toward(self, T):
+        """:meth:`nearest`'s answer for the nearest pose ``T (4, 4)`` (None: none)."""
+        term = self.hard[0]
         forms = [t.classic() for t in self.soft]
         if T is None or any(f is None for f in forms):
             return None

@@ -49,6 +49,9 @@ class ManipulabilityTerm(SoftTerm):
     def links_read(self) -> list:
         return [self.index]
 
+    def value_from_cost(self, cost):
+        return None  # the measure, not the cost over the weight
+
     def cost(self, T_links, q, seed):
         return self.weight * HALF / (HALF + self.value(T_links, q, seed))
 

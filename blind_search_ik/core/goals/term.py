@@ -17,8 +17,6 @@ that writes the hard errors into ``out``; the compiled search calls it per candi
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 
 METRE, RADIAN = "m", "rad"
@@ -88,7 +86,8 @@ class Term:
     # ------------------------------------------------------------------ binding
     def bind(self, ctx: Context) -> "Term":
         """A copy of this term resolved against a chain and a solver's settings."""
-        bound = copy.copy(self)
+        bound = object.__new__(type(self))  # copy.copy, without its dispatch
+        bound.__dict__.update(self.__dict__)
         bound.index = ctx.link_index(self.link, f"{self.name}.link")
         bound.ctx = ctx
         bound.scales = np.array([ctx.length if u == METRE else 1.0 for _, u in self.parts])
@@ -120,6 +119,12 @@ class Term:
         """``(B,)`` what a soft term reports as its error (its unweighted cost)."""
         return self.cost(T_links, q, seed) / (self.weight or 1.0)
 
+    def value_from_cost(self, cost: float):
+        """What :meth:`value` reports, told from the term's cost (its compiled form's
+        return); None when the cost does not tell it (a zero weight, or a term whose
+        value is not its cost over its weight)."""
+        return cost / self.weight if self.weight > 0 else None
+
     def links_read(self) -> list:
         """Indices (in ``chain.link_names``) of the link frames the term reads, once bound:
         the compiled search computes only those."""
@@ -147,6 +152,12 @@ class Term:
         bounds) returns the one nearest the link's pose at the seed; the solver then
         runs its pose kernels toward it first, and the term's own test decides.
         """
+        return None
+
+    def nearest_compiled(self):
+        """:meth:`nearest_pose` compiled: ``(njit f(T_link (4, 4), params (k,), out (4, 4))
+        -> found, params (k,))`` (``found`` False where ``nearest_pose`` gives None), or
+        None when the term has no nearest pose."""
         return None
 
     def compiled(self):

@@ -3,7 +3,6 @@ else the goal search (compiled when every term has a compiled form, else numpy).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -36,10 +35,12 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
     if classic is not None:  # the pose kernels, as a bare pose with these settings
         T, changes, q_pref = classic
         result = kernel_solver(solver, changes, q_pref).solve(T, q_seed, extra_seeds)
-        _, errors, unmet = bound.report(result.q, solver.chain.clamp(seed))
+        _, errors, unmet = report(solver, bound, result.q, solver.chain.clamp(seed))
         reason = result.reason if result.success or not unmet else \
             f"{result.reason}; unmet: {', '.join(unmet)}"
-        return dataclasses.replace(result, term_errors=errors, reason=reason)
+        out = object.__new__(SearchResult)  # dataclasses.replace, without its checks
+        out.__dict__.update(result.__dict__, term_errors=errors, reason=reason)
+        return out
     q0 = solver.chain.clamp(seed)
     clamped = bool((q0 != seed).any())
     if extra_seeds is not None:
@@ -48,7 +49,7 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         q_start = starts[int(np.argmin(bound.evaluate(starts, q0)[0]))]
     else:
         q_start = q0
-    near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
+    near = nearest(solver, bound, q_start) if len(bound.hard) == 1 else None
     # the goal search's kernels are compiled or loaded before the budget starts; with a
     # nearest pose, built only if the pose kernels do not meet the goal
     search = searcher(solver, bound) if near is None else None
@@ -60,7 +61,7 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         q_start, search = np.array(result.q), searcher(solver, bound)
     q, restarts = search.run(q_start, q0, budget)
     q = solver.chain.clamp(solver._nearest_turn(q, seed))
-    ok, errors, unmet = bound.report(q, q0)
+    ok, errors, unmet = report(solver, bound, q, q0)
     reason = CONVERGED if ok else \
         f"{solver._failure_reason(q, budget)}; unmet: {', '.join(unmet)}"
     p_err, o_err = _largest(bound, errors)
@@ -73,22 +74,51 @@ def _toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Se
     """Solve toward ``bound.nearest``'s pose with half the budget; success by the goal's
     own test."""
     T, changes, q_pref = near
-    cfg = solver.config
-    if solver.backend.kernels is not None:
-        from .goal_compiled import preload
-        preload(solver)  # a fallback search's kernels: loaded once, outside the budget
-    changes = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
-                   orientation_tolerance=min(max(changes["orientation_tolerance"], 1e-9), 3.2),
-                   max_iterations=max(1, cfg.max_iterations // 2),
-                   timeout=max(1e-4, 0.5 * cfg.timeout))
-    result = kernel_solver(solver, changes, q_pref).solve(T, q_start)
+    result = _toward_solver(solver, changes, q_pref).solve(T, q_start)
     budget.left -= result.iterations
     budget.used += result.iterations
-    ok, errors, _ = bound.report(result.q, q0)
+    ok, errors, _ = report(solver, bound, result.q, q0)
     p_err, o_err = _largest(bound, errors)
-    return SearchResult(result.q, ok, p_err, o_err, result.iterations,
-                        CONVERGED if ok else result.reason, time.perf_counter() - t0,
-                        result.restarts, clamped, errors)
+    out = SearchResult.of(result.q, ok, p_err, o_err, result.iterations,
+                          CONVERGED if ok else result.reason, time.perf_counter() - t0,
+                          result.restarts, clamped)
+    out.__dict__["term_errors"] = errors
+    return out
+
+
+def _toward_solver(solver, changes: dict, q_pref):
+    """The pose kernels' solver for :func:`_toward`: ``changes`` with tolerances the
+    kernels take and half the budget (kept on ``solver`` per ``changes``)."""
+    cache = solver.__dict__.setdefault("_toward_solvers", {})
+    key = (tuple(changes.items()), None if q_pref is None else q_pref.tobytes())
+    found = cache.get(key)
+    if found is None:
+        cfg = solver.config
+        if solver.backend.kernels is not None:
+            from .goal_compiled import preload
+            preload(solver)  # a fallback search's kernels: loaded once, outside the budget
+        full = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
+                    orientation_tolerance=min(max(changes["orientation_tolerance"], 1e-9), 3.2),
+                    max_iterations=max(1, cfg.max_iterations // 2),
+                    timeout=max(1e-4, 0.5 * cfg.timeout))
+        found = cache[key] = kernel_solver(solver, full, q_pref)
+    return found
+
+
+def report(solver, bound, q, seed):
+    """``bound.report(q, seed)``, from the terms' compiled forms when it can."""
+    if solver.backend.kernels is None:
+        return bound.report(q, seed)
+    from .goal_fast import report as compiled_report
+    return compiled_report(solver, bound, q, seed)
+
+
+def nearest(solver, bound, q):
+    """``bound.nearest`` at ``q (n,)`` (compiled when it can)."""
+    if solver.backend.kernels is None:
+        return bound.nearest(solver.chain.fk_links(q[None])[0])
+    from .goal_fast import nearest as compiled_nearest
+    return compiled_nearest(solver, bound, q)
 
 
 def searcher(solver, bound):

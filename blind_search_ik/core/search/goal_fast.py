@@ -1,0 +1,163 @@
+"""A goal solve's fixed costs in one compiled call each: the link frames at one
+configuration (for the nearest pose) and the terms' errors there (for the report).
+
+Both use the terms' compiled forms (:meth:`~blind_search_ik.core.goals.term.Term.compiled`)
+and the chain arrays of the compiled backend; the terms' kernels are gathered into a
+typed List once per tuple of kernels (:func:`function_list`). Needs numba.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .goal_compiled import _function_list, affine, element, links_from
+
+_LISTS: dict = {}
+_LISTS_KEPT = 64  # typed Lists kept (one per tuple of kernels; user kernels make more)
+
+
+def function_list(kernels: tuple):
+    """The typed List of the term kernels ``kernels``, built once per tuple."""
+    out = _LISTS.get(kernels)
+    if out is None:
+        if len(_LISTS) >= _LISTS_KEPT:
+            _LISTS.clear()
+        out = _LISTS[kernels] = _function_list(kernels)
+    return out
+
+
+def forms_of(bound):
+    """``(functions, params, param offsets, error offsets, hard flags)`` of ``bound``'s
+    compiled forms (as ``goal_compiled.compiled_terms``), or None when a term has none.
+    Kept on ``bound``."""
+    cached = bound.__dict__.get("_forms", False)
+    if cached is not False:
+        return cached
+    fns, params, poffs, eoffs, hard = [], [], [0], [0], []
+    for t in bound.terms:
+        try:
+            fn, p = t.compiled()
+        except NotImplementedError:
+            bound._forms = None
+            return None
+        fns.append(fn)
+        params.append(p)
+        poffs.append(poffs[-1] + len(p))
+        eoffs.append(eoffs[-1] + len(t.parts) if t.hard else eoffs[-1])
+        hard.append(t.hard)
+    bound._forms = (function_list(tuple(fns)),
+                    np.ascontiguousarray(np.concatenate(params), dtype=np.float64),
+                    np.array(poffs, np.int64), np.array(eoffs, np.int64),
+                    np.array(hard, np.bool_))
+    return bound._forms
+
+
+def chain_args(solver, bound):
+    """``(G, ew, src, link_element, link_offset, needed)``: the compiled backend's chain
+    arrays and the mask of the link frames ``bound``'s terms read."""
+    base = solver.__dict__.get("_goal_chain_args")
+    if base is None:
+        G, ew, src, _ = solver.backend._arrays
+        ch = solver.chain
+        base = solver._goal_chain_args = (G, ew, src, np.array(ch.link_element, np.int64),
+                                          np.ascontiguousarray(ch.link_offset, dtype=float))
+    needed = np.zeros(len(solver.chain.link_names), np.bool_)
+    for t in bound.terms:
+        needed[t.links_read()] = True
+    return base + (needed,)
+
+
+def frames(solver, bound, q: np.ndarray, index: int) -> np.ndarray:
+    """``(L, 4, 4)`` link frames at ``q (n,)``; only link ``index`` is computed."""
+    G, ew, src, link_el, link_off = chain_args(solver, bound)[:5]
+    needed = np.zeros(len(link_el), np.bool_)
+    needed[index] = True
+    T = np.zeros((len(link_el), 4, 4))
+    links_at(G, ew, src, link_el, link_off, needed, np.array(q, dtype=float), T)
+    return T
+
+
+def nearest(solver, bound, q: np.ndarray):
+    """``bound.nearest`` at ``q (n,)``, with the one hard term's compiled nearest pose
+    when it has one (two compiled calls)."""
+    term = bound.hard[0]
+    form = term.nearest_compiled()
+    if form is None:
+        return bound.nearest(frames(solver, bound, q, term.index))
+    G, ew, src, link_el, link_off = solver.__dict__.get("_goal_chain_args") or \
+        chain_args(solver, bound)[:5]
+    T = np.empty((4, 4))
+    link_at(G, ew, src, link_el[term.index], link_off[term.index], np.array(q, dtype=float), T)
+    out = np.empty((4, 4))
+    return bound.toward(out if form[0](T, form[1], out) else None)
+
+
+def report(solver, bound, q: np.ndarray, seed: np.ndarray):
+    """``BoundGoal.report(q, seed)`` from the terms' compiled forms (one compiled call),
+    or from numpy when a term has no compiled form or a soft term's value is not its
+    cost over its weight (:meth:`Term.value_from_cost`)."""
+    forms = forms_of(bound) if solver.backend.kernels is not None else None
+    if forms is None:
+        return bound.report(q, seed)
+    E = np.empty(int(forms[3][-1]))
+    costs = np.empty(len(bound.terms))
+    values_at(*forms, *chain_args(solver, bound), np.array(q, dtype=float),
+              np.array(seed, dtype=float), E, costs)
+    errors, unmet, at, E = {}, [], 0, E.tolist()
+    for t, cost in zip(bound.terms, costs.tolist()):
+        if not t.hard:
+            value = t.value_from_cost(cost)
+            if value is None:
+                return bound.report(q, seed)
+            errors[t.name] = value
+            continue
+        single = len(t.parts) == 1
+        for (suffix, unit), tol in zip(t.parts, t.tolerances.tolist()):
+            value = E[at]
+            at += 1
+            key = t.name if single else f"{t.name}.{suffix}"
+            errors[key] = value
+            if not value <= tol:
+                unmet.append(f"{key} ({value:.3g} {unit} > {tol:.3g} {unit})")
+    return not unmet, errors, unmet
+
+
+@njit(cache=True, nogil=True)
+def links_at(G, ew, src, link_el, link_off, needed, q, T):
+    """The needed link frames at ``q`` into ``T (L, 4, 4)`` (FK of every element)."""
+    m = G.shape[0]
+    C = np.zeros((m + 1, 4, 4))
+    for k in range(4):
+        C[0, k, k] = 1.0
+    M = np.zeros((4, 4))
+    for e in range(m):
+        element(G, ew, e, ew[e, 2] * q[src[e]] + ew[e, 3], M)
+        affine(C[e], M, C[e + 1])
+        C[e + 1, 3, 3] = 1.0
+    for i in range(T.shape[0]):
+        T[i, 3, 3] = 1.0
+    links_from(C, link_el, link_off, needed, T)
+
+
+@njit(cache=True, nogil=True)
+def link_at(G, ew, src, el, off, q, T):
+    """The frame at ``q`` of the link after element ``el`` (offset ``off (4, 4)``) into
+    ``T (4, 4)``."""
+    C, M, N = np.eye(4), np.empty((4, 4)), np.eye(4)
+    for e in range(el + 1):
+        element(G, ew, e, ew[e, 2] * q[src[e]] + ew[e, 3], M)
+        affine(C, M, N)
+        C[:3] = N[:3]
+    affine(C, off, T)
+    T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@njit(cache=True, nogil=True)
+def values_at(fns, params, poffs, eoffs, hard, G, ew, src, link_el, link_off, needed, q, seed,
+              E, costs):
+    """Each term's cost at ``q`` into ``costs``, the hard errors into ``E``."""
+    T = np.zeros((link_el.shape[0], 4, 4))
+    links_at(G, ew, src, link_el, link_off, needed, q, T)
+    for i in range(len(fns)):
+        costs[i] = fns[i](T, q, seed, params[poffs[i]:poffs[i + 1]], E[eoffs[i]:eoffs[i + 1]])
