@@ -105,9 +105,14 @@ def _kernel():
     return compile_term(_axis_bounds_kernel, "relative_rotation", "rotvec")
 
 
-def _axis_bounds_nearest(T, params, out):
-    """:meth:`AxisBoundsTerm.nearest_pose` compiled; ``params``: the target (row-major
-    ``(16,)``), the position and the rotation bounds."""
+def _axis_bounds_nearest(G, ew, src, el, off, lo, hi, q_in, params, q, out):
+    """:meth:`AxisBoundsTerm.nearest_pose` compiled (:data:`~.compiled.NEAREST_SIGNATURE`);
+    ``params``: the target (row-major ``(16,)``), the position and the rotation bounds."""
+    for j in range(q_in.shape[0]):
+        if not math.isfinite(q_in[j]):
+            return -2
+    T = np.empty((4, 4))
+    clamped = link_frame(G, ew, src, el, off, lo, hi, q_in, q, T)
     tg = params[:16]
     d, M, R = np.empty(3), np.empty((3, 3)), np.empty((3, 3))
     for c in range(3):
@@ -120,7 +125,7 @@ def _axis_bounds_nearest(T, params, out):
     for c in range(3):
         w[c] = min(max(w[c], -params[19 + c]), params[19 + c])
     if math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) > math.pi:
-        return False  # outside the rotation vectors' ball: no such pose
+        return -1  # outside the rotation vectors' ball: no such pose
     rodrigues(w, R)
     for r in range(3):
         for c in range(3):
@@ -129,7 +134,7 @@ def _axis_bounds_nearest(T, params, out):
             tg[4 * r + 2] * d[2]
         out[3, r] = 0.0
     out[3, 3] = 1.0
-    return True
+    return 1 if clamped else 0
 
 
 @functools.lru_cache(maxsize=None)

@@ -14,9 +14,14 @@ from numba import njit, types
 SIGNATURE = types.float64(types.float64[:, :, ::1], types.float64[::1], types.float64[::1],
                           types.float64[::1], types.float64[::1])
 FUNCTION_TYPE = types.FunctionType(SIGNATURE)
-# f(T_link (4, 4), params (k,), out (4, 4)) -> found: a term's nearest pose
-NEAREST_SIGNATURE = types.boolean(types.float64[:, ::1], types.float64[::1],
-                                  types.float64[:, ::1])
+# f(G, ew, src, element, offset (4, 4), lower (n,), upper (n,), q (n,), params (k,),
+#   q_clamped (n,) out, T_near (4, 4) out) -> code: a term's nearest pose at the link
+# frame of q clamped into the limits (link_frame's chain arrays); code -1: no such pose,
+# else 1 when q was clamped, 0 when not
+NEAREST_SIGNATURE = types.int64(
+    types.float64[:, :, ::1], types.float64[:, ::1], types.int64[::1], types.int64,
+    types.float64[:, ::1], types.float64[::1], types.float64[::1], types.float64[::1],
+    types.float64[::1], types.float64[::1], types.float64[:, ::1])
 
 
 def term_kernel(fn, cache: bool = True):
@@ -38,8 +43,9 @@ def compile_term(fn, *helpers: str):
 
 
 def compile_nearest(fn, *helpers: str):
-    """:func:`compile_term` for a term's nearest-pose kernel (:data:`NEAREST_SIGNATURE`)."""
-    fn.__globals__.update({name: globals()[name] for name in helpers})
+    """:func:`compile_term` for a term's nearest-pose kernel (:data:`NEAREST_SIGNATURE`);
+    ``link_frame`` is bound too."""
+    fn.__globals__.update({name: globals()[name] for name in helpers + ("link_frame",)})
     return njit(NEAREST_SIGNATURE, cache=True, nogil=True)(fn)
 
 
@@ -142,3 +148,43 @@ def rodrigues(w, out):
         for c in range(3):
             kk = K[r, 0] * K[0, c] + K[r, 1] * K[1, c] + K[r, 2] * K[2, c]
             out[r, c] = (1.0 if r == c else 0.0) + s * K[r, c] + v * kk
+
+
+@njit(cache=True, nogil=True)
+def element(G, ew, e, v, out):
+    """``F_e @ J_e(v)`` of element ``e`` of the compiled backend's chain arrays ``G, ew``
+    at element value ``v`` into ``out (4, 4)``."""
+    w1, w2, w3 = math.sin(v) * ew[e, 0], (1.0 - math.cos(v)) * ew[e, 0], v * ew[e, 1]
+    for k in range(12):
+        out[k // 4, k % 4] = G[e, 0, k] + w1 * G[e, 1, k] + w2 * G[e, 2, k] + w3 * G[e, 3, k]
+    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@njit(cache=True, nogil=True)
+def affine(A, B, out):
+    """``out = A @ B`` for rigid transforms (last rows 0 0 0 1; ``out``'s left as it is)."""
+    for r in range(3):
+        for c in range(4):
+            s = A[r, 3] if c == 3 else 0.0
+            for k in range(3):
+                s += A[r, k] * B[k, c]
+            out[r, c] = s
+
+
+@helper
+def link_frame(G, ew, src, el, off, lo, hi, q_in, q, T):
+    """``q_in`` clamped into ``[lo, hi]`` into ``q``, and the frame there of the link after
+    element ``el`` (-1: none; fixed offset ``off (4, 4)``) into ``T (4, 4)``; returns
+    whether ``q_in`` was clamped (the caller checks that ``q_in`` is finite)."""
+    clamped = False
+    for j in range(q.shape[0]):
+        q[j] = min(max(q_in[j], lo[j]), hi[j])
+        clamped = clamped or q[j] != q_in[j]
+    C, M, N = np.eye(4), np.empty((4, 4)), np.eye(4)
+    for e in range(el + 1):
+        element(G, ew, e, ew[e, 2] * q[src[e]] + ew[e, 3], M)
+        affine(C, M, N)
+        C[:3] = N[:3]
+    affine(C, off, T)
+    T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
+    return clamped

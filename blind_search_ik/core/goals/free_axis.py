@@ -74,9 +74,14 @@ def _kernel():
     return compile_term(_free_axis_kernel, "distance", "angle_to")
 
 
-def _free_axis_nearest(T, params, out):
-    """:meth:`FreeAxisTerm.nearest_pose` compiled; ``params``: the axis ``(3,)`` and the
-    target (row-major ``(16,)``)."""
+def _free_axis_nearest(G, ew, src, el, off, lo, hi, q_in, params, q, out):
+    """:meth:`FreeAxisTerm.nearest_pose` compiled (:data:`~.compiled.NEAREST_SIGNATURE`);
+    ``params``: the axis ``(3,)`` and the target (row-major ``(16,)``)."""
+    for j in range(q_in.shape[0]):
+        if not math.isfinite(q_in[j]):
+            return -2
+    T = np.empty((4, 4))
+    clamped = link_frame(G, ew, src, el, off, lo, hi, q_in, q, T)
     x, y, z = params[0], params[1], params[2]
     K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     RK, RKK = np.empty((3, 3)), np.empty((3, 3))
@@ -98,7 +103,7 @@ def _free_axis_nearest(T, params, out):
         out[r, 3] = params[3 + 4 * r + 3]
         out[3, r] = 0.0
     out[3, 3] = 1.0
-    return True
+    return 1 if clamped else 0
 
 
 @functools.lru_cache(maxsize=None)

@@ -155,8 +155,13 @@ class BoundGoal:
     def toward(self, T):
         """:meth:`nearest`'s answer for the nearest pose ``T (4, 4)`` (None: none)."""
         term = self.hard[0]
+        if T is None:
+            return None
+        if not self.soft:
+            return T, {"etol": float(term.tolerances[0]), "orientation_tolerance": float(
+                term.nearest_share * term.tolerances[1]), "position_only": False}, None
         forms = [t.classic() for t in self.soft]
-        if T is None or any(f is None for f in forms):
+        if any(f is None for f in forms):
             return None
         keys = [k for f in forms for k in f[1]]
         if len(keys) != len(set(keys)):

@@ -155,9 +155,9 @@ class Term:
         return None
 
     def nearest_compiled(self):
-        """:meth:`nearest_pose` compiled: ``(njit f(T_link (4, 4), params (k,), out (4, 4))
-        -> found, params (k,))`` (``found`` False where ``nearest_pose`` gives None), or
-        None when the term has no nearest pose."""
+        """:meth:`nearest_pose` compiled, at the link frame of a seed clamped into the
+        limits: ``(njit function of compiled.NEAREST_SIGNATURE, params (k,))``, or None
+        when the term has no nearest pose."""
         return None
 
     def compiled(self):

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit, typed
 
-from ..goals.compiled import FUNCTION_TYPE
+from ..goals.compiled import FUNCTION_TYPE, affine, element
 from .far import RESUME_BAND
 from .problem import Budget
 from .goal_search import STALL_PROGRESS, STALL_WINDOW, GoalSearch
@@ -116,26 +116,6 @@ class CompiledGoalSearch(GoalSearch):
         budget.left -= used
         budget.used += used
         return q, cost, E
-
-
-@njit(cache=True, nogil=True)
-def element(G, ew, e, v, out):
-    """``F_e @ J_e(v)`` of element ``e`` at element value ``v`` into ``out (4, 4)``."""
-    w1, w2, w3 = math.sin(v) * ew[e, 0], (1.0 - math.cos(v)) * ew[e, 0], v * ew[e, 1]
-    for k in range(12):
-        out[k // 4, k % 4] = G[e, 0, k] + w1 * G[e, 1, k] + w2 * G[e, 2, k] + w3 * G[e, 3, k]
-    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
-
-
-@njit(cache=True, nogil=True)
-def affine(A, B, out):
-    """``out = A @ B`` for rigid transforms (last rows 0 0 0 1)."""
-    for r in range(3):
-        for c in range(4):
-            s = A[r, 3] if c == 3 else 0.0
-            for k in range(3):
-                s += A[r, k] * B[k, c]
-            out[r, c] = s
 
 
 @njit(cache=True, nogil=True)

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .goal_compiled import _function_list, affine, element, links_from
+from ..goals.compiled import affine, element
+from .goal_compiled import _function_list, links_from
 
 _LISTS: dict = {}
 _LISTS_KEPT = 64  # typed Lists kept (one per tuple of kernels; user kernels make more)
@@ -61,7 +62,7 @@ def chain_args(solver, bound):
         G, ew, src, _ = solver.backend._arrays
         ch = solver.chain
         base = solver._goal_chain_args = (G, ew, src, np.array(ch.link_element, np.int64),
-                                          np.ascontiguousarray(ch.link_offset, dtype=float))
+                                          np.array(ch.link_offset, dtype=float))
     needed = np.zeros(len(solver.chain.link_names), np.bool_)
     for t in bound.terms:
         needed[t.links_read()] = True
@@ -78,19 +79,35 @@ def frames(solver, bound, q: np.ndarray, index: int) -> np.ndarray:
     return T
 
 
-def nearest(solver, bound, q: np.ndarray):
-    """``bound.nearest`` at ``q (n,)``, with the one hard term's compiled nearest pose
-    when it has one (two compiled calls)."""
+def nearest(solver, bound, q_seed):
+    """``(bound.nearest at q0, q0, clamped, seed)``: ``seed`` the seed ``q_seed (n,)`` as
+    an array (None: mid-limits), ``q0`` it clamped into the limits, with the one hard
+    term's compiled nearest pose (one compiled call); None when the term has no compiled
+    nearest pose.
+
+    Raises:
+        ValueError: for a seed of the wrong shape, or with NaN or inf.
+    """
     term = bound.hard[0]
     form = term.nearest_compiled()
     if form is None:
-        return bound.nearest(frames(solver, bound, q, term.index))
-    G, ew, src, link_el, link_off = solver.__dict__.get("_goal_chain_args") or \
-        chain_args(solver, bound)[:5]
-    T = np.empty((4, 4))
-    link_at(G, ew, src, link_el[term.index], link_off[term.index], np.array(q, dtype=float), T)
-    out = np.empty((4, 4))
-    return bound.toward(out if form[0](T, form[1], out) else None)
+        return None
+    base = solver.__dict__.get("_goal_near_args")
+    if base is None:
+        G, ew, src, link_el, link_off = chain_args(solver, bound)[:5]
+        base = solver._goal_near_args = (G, ew, src, link_el, link_off,
+                                         np.array(solver.chain.lower, dtype=float),
+                                         np.array(solver.chain.upper, dtype=float))
+    G, ew, src, link_el, link_off, lo, hi = base
+    seed = solver._mid if q_seed is None else np.array(q_seed, dtype=float)
+    if seed.shape != lo.shape:
+        solver._check_q(seed, "q_seed")  # raises, saying what was expected
+    q0, T = np.empty(len(lo)), np.empty((4, 4))
+    code = form[0](G, ew, src, int(link_el[term.index]), link_off[term.index], lo, hi,
+                   seed, form[1], q0, T)
+    if code == -2:
+        solver._check_q(seed, "q_seed")  # raises on the NaN or inf
+    return bound.toward(T if code >= 0 else None), q0, code == 1, seed
 
 
 def report(solver, bound, q: np.ndarray, seed: np.ndarray):
@@ -138,19 +155,6 @@ def links_at(G, ew, src, link_el, link_off, needed, q, T):
     for i in range(T.shape[0]):
         T[i, 3, 3] = 1.0
     links_from(C, link_el, link_off, needed, T)
-
-
-@njit(cache=True, nogil=True)
-def link_at(G, ew, src, el, off, q, T):
-    """The frame at ``q`` of the link after element ``el`` (offset ``off (4, 4)``) into
-    ``T (4, 4)``."""
-    C, M, N = np.eye(4), np.empty((4, 4)), np.eye(4)
-    for e in range(el + 1):
-        element(G, ew, e, ew[e, 2] * q[src[e]] + ew[e, 3], M)
-        affine(C, M, N)
-        C[:3] = N[:3]
-    affine(C, off, T)
-    T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 @njit(cache=True, nogil=True)

@@ -30,8 +30,13 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
     """Solve a goal; see :meth:`BlindSearchSolver.solve`."""
     t0 = time.perf_counter()
     bound = bind(solver, goal)
-    seed = solver._mid if q_seed is None else solver._check_q(q_seed, "q_seed")
     classic = bound.classic()
+    found = fast_nearest(solver, bound, q_seed) if classic is None and extra_seeds is None \
+        else None
+    if found is not None:  # the nearest pose and the clamped seed in one compiled call
+        near, q0, clamped, seed = found
+        return _goal_search(solver, bound, seed, q0, q0, clamped, near, t0)
+    seed = solver._mid if q_seed is None else solver._check_q(q_seed, "q_seed")
     if classic is not None:  # the pose kernels, as a bare pose with these settings
         T, changes, q_pref = classic
         result = kernel_solver(solver, changes, q_pref).solve(T, q_seed, extra_seeds)
@@ -49,7 +54,15 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         q_start = starts[int(np.argmin(bound.evaluate(starts, q0)[0]))]
     else:
         q_start = q0
-    near = nearest(solver, bound, q_start) if len(bound.hard) == 1 else None
+    near = None
+    if len(bound.hard) == 1 and type(bound.hard[0]).nearest_pose is not Term.nearest_pose:
+        near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
+    return _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0)
+
+
+def _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0) -> SearchResult:
+    """The pose kernels toward ``near`` (if not None), then the goal search, from
+    ``q_start``; ``q0`` is the clamped seed."""
     # the goal search's kernels are compiled or loaded before the budget starts; with a
     # nearest pose, built only if the pose kernels do not meet the goal
     search = searcher(solver, bound) if near is None else None
@@ -113,12 +126,13 @@ def report(solver, bound, q, seed):
     return compiled_report(solver, bound, q, seed)
 
 
-def nearest(solver, bound, q):
-    """``bound.nearest`` at ``q (n,)`` (compiled when it can)."""
-    if solver.backend.kernels is None:
-        return bound.nearest(solver.chain.fk_links(q[None])[0])
-    from .goal_fast import nearest as compiled_nearest
-    return compiled_nearest(solver, bound, q)
+def fast_nearest(solver, bound, q_seed):
+    """``goal_fast.nearest`` when numba is on and the goal's one hard term has a compiled
+    nearest pose, else None."""
+    if solver.backend.kernels is None or len(bound.hard) != 1:
+        return None
+    from .goal_fast import nearest
+    return nearest(solver, bound, q_seed)
 
 
 def searcher(solver, bound):
