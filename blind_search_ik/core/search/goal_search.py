@@ -108,6 +108,11 @@ class GoalSearch:
             cost_at.append(cost)
         return q, cost, E
 
+    def polish(self, q, seed, budget: Budget):
+        """:func:`~.goal_polish.polish_numpy` from ``q``: ``(q, hard cost, hard errors)``."""
+        from .goal_polish import polish_numpy
+        return polish_numpy(self, q, seed, budget)
+
     def run(self, q_start, q0, budget: Budget):
         """Descents from ``q_start``, then from random seeds, until met or the budget is
         spent; ``q0`` is the (clamped) seed the displacement term pulls toward.
@@ -127,6 +132,8 @@ class GoalSearch:
             q, cost, E = self.descend(q, q0, budget)
             if not self.met(E) and self.goal.soft and not budget.spent():
                 q, cost, E = self.descend(q, q0, budget, soft=False)  # soft terms held it
+            if not self.met(E) and not budget.spent():
+                q, cost, E = self.polish(q, q0, budget)  # the hard terms, by Newton steps
             key = (not self.met(E), self.hard_cost(E), cost)
             if best is None or key < best[0]:
                 best = (key, q)
