@@ -218,6 +218,15 @@ class Chain:
             C[:, e + 1] = C[:, e] @ M[:, e]
         return C[:, self.link_element + 1] @ self.link_offset
 
+    def element_arrays(self) -> tuple:
+        """``(G (m, 4, 16), ew (m, 4), src (m,), T_tail (4, 4))``: the elements as the
+        compiled kernels take them (``G``: :class:`~.kinematics.ElementKernel`'s basis;
+        ``ew``: rotary, prismatic, multiplier and offset of each element)."""
+        kernel = self.kernel(np.arange(len(self.src)))
+        ew = np.stack([~self.prismatic, self.prismatic, self.mult, self.offset], 1)
+        return (kernel._G, np.array(ew, dtype=np.float64), np.array(self.src, dtype=np.int64),
+                np.array(self.T_tail, dtype=np.float64))
+
     def kernel(self, elements) -> kin.ElementKernel:
         """A callable ``values (..., *S) -> F_e @ J_e (..., *S, 4, 4)`` for the
         elements ``elements`` (any index array of shape ``S``)."""

@@ -180,6 +180,14 @@ def link_frame(G, ew, src, el, off, lo, hi, q_in, q, T):
     for j in range(q.shape[0]):
         q[j] = min(max(q_in[j], lo[j]), hi[j])
         clamped = clamped or q[j] != q_in[j]
+    link_pose(G, ew, src, el, off, q, T)
+    return clamped
+
+
+@helper
+def link_pose(G, ew, src, el, off, q, T):
+    """The frame at ``q`` of the link after element ``el`` (-1: none; fixed offset ``off
+    (4, 4)``) into ``T (4, 4)``."""
     C, M, N = np.eye(4), np.empty((4, 4)), np.eye(4)
     for e in range(el + 1):
         element(G, ew, e, ew[e, 2] * q[src[e]] + ew[e, 3], M)
@@ -187,4 +195,27 @@ def link_frame(G, ew, src, el, off, lo, hi, q_in, q, T):
         C[:3] = N[:3]
     affine(C, off, T)
     T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
-    return clamped
+
+
+@helper
+def determinant(A):
+    """The determinant of a square matrix (Gaussian elimination, partial pivoting; ``A``
+    is overwritten)."""
+    k, det = A.shape[0], 1.0
+    for c in range(k):
+        p = c
+        for r in range(c + 1, k):
+            if abs(A[r, c]) > abs(A[p, c]):
+                p = r
+        if A[p, c] == 0.0:
+            return 0.0
+        if p != c:
+            for j in range(k):
+                A[c, j], A[p, j] = A[p, j], A[c, j]
+            det = -det
+        det *= A[c, c]
+        for r in range(c + 1, k):
+            m = A[r, c] / A[c, c]
+            for j in range(c, k):
+                A[r, j] -= m * A[c, j]
+    return det

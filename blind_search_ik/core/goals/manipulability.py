@@ -1,10 +1,15 @@
 """``manipulability``: a soft push away from singular configurations.
 
 FK only: the Jacobian of the link frame is taken by forward differences of FK,
-position rows divided by the chain's length scale so that it is dimensionless.
+position rows divided by the chain's length scale so that it is dimensionless. The
+compiled form does the same FK in the kernel (the chain's elements up to the link are
+among its parameters).
 """
 
 from __future__ import annotations
+
+import functools
+import math
 
 import numpy as np
 
@@ -41,7 +46,7 @@ def measure(chain, index: int, q: np.ndarray, length: float) -> np.ndarray:
 class ManipulabilityTerm(SoftTerm):
     """Cost ``weight * HALF / (HALF + w)``, ``w`` Yoshikawa's measure of the link frame.
 
-    Numpy path only: a goal with this term is searched by the numpy search.
+    Its compiled form (:meth:`compiled`) is the same measure, in numba.
     """
 
     kind = "manipulability"
@@ -57,3 +62,59 @@ class ManipulabilityTerm(SoftTerm):
 
     def value(self, T_links, q, seed):
         return measure(self.ctx.chain, self.index, q, self.ctx.length)
+
+    def compiled(self):
+        ch, n = self.ctx.chain, self.ctx.chain.n
+        G, ew, src, _ = ch.element_arrays()
+        el = int(ch.link_element[self.index])
+        h = STEP * np.where(ch.is_sliding, self.ctx.length, 1.0)
+        return _kernel(), np.concatenate([
+            [self.weight, HALF, self.ctx.length, n, el], h, ch.link_offset[self.index].ravel(),
+            ew[:el + 1].ravel(), src[:el + 1], G[:el + 1].ravel()])
+
+
+def _manipulability_kernel(T_links, q, seed, params, out):
+    """The compiled cost (numba; its helpers are bound by ``compile_term``)."""
+    length, n, el = params[2], int(params[3]), int(params[4])
+    m = el + 1
+    h = params[5:5 + n]
+    off = params[5 + n:21 + n].reshape((4, 4))
+    a = 21 + n
+    ew = params[a:a + 4 * m].reshape((m, 4))
+    src = params[a + 4 * m:a + 5 * m].astype(np.int64)
+    G = params[a + 5 * m:a + 69 * m].reshape((m, 4, 16))
+    T0, T1, x = np.empty((4, 4)), np.empty((4, 4)), q.copy()
+    link_pose(G, ew, src, el, off, q, T0)
+    J = np.empty((n, 6))  # J^T, as the numpy measure
+    for j in range(n):
+        x[j] = q[j] + h[j]
+        link_pose(G, ew, src, el, off, x, T1)
+        x[j] = q[j]
+        for r in range(3):
+            J[j, r] = (T1[r, 3] - T0[r, 3]) / (h[j] * length)
+        d = np.empty((3, 3))  # R1 R0^T
+        for r in range(3):
+            for c in range(3):
+                d[r, c] = T1[r, 0] * T0[c, 0] + T1[r, 1] * T0[c, 1] + T1[r, 2] * T0[c, 2]
+        J[j, 3] = (d[2, 1] - d[1, 2]) / (2.0 * h[j])
+        J[j, 4] = (d[0, 2] - d[2, 0]) / (2.0 * h[j])
+        J[j, 5] = (d[1, 0] - d[0, 1]) / (2.0 * h[j])
+    k = 6 if n >= 6 else n
+    A = np.zeros((k, k))
+    for r in range(k):
+        for c in range(k):
+            if n >= 6:
+                for j in range(n):
+                    A[r, c] += J[j, r] * J[j, c]
+            else:
+                for i in range(6):
+                    A[r, c] += J[r, i] * J[c, i]
+    w = math.sqrt(max(determinant(A), 0.0))
+    return params[0] * params[1] / (params[1] + w)
+
+
+@functools.lru_cache(maxsize=None)
+def _kernel():
+    from .compiled import compile_term
+
+    return compile_term(_manipulability_kernel, "link_pose", "determinant")

@@ -573,11 +573,8 @@ def descend(st, lo, hi, sliding, q, err, p_err, o_err, T_target, w_pos, w_ang, p
 
 # ---------------------------------------------------------------------- Python side
 def chain_arrays(chain) -> tuple:
-    """The element arrays ``(G, ew, src, T_tail)`` of a ``Chain``."""
-    kernel = chain.kernel(np.arange(len(chain.src)))
-    ew = np.stack([~chain.prismatic, chain.prismatic, chain.mult, chain.offset], 1)
-    return (kernel._G, np.array(ew, dtype=np.float64), np.array(chain.src, dtype=np.int64),
-            np.array(chain.T_tail, dtype=np.float64))
+    """The element arrays ``(G, ew, src, T_tail)`` of a ``Chain`` (``Chain.element_arrays``)."""
+    return chain.element_arrays()
 
 
 def warm_up() -> None:
