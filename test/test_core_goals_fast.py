@@ -122,3 +122,22 @@ def test_the_report_of_a_zero_weight_or_numpy_term_falls_back_to_numpy(solver):
         bound = goal_solve.bind(solver, [build_term("pose", target=T), extra])
         q = chain.mid + 0.2
         assert goal_fast.report(solver, bound, q, chain.mid) == bound.report(q, chain.mid)
+
+
+def test_free_axis_goals_missed_by_the_first_descent_are_met_by_the_next_attempts():
+    """Far targets on the panda from mid-limits: every one met (checked by FK: the
+    origin and the tool axis), some of them only after the first descent toward the
+    nearest pose missed (``restarts`` counts the attempts after it)."""
+    chain = load_robot("panda")[0]
+    solver = BlindSearchSolver(chain, untimed(kernel="numba", max_iterations=4000))
+    rng = np.random.default_rng(12)
+    restarted = 0
+    for _ in range(12):
+        T = chain.fk(sample_q(chain, rng))
+        r = solver.solve(build_term("free_axis", target=T, axis=[0, 0, 1]), chain.mid)
+        assert r.success, r.reason
+        T_q = chain.fk(r.q)
+        assert np.linalg.norm(T_q[:3, 3] - T[:3, 3]) <= 2e-5
+        assert np.arccos(np.clip(T_q[:3, 2] @ T[:3, 2], -1, 1)) <= 1e-4 + 1e-12
+        restarted += r.restarts > 0
+    assert restarted >= 1

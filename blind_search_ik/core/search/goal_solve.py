@@ -10,6 +10,7 @@ import numpy as np
 
 from ..goals import Goal, Term
 from ..result import CONVERGED, SearchResult
+from .goal_toward import toward
 from .problem import Budget
 
 
@@ -68,7 +69,7 @@ def _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0) -> SearchR
     search = searcher(solver, bound) if near is None else None
     budget = Budget(solver.config.max_iterations, solver.config.timeout)
     if near is not None:  # the pose kernels toward the nearest pose that meets the goal
-        result = _toward(solver, bound, near, q_start, budget, q0, t0, clamped)
+        result = toward(solver, bound, near, q_start, budget, q0, t0, clamped)
         if result.success:
             return result
         q_start, search = np.array(result.q), searcher(solver, bound)
@@ -81,41 +82,6 @@ def _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0) -> SearchR
     q.setflags(write=False)
     return SearchResult(q, ok, p_err, o_err, budget.used, reason, time.perf_counter() - t0,
                         restarts, clamped, errors)
-
-
-def _toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> SearchResult:
-    """Solve toward ``bound.nearest``'s pose with half the budget; success by the goal's
-    own test."""
-    T, changes, q_pref = near
-    result = _toward_solver(solver, changes, q_pref).solve(T, q_start)
-    budget.left -= result.iterations
-    budget.used += result.iterations
-    ok, errors, _ = report(solver, bound, result.q, q0)
-    p_err, o_err = _largest(bound, errors)
-    out = SearchResult.of(result.q, ok, p_err, o_err, result.iterations,
-                          CONVERGED if ok else result.reason, time.perf_counter() - t0,
-                          result.restarts, clamped)
-    out.__dict__["term_errors"] = errors
-    return out
-
-
-def _toward_solver(solver, changes: dict, q_pref):
-    """The pose kernels' solver for :func:`_toward`: ``changes`` with tolerances the
-    kernels take and half the budget (kept on ``solver`` per ``changes``)."""
-    cache = solver.__dict__.setdefault("_toward_solvers", {})
-    key = (tuple(changes.items()), None if q_pref is None else q_pref.tobytes())
-    found = cache.get(key)
-    if found is None:
-        cfg = solver.config
-        if solver.backend.kernels is not None:
-            from .goal_compiled import preload
-            preload(solver)  # a fallback search's kernels: loaded once, outside the budget
-        full = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
-                    orientation_tolerance=min(max(changes["orientation_tolerance"], 1e-9), 3.2),
-                    max_iterations=max(1, cfg.max_iterations // 2),
-                    timeout=max(1e-4, 0.5 * cfg.timeout))
-        found = cache[key] = kernel_solver(solver, full, q_pref)
-    return found
 
 
 def report(solver, bound, q, seed):

@@ -1,0 +1,92 @@
+"""The pose kernels toward the nearest pose that meets a goal's one hard term.
+
+A ``free_axis`` or ``axis_bounds`` term is met by a family of poses; the one nearest
+the seed's (``Term.nearest_pose``) is the pose kernels' first target (one descent from
+the seed, no restarts), within half the budget, and the goal's own test decides. When
+it is missed: the term's given target, which meets it too, with the kernels' restarts
+(the nearest pose can need a joint past its limit, where the given one does not); then
+restarts from random seeds within the limits (the solver's generator and box), each
+toward the nearest pose at its own seed.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..result import CONVERGED, SearchResult
+from .problem import Budget
+
+
+def toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> SearchResult:
+    """Solve toward ``near = bound.nearest(...)`` from ``q_start``, then from restarts,
+    within half the budget; success by the goal's own test. ``q0``: the clamped seed."""
+    from .goal_solve import _largest, report
+    cfg = solver.config
+    T, changes, q_pref = near
+    kernels = toward_solver(solver, changes, q_pref)
+    result = kernels.solve(T, q_start)
+    budget.left -= result.iterations
+    budget.used += result.iterations
+    ok, errors, _ = report(solver, bound, result.q, q0)
+    rng, attempt, half = None, 0, max(1, cfg.max_iterations // 2)
+    given = bound.hard[0].fields.get("target")  # meets the term too
+    if not ok and given is not None:  # then the given pose, with the kernels' restarts
+        attempt = 1
+        result = toward_solver(solver, changes, q_pref, cfg.restarts).solve(given, q_start)
+        budget.left -= result.iterations
+        budget.used += result.iterations
+        ok, errors, _ = report(solver, bound, result.q, q0)
+    while not ok and attempt < cfg.restarts and budget.used < half and \
+            time.perf_counter() - t0 < 0.5 * cfg.timeout:
+        rng = rng or np.random.default_rng(cfg.random_seed)
+        attempt += 1
+        found = nearest_at(solver, bound, rng.uniform(*solver._restart_box))
+        if found is None:
+            continue
+        (T, changes, q_pref), q_r = found
+        kernels = toward_solver(solver, changes, q_pref)
+        result = kernels.solve(T, q_r)
+        budget.left -= result.iterations
+        budget.used += result.iterations
+        ok, errors, _ = report(solver, bound, result.q, q0)
+    p_err, o_err = _largest(bound, errors)
+    out = SearchResult.of(result.q, ok, p_err, o_err, budget.used,
+                          CONVERGED if ok else result.reason, time.perf_counter() - t0,
+                          attempt, clamped)
+    out.__dict__["term_errors"] = errors
+    return out
+
+
+def nearest_at(solver, bound, q):
+    """``(bound.nearest at q, q clamped)``, compiled when it can; None when there is no
+    nearest pose there."""
+    from .goal_solve import fast_nearest
+    found = fast_nearest(solver, bound, q)
+    if found is not None:
+        return None if found[0] is None else (found[0], found[1])
+    q = solver.chain.clamp(q)
+    near = bound.nearest(solver.chain.fk_links(q[None])[0])
+    return None if near is None else (near, q)
+
+
+def toward_solver(solver, changes: dict, q_pref, restarts: int = 0):
+    """The pose kernels' solver for :func:`toward`: ``changes`` with tolerances the
+    kernels take, half the budget and ``restarts`` of its own (kept on ``solver`` per
+    setting)."""
+    cache = solver.__dict__.setdefault("_toward_solvers", {})
+    key = (tuple(changes.items()), None if q_pref is None else q_pref.tobytes(), restarts)
+    found = cache.get(key)
+    if found is None:
+        from .goal_solve import kernel_solver
+        cfg = solver.config
+        if solver.backend.kernels is not None:
+            from .goal_compiled import preload
+            preload(solver)  # a fallback search's kernels: loaded once, outside the budget
+        full = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
+                    orientation_tolerance=min(max(changes["orientation_tolerance"], 1e-9), 3.2),
+                    max_iterations=max(1, cfg.max_iterations // 2),
+                    timeout=max(1e-4, 0.5 * cfg.timeout), restarts=restarts)
+        found = cache[key] = kernel_solver(solver, full, q_pref)
+    return found
