@@ -27,6 +27,12 @@ def add_goal_options(p) -> None:
     g.add_argument("--plane-link", help="the link --plane holds (default: the tip)")
 
 
+def asks_for_goal(args) -> bool:
+    """Whether the options ask for more than a pose (or ``--position-only``) solve."""
+    return any(getattr(args, k) is not None for k in (
+        "free_axis", "rotation_bounds", "position_bounds", "look_at", "plane"))
+
+
 def goal_terms(args, T: np.ndarray, chain):
     """The goal terms of the options for the target ``T (4, 4)``, or None when the options
     ask for a plain pose (or ``--position-only``) solve.
@@ -36,7 +42,7 @@ def goal_terms(args, T: np.ndarray, chain):
     """
     from ..core.goals import build_term
     bounds = args.rotation_bounds is not None or args.position_bounds is not None
-    if args.free_axis is None and not bounds and args.look_at is None and args.plane is None:
+    if not asks_for_goal(args):
         return None
     if args.look_at is not None:
         terms = [build_term("position", point=T[:3, 3]),
@@ -54,3 +60,30 @@ def goal_terms(args, T: np.ndarray, chain):
         terms.append(build_term("plane", point=args.plane[:3], normal=args.plane[3:],
                                 link=args.plane_link, chain=chain))
     return terms
+
+
+def term_messages(terms, goal_term_type, frame_id: str = "") -> list:
+    """``GoalTerm`` messages of ``terms`` (from :func:`goal_terms`) for ComputeIK's
+    ``terms``: the points, vectors and target in ``frame_id`` (empty: the chain's base),
+    the tolerances 0 where the term takes the node's."""
+    from ..core import kinematics as kin
+    out = []
+    for t in terms:
+        f = t.fields
+        msg = goal_term_type(kind=t.kind, name="" if t.name == t.kind else t.name,
+                             link=t.link or "", frame_id=frame_id)
+        if "target" in f:
+            p, o = msg.target.position, msg.target.orientation
+            p.x, p.y, p.z = (float(v) for v in f["target"][:3, 3])
+            o.x, o.y, o.z, o.w = (float(v) for v in kin.matrix_to_quat_xyzw(f["target"][:3, :3]))
+        if "point" in f:
+            msg.point.x, msg.point.y, msg.point.z = (float(v) for v in f["point"])
+        for key in ("axis", "normal", "direction", "position_bounds", "rotation_bounds"):
+            if key in f:
+                v = getattr(msg, key)
+                v.x, v.y, v.z = (float(x) for x in f[key])
+        msg.position_tolerance = float(f.get("position_tolerance") or 0.0)
+        msg.orientation_tolerance = float(f.get("orientation_tolerance") or 0.0)
+        msg.weight = 0.0 if t.hard else t.weight
+        out.append(msg)
+    return out

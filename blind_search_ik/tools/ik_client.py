@@ -1,4 +1,5 @@
-"""``blind-search-ik ik``: ask a running node's ``compute_ik`` service for one pose.
+"""``blind-search-ik ik``: ask a running node's ``compute_ik`` service for one pose, or a
+goal built from the pose by ``solve``'s goal options (sent as GoalTerm terms).
 
 The node answers without moving anything. Exit status: 0 when the answer is
 SUCCESS, 1 for any other error code (the code and message on stderr, no joints on
@@ -44,6 +45,10 @@ def _parser() -> argparse.ArgumentParser:
                    "the node's own)")
     p.add_argument("--domain-id", type=int, help="ROS domain id (default: ROS_DOMAIN_ID)")
     p.add_argument("--json", action="store_true", help="print the answer as JSON")
+    p.add_argument("--position-only", action="store_true",
+                   help="only the position of the target (a position term)")
+    from .cli_goals import add_goal_options
+    add_goal_options(p)  # the target's point, vectors and planes: in --frame
     return p
 
 
@@ -80,7 +85,9 @@ def answer_dict(response) -> dict:
             "positions": [float(v) for v in response.solution.position],
             "position_error": _finite(response.position_error),
             "orientation_error": _finite(response.orientation_error),
-            "iterations": int(response.iterations), "solve_time": response.solve_time}
+            "iterations": int(response.iterations), "solve_time": response.solve_time,
+            "term_errors": {name: _finite(float(e)) for name, e in
+                            zip(response.term_names, response.term_errors)}}
 
 
 def _errors_text(answer: dict) -> str:
@@ -137,6 +144,14 @@ def _request(args, srv_type):
     o.x, o.y, o.z, o.w = (float(v) for v in quat)
     req.seed.name, req.seed.position = names, positions
     req.timeout = float(args.timeout)
+    from .cli_goals import asks_for_goal, goal_terms, term_messages
+    if asks_for_goal(args) or args.position_only:  # else the pose target, checked by the node
+        from blind_search_ik_interfaces.msg import GoalTerm
+
+        from ..core.goals import build_term
+        T = kin.make_transform(kin.quat_xyzw_to_matrix(quat), args.xyz)
+        terms = goal_terms(args, T, None) or [build_term("position", point=T[:3, 3])]
+        req.terms = term_messages(terms, GoalTerm, args.frame)  # goal_terms names bad fields
     return req
 
 

@@ -66,17 +66,22 @@ class AxisBoundsTerm(Term):
     def nearest_compiled(self):
         if self.link is not None and self.link != self.ctx.chain.tip_link:
             return None
-        big = 1e300  # inf bounds as a finite number the kernel compares against
-        return _nearest(), np.concatenate([self.fields["target"].ravel(),
-                                           np.minimum(self.fields["position_bounds"], big),
-                                           np.minimum(self.fields["rotation_bounds"], big)])
+        return _nearest(), self.params()
 
     def compiled(self):
-        big = 1e300  # inf bounds as a finite number the kernel compares against
-        params = np.concatenate([[self.index], self.scales, self.fields["target"].ravel(),
-                                 np.minimum(self.fields["position_bounds"], big),
-                                 np.minimum(self.fields["rotation_bounds"], big)])
-        return _kernel(), params
+        return _kernel(), self.params()
+
+    def params(self) -> np.ndarray:
+        """The compiled forms' parameters, once per bound term: ``(index, position scale,
+        orientation scale, target (16,) row-major, position bounds (3,), rotation bounds
+        (3,))``, ``inf`` bounds as 1e300 (a finite number the kernels compare against)."""
+        p = self.__dict__.get("_params")
+        if p is None:
+            p = self._params = np.empty(25)
+            p[0], p[1:3], p[3:19] = self.index, self.scales, self.fields["target"].ravel()
+            p[19:22] = np.minimum(self.fields["position_bounds"], 1e300)
+            p[22:25] = np.minimum(self.fields["rotation_bounds"], 1e300)
+        return p
 
 
 def _axis_bounds_kernel(T, q, seed, params, out):
@@ -107,23 +112,23 @@ def _kernel():
 
 def _axis_bounds_nearest(G, ew, src, el, off, lo, hi, q_in, params, q, out):
     """:meth:`AxisBoundsTerm.nearest_pose` compiled (:data:`~.compiled.NEAREST_SIGNATURE`);
-    ``params``: the target (row-major ``(16,)``), the position and the rotation bounds."""
+    ``params``: :meth:`AxisBoundsTerm.params`."""
     for j in range(q_in.shape[0]):
         if not math.isfinite(q_in[j]):
             return -2
     T = np.empty((4, 4))
     clamped = link_frame(G, ew, src, el, off, lo, hi, q_in, q, T)
-    tg = params[:16]
+    tg = params[3:19]
     d, M, R = np.empty(3), np.empty((3, 3)), np.empty((3, 3))
     for c in range(3):
         s = 0.0
         for r in range(3):
             s += tg[4 * r + c] * (T[r, 3] - tg[4 * r + 3])
             M[r, c] = tg[r] * T[0, c] + tg[4 + r] * T[1, c] + tg[8 + r] * T[2, c]
-        d[c] = min(max(s, -params[16 + c]), params[16 + c])
+        d[c] = min(max(s, -params[19 + c]), params[19 + c])
     w = rotvec(M)
     for c in range(3):
-        w[c] = min(max(w[c], -params[19 + c]), params[19 + c])
+        w[c] = min(max(w[c], -params[22 + c]), params[22 + c])
     if math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) > math.pi:
         return -1  # outside the rotation vectors' ball: no such pose
     rodrigues(w, R)

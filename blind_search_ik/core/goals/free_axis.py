@@ -22,13 +22,11 @@ class FreeAxisTerm(Term):
     kind = "free_axis"
     parts = (("position", METRE), ("orientation", RADIAN))
 
-    def prepare(self, ctx):
-        self.direction = self.fields["target"][:3, :3] @ self.fields["axis"]
-
     def errors(self, T_links, q):
         R, p = frame(T_links, self.index)
-        pos = np.linalg.norm(p - self.fields["target"][:3, 3], axis=-1)
-        ori = angle_between(R @ self.fields["axis"], np.broadcast_to(self.direction, p.shape))
+        target, axis = self.fields["target"], self.fields["axis"]
+        pos = np.linalg.norm(p - target[:3, 3], axis=-1)
+        ori = angle_between(R @ axis, np.broadcast_to(target[:3, :3] @ axis, p.shape))
         return np.stack([pos, ori], -1)
 
     def nearest_pose(self, T_link):
@@ -50,20 +48,30 @@ class FreeAxisTerm(Term):
     def nearest_compiled(self):
         if self.link is not None and self.link != self.ctx.chain.tip_link:
             return None
-        return _nearest(), np.concatenate([self.fields["axis"], self.fields["target"].ravel()])
+        return _nearest(), self.params()
 
     def compiled(self):
-        params = np.concatenate([[self.index], self.scales, self.fields["target"][:3, 3],
-                                 self.fields["axis"], self.direction])
-        return _kernel(), params
+        return _kernel(), self.params()
+
+    def params(self) -> np.ndarray:
+        """The compiled forms' parameters, once per bound term: ``(index, position scale,
+        orientation scale, axis (3,), target (16,) row-major)``."""
+        p = self.__dict__.get("_params")
+        if p is None:
+            p = self._params = np.empty(22)
+            p[0], p[1:3], p[3:6] = self.index, self.scales, self.fields["axis"]
+            p[6:] = self.fields["target"].ravel()
+        return p
 
 
 def _free_axis_kernel(T, q, seed, params, out):
     """The compiled cost (numba; its helpers are bound by ``compile_term``)."""
     i = int(params[0])
-    out[0] = distance(T, i, params[3], params[4], params[5])
-    out[1] = angle_to(T, i, params[6], params[7], params[8], params[9], params[10],
-                      params[11])
+    ax, ay, az = params[3], params[4], params[5]
+    out[0] = distance(T, i, params[9], params[13], params[17])
+    out[1] = angle_to(T, i, ax, ay, az, params[6] * ax + params[7] * ay + params[8] * az,
+                      params[10] * ax + params[11] * ay + params[12] * az,
+                      params[14] * ax + params[15] * ay + params[16] * az)
     return (out[0] / params[1]) ** 2 + (out[1] / params[2]) ** 2
 
 
@@ -76,19 +84,19 @@ def _kernel():
 
 def _free_axis_nearest(G, ew, src, el, off, lo, hi, q_in, params, q, out):
     """:meth:`FreeAxisTerm.nearest_pose` compiled (:data:`~.compiled.NEAREST_SIGNATURE`);
-    ``params``: the axis ``(3,)`` and the target (row-major ``(16,)``)."""
+    ``params``: :meth:`FreeAxisTerm.params` (the axis at 3, the target at 6)."""
     for j in range(q_in.shape[0]):
         if not math.isfinite(q_in[j]):
             return -2
     T = np.empty((4, 4))
     clamped = link_frame(G, ew, src, el, off, lo, hi, q_in, q, T)
-    x, y, z = params[0], params[1], params[2]
+    x, y, z = params[3], params[4], params[5]
     K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     RK, RKK = np.empty((3, 3)), np.empty((3, 3))
     for r in range(3):
         for c in range(3):
-            RK[r, c] = params[3 + 4 * r] * K[0, c] + params[4 + 4 * r] * K[1, c] + \
-                params[5 + 4 * r] * K[2, c]
+            RK[r, c] = params[6 + 4 * r] * K[0, c] + params[7 + 4 * r] * K[1, c] + \
+                params[8 + 4 * r] * K[2, c]
     a, b = 0.0, 0.0
     for r in range(3):
         for c in range(3):
@@ -99,8 +107,8 @@ def _free_axis_nearest(G, ew, src, el, off, lo, hi, q_in, params, q, out):
     s, v = math.sin(t), 1.0 - math.cos(t)
     for r in range(3):
         for c in range(3):
-            out[r, c] = params[3 + 4 * r + c] + s * RK[r, c] + v * RKK[r, c]
-        out[r, 3] = params[3 + 4 * r + 3]
+            out[r, c] = params[6 + 4 * r + c] + s * RK[r, c] + v * RKK[r, c]
+        out[r, 3] = params[9 + 4 * r]
         out[3, r] = 0.0
     out[3, 3] = 1.0
     return 1 if clamped else 0
