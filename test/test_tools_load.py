@@ -5,6 +5,7 @@ window and memory marks, so the run ends with status 1 and the report says which
 
 import ast
 import os
+import signal
 import subprocess
 import sys
 
@@ -47,3 +48,19 @@ def test_a_short_load_run_answers_every_target_once_and_stops_the_node_cleanly()
     assert int(r["calls_answered"]) <= int(r["calls_sent"])
     assert r["parameter_changes_accepted"] == r["parameter_changes"]
     assert ("pass marks: OK" in run.stdout) == (run.returncode == 0)
+
+
+def test_a_process_that_ignores_sigint_is_killed_and_never_left_running():
+    """The tool ends each of its processes within a bound whatever the load: one that ignores
+    SIGINT is SIGKILLed after the wait, and the tool goes on (a wait that raised would leave
+    the rest running, holding the pipes of whoever runs the tool)."""
+    from blind_search_ik.tools.load import _end
+
+    code = ("import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+            "print('ignoring', flush=True); time.sleep(600)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ignoring"  # its handler is in place
+    assert _end(proc, limit=0.2) == -9
+    assert proc.poll() == -9
+    quick = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"])
+    assert _end(quick, signal.SIGTERM) == -signal.SIGTERM  # ends on the signal itself

@@ -171,6 +171,7 @@ class Rig(RigActions):
 
         self.commands_sent = 0
         self.node.ik._emit_setpoint = count
+        self._watch_measured()
 
         self.node.ik._emit_outcome = record
         self.logs = []  # (level, text, stamp [s]) of the node's log lines, from /rosout
@@ -215,6 +216,26 @@ class Rig(RigActions):
             s.get_publisher_count() > 0 for s in self.subs) and (
             results is None or results.get_subscription_count() > 0)), "client did not connect"
 
+    def _watch_measured(self) -> None:
+        """Record every measured joint set the node takes (``set_measured``), so a command is
+        checked against each place the arm was reported at since the previous command, not
+        only the one it is reported at when the command arrives here (a newer joint state may
+        have been taken in between, on another thread)."""
+        ik, lock = self.node.ik, threading.Lock()
+        self._measured_seen, set_measured = [], ik.set_measured
+
+        def recording(positions, *args, **kwargs):
+            set_measured(positions, *args, **kwargs)
+            if positions is not None and ik.measured is positions:  # taken, not ignored
+                with lock:
+                    self._measured_seen.append(dict(positions))
+
+        def since_last_command() -> list:
+            with lock:
+                seen, self._measured_seen = self._measured_seen, self._measured_seen[-1:]
+            return seen
+        ik.set_measured, self._measured_since_last_command = recording, since_last_command
+
     # ------------------------------------------------------------ recording
     def _on_command(self, kind: str, msg) -> None:
         """Check one command of any type against the limits and caps, and record it."""
@@ -256,13 +277,21 @@ class Rig(RigActions):
         prev = self._last.get(key)
         if prev is None and self.node.ik.measured is None:  # the start: initial or mid
             prev = (np.array(get("initial_positions") or chain.mid), np.zeros(chain.n))
+        seen = self._measured_since_last_command()
         if kind != "trajectory":  # a trajectory's checks are trajectory_problems
-            problems = command_problems(chain, q, prev, vcaps, 1.0 / get("control_rate"))
-            measured = self.node.ik.measured  # a motion starts where the arm is measured
-            if problems and measured is not None and prev is not None:
-                here = (chain.clamp(np.array([measured.get(n, np.nan)
-                                              for n in chain.joint_names])), None)
-                problems = command_problems(chain, q, here, vcaps, 1.0 / get("control_rate"))
+            period = 1.0 / get("control_rate")
+            problems = command_problems(chain, q, prev, vcaps, period)
+            # a motion starts where the arm is measured: any place reported since the last
+            # command (or still current) is a start the step may be measured from
+            measured = self.node.ik.measured
+            starts = seen + ([measured] if measured is not None else [])
+            if problems and starts and prev is not None:
+                for where in starts:
+                    here = (chain.clamp(np.array([where.get(n, np.nan)
+                                                  for n in chain.joint_names])), None)
+                    if not command_problems(chain, q, here, vcaps, period):
+                        problems = []
+                        break
             self.problems += problems
         self._last[key] = (np.array(q), np.zeros(chain.n) if v is None else np.array(v))
         self.setpoints.append(Command(key, q, v, tfs, msg))

@@ -44,7 +44,9 @@ def _env(domain: int) -> dict:
     return env
 
 
-def _start_node(env: dict, executor: str = "node"):
+def _start_node(env: dict, log, executor: str = "node"):
+    """The node process; its stderr goes to the file ``log`` (a pipe read only at the end
+    would fill and block the node's logging)."""
     from .demo import HOME
 
     exe = os.path.join(os.path.dirname(sys.executable), "blind_search_ik_node")
@@ -53,21 +55,39 @@ def _start_node(env: dict, executor: str = "node"):
     # Pure IK: answers on ik_result and ik_error, no commands.
     cmd += ["--ros-args", "-p", "robot:=ur5", "-p", "mode:=direct", "-p",
             "command_out_type:=none", "-p", f"initial_positions:={list(HOME)}"]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True)
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=log, text=True)
 
 
-def _role(env: dict, *args, stdout=subprocess.DEVNULL):
-    return subprocess.Popen([sys.executable, "-m", "blind_search_ik.tools.load_roles", *args],
-                            env=env, stdout=stdout, text=True, bufsize=1)
+def _role(env: dict, tmp: str, *args, stdout=subprocess.DEVNULL):
+    """A load role (:mod:`.load_roles`) in a process of its own. Its stderr goes to a file in
+    ``tmp``, never to this process's: a role left running can't hold the pipe of whoever runs
+    this tool open."""
+    with open(os.path.join(tmp, f"{args[0]}_{time.monotonic_ns()}_stderr.log"), "w",
+              encoding="utf-8") as log:
+        return subprocess.Popen([sys.executable, "-m", "blind_search_ik.tools.load_roles",
+                                 *args], env=env, stdout=stdout, stderr=log, text=True,
+                                bufsize=1)
+
+
+def _end(proc, sig=signal.SIGINT, limit: float = 30.0) -> int:
+    """Send ``sig``, wait up to ``limit`` [s] for the process to end, then SIGKILL it; its
+    exit code (never raises: every process ends, whatever the load)."""
+    if proc.poll() is None:
+        proc.send_signal(sig)
+        try:
+            proc.wait(limit)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
 
 
 class Caller:
     """The compute_ik caller process, its lines read on a thread (sent and answered calls)."""
 
-    def __init__(self, env: dict, rate: float, first: int = 0):
+    def __init__(self, env: dict, tmp: str, rate: float, first: int = 0):
         self.sent, self.done, self.in_flight = {}, {}, None
-        self.proc = _role(env, "calls", "--rate", str(rate), "--first", str(first),
+        self.proc = _role(env, tmp, "calls", "--rate", str(rate), "--first", str(first),
                           stdout=subprocess.PIPE)
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
@@ -96,15 +116,10 @@ class Caller:
             time.sleep(0.0002)
         return None
 
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+    def stop(self) -> int:
+        code = _end(self.proc)
         self._reader.join(2.0)
+        return code
 
 
 def _parameter_changer(domain: int, node_name: str = "/blind_search_ik"):
@@ -151,17 +166,18 @@ def run(args) -> dict:
             "loadavg_start": os.getloadavg(), "duration_s": args.duration,
             "rate_hz": args.rate, "call_rate_hz": args.call_rate,
             "node_executor": args.node_executor}
-    node = _start_node(env, args.node_executor)
+    node_log = open(os.path.join(tmp, "node_stderr.log"), "w+", encoding="utf-8")
+    node = _start_node(env, node_log, args.node_executor)
     change, wait_ready, close_ros = _parameter_changer(args.domain)
-    listener = _role(env, "results", os.path.join(tmp, "results.npz"))
+    listener = _role(env, tmp, "results", os.path.join(tmp, "results.npz"))
     callers, kills, params, rss = [], [], [], []
     publisher = None
     try:
         if not wait_ready():
             raise RuntimeError("the node's parameter service did not appear within 20 s")
-        publisher = _role(env, "targets", os.path.join(tmp, "targets.npy"), "--rate",
+        publisher = _role(env, tmp, "targets", os.path.join(tmp, "targets.npy"), "--rate",
                           str(args.rate))
-        callers.append(Caller(env, args.call_rate))
+        callers.append(Caller(env, tmp, args.call_rate))
         time.sleep(args.warmup)  # discovery, the first solves (numba), under the same load
         rss.append((0.0, rss_kib(node.pid)))
         start = time.monotonic()
@@ -173,7 +189,7 @@ def run(args) -> dict:
                 kill_at.pop(0)
                 kills.append(callers[-1].kill_mid_call())
                 first = max(callers[-1].sent, default=-1) + 1
-                callers.append(Caller(env, args.call_rate, first=first))
+                callers.append(Caller(env, tmp, args.call_rate, first=first))
             if now >= next_param:
                 i += 1
                 params.append((time.time_ns(), *change(PARAM_VALUES[i % 2])))
@@ -186,28 +202,26 @@ def run(args) -> dict:
         info["node_alive_at_end"] = node.poll() is None
         rss.append((time.monotonic() - start, rss_kib(node.pid)))
     finally:
-        for proc in ([publisher] if publisher else []):
-            proc.send_signal(signal.SIGINT)
-        for caller in callers:
-            caller.stop()
-        if publisher is not None:
-            publisher.wait(10)
-        time.sleep(1.0)  # the last answers on their way
-        listener.send_signal(signal.SIGINT)
-        listener.wait(10)
-        close_ros()
-        if node.poll() is None:
-            node.send_signal(signal.SIGTERM)
-        try:
-            _, node_err = node.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            node.kill()
-            _, node_err = node.communicate()
-        info["node_exit_code"] = node.returncode
-        info["node_stderr_tracebacks"] = node_err.count("Traceback")
-        info["loadavg_end"] = os.getloadavg()
+        _end_all(info, node, node_log, publisher, callers, listener, close_ros)
     return {"info": info, "tmp": tmp, "callers": [(c.sent, c.done) for c in callers],
             "kills": kills, "params": params, "rss": rss}
+
+
+def _end_all(info, node, node_log, publisher, callers, listener, close_ros) -> None:
+    """End every process of the run, each within a bound: the publisher and the callers, then
+    (the last answers on their way) the listener, then the node with SIGTERM; their exit codes
+    and the node's tracebacks go into ``info``."""
+    codes = {"targets": None if publisher is None else _end(publisher)}
+    codes["calls"] = [caller.stop() for caller in callers]
+    time.sleep(1.0)  # the last answers on their way
+    codes["results"] = _end(listener)
+    close_ros()
+    info["node_exit_code"] = _end(node, signal.SIGTERM, 10.0)
+    node_log.seek(0)
+    info["node_stderr_tracebacks"] = node_log.read().count("Traceback")
+    node_log.close()
+    info["role_exit_codes"] = codes
+    info["loadavg_end"] = os.getloadavg()
 
 
 def main(argv=None) -> int:

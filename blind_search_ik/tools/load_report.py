@@ -114,6 +114,11 @@ def pass_marks(f: dict) -> list:
     if f["parameter_changes_accepted"] != f["parameter_changes"] or not f["parameter_changes"]:
         failed.append(f"parameter changes accepted {f['parameter_changes_accepted']} of "
                       f"{f['parameter_changes']}")
+    codes = f.get("role_exit_codes") or {}
+    ended = [codes.get("targets"), codes.get("results")] + [
+        c for c in codes.get("calls", []) if c != -9]  # -9: a caller this run killed
+    if any(c not in (0, None) for c in ended):
+        failed.append(f"a load role did not end cleanly on SIGINT: exit codes {codes}")
     if any(k is None for k in f["kills"]):
         failed.append(f"a caller could not be killed while a call was in flight: {f['kills']}")
     return failed
