@@ -288,6 +288,11 @@ class IkController(MotionWork, CommandOutputs):
             if not lo - MEASURED_SLACK <= x <= hi + MEASURED_SLACK]
         return f"measured joints outside their limits: {', '.join(out)}" if out else ""
 
+    def has_pending(self) -> bool:
+        """True while a target waits for :meth:`work`."""
+        with self.lock:
+            return self._pending is not None
+
     def submit(self, T_frame, frame_id: str, info: dict, problem: str = "",
                tag=None, point: bool = False) -> bool:
         """Take a new target; an invalid one is rejected (flagged) at once.

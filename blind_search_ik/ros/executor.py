@@ -1,72 +1,148 @@
 """An executor that runs most callbacks on the spinning thread and a few callback groups
-each on a worker thread of their own.
+each on a thread of their own, which waits for that group's work itself.
 
 rclpy's MultiThreadedExecutor hands every ready callback to a thread pool: at
 1,000 targets per second the hand-over and the threads' contention for the GIL
-cost more than the callbacks themselves (measured: README, "Load and soak").
-:class:`GroupExecutor` waits for work like a SingleThreadedExecutor and runs
-the callback in the spinning thread, except for the callback groups it is told
-to offload (the node's solves and control ticks; compute_ik), which run on one
-worker thread per group. A long solve therefore never holds up the parameter
-services, the target subscription or ``~/stop``, and those cost no more than on
-a single thread. The groups' own rules still hold (rclpy's handlers take and
-release the group), so a mutually exclusive group runs one callback at a time.
+cost more than the callbacks themselves. :class:`GroupExecutor` waits for work
+like a SingleThreadedExecutor and runs the callbacks in the spinning thread,
+except for the callback groups it is told to offload (the node's targets,
+solves and control ticks; compute_ik). Each of those has a thread of its own
+that waits on its group's entities alone (:class:`GroupLoop`) and runs their
+callbacks where it took them: a target message is taken, solved and answered on
+one thread, and a compute_ik request is taken, answered and responded to on
+another, with no hand-over between threads. A long solve therefore never holds
+up the parameter services or ``~/stop``, and those cost no more than on a single
+thread. The groups' own rules still hold (rclpy's handlers take and release the
+group), so a mutually exclusive group runs one callback at a time.
 """
 
 from __future__ import annotations
 
 import gc
 import sys
-from concurrent.futures import ThreadPoolExecutor
+import threading
 
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import (ConditionReachedException, Executor, ExternalShutdownException,
                              ShutdownException, TimeoutException)
 
+_ENDED = (ExternalShutdownException, ShutdownException, TimeoutException,
+          ConditionReachedException)
+
+
+class _NoWake:
+    """A guard condition's ``trigger`` that does nothing (:meth:`GroupLoop._make_handler`)."""
+
+    @staticmethod
+    def trigger() -> None:
+        pass
+
+
+_NO_WAKE = _NoWake()
+
+
+class GroupLoop(Executor):
+    """One offloaded callback group's thread: waits on that group's entities of the parent's
+    nodes and runs their callbacks itself. Started and ended by :class:`GroupExecutor`."""
+
+    def __init__(self, parent: "GroupExecutor", group, index: int):
+        super().__init__(context=parent.context)
+        self._parent, self._group, self._stop = parent, group, threading.Event()
+        self._wake_guard = self._guard
+        self.thread = threading.Thread(target=self._run, name=f"ros-group{index}", daemon=True)
+
+    def wake(self) -> None:
+        if self._guard is None:  # shut down
+            return
+        try:
+            self._wake_guard.trigger()
+        except InvalidHandle:  # destroyed meanwhile
+            pass
+
+    def _make_handler(self, entity, node, take_from_wait_list):
+        """rclpy's handler, minus its two wake-ups of this executor after the callback: the
+        loop runs each callback itself and builds its next wait set after it anyway, so they
+        would only cost one more empty wait-set cycle per callback."""
+        guard, self._guard = self._guard, _NO_WAKE
+        try:
+            return super()._make_handler(entity, node, take_from_wait_list)
+        finally:
+            self._guard = guard
+
+    def get_nodes(self) -> list:
+        return self._parent.get_nodes()
+
+    def can_execute(self, entity) -> bool:
+        return entity.callback_group is self._group and super().can_execute(entity)
+
+    def _run(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            try:
+                # no timeout: rclpy would make a timer for each wait; stop() and the
+                # context's shutdown wake this wait instead
+                handler, _entity, _node = self.wait_for_ready_callbacks(
+                    None, None, self._stop.is_set)
+            except _ENDED:
+                continue
+            handler()
+            if handler.exception() is not None:  # raised on the spinning thread
+                self._parent.failed(handler.exception())
+
+    def stop(self, timeout: float | None = None) -> None:
+        """End the loop (after the callback in progress) and join its thread."""
+        self._stop.set()
+        self.wake()
+        if self.thread.is_alive() and self.thread is not threading.current_thread():
+            self.thread.join(timeout)
+
 
 class GroupExecutor(Executor):
-    """Callbacks in the spinning thread, except those of ``offload`` groups (one thread each)."""
+    """Callbacks in the spinning thread, except those of ``offload`` groups (a
+    :class:`GroupLoop` thread each)."""
 
     def __init__(self, offload=(), *, context=None):
-        """Set up one worker thread per offloaded group.
+        """Set up one thread per offloaded group (started by the first spin).
 
         Args:
-            offload: callback groups whose callbacks run on a worker thread of their own.
+            offload: callback groups whose callbacks run on a thread of their own.
             context: the context; rclpy's default context if None.
         """
         super().__init__(context=context)
-        self._pools = {id(g): ThreadPoolExecutor(1, thread_name_prefix=f"ros-group{i}")
-                       for i, g in enumerate(offload)}
-        self._running = []  # handlers running on workers (their exceptions are raised here)
+        self._offload = tuple(offload)
+        self._loops = [GroupLoop(self, g, i) for i, g in enumerate(self._offload)]
+        self._errors = []  # exceptions of the loops' callbacks (raised on the spinning thread)
+        self._started = False
+
+    def can_execute(self, entity) -> bool:
+        return (all(entity.callback_group is not g for g in self._offload)
+                and super().can_execute(entity))
+
+    def wake(self) -> None:
+        """Wake this executor and the loops (entities were added or removed)."""
+        super().wake()
+        for loop in self._loops:
+            loop.wake()
+
+    def failed(self, exc: BaseException) -> None:
+        """A loop's callback raised ``exc``: raise it on the spinning thread."""
+        self._errors.append(exc)
+        super().wake()
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False) -> None:
+        if not self._started:
+            self._started = True
+            for loop in self._loops:
+                loop.thread.start()
         try:
-            handler, entity, _node = self.wait_for_ready_callbacks(timeout_sec, None,
+            handler, _entity, _node = self.wait_for_ready_callbacks(timeout_sec, None,
                                                                    wait_condition)
-        except (ExternalShutdownException, ShutdownException, TimeoutException,
-                ConditionReachedException):
-            return
-        pool = self._pools.get(id(entity.callback_group))
-        if pool is None:
+        except _ENDED:
+            handler = None
+        if handler is not None:
             handler()
             handler.result()  # raise any exception of the callback
-        else:
-            pool.submit(handler)
-            self._running.append(handler)
-        for done in [h for h in self._running if h.done()]:
-            self._running.remove(done)
-            done.result()
-
-    def runner(self, group):
-        """``run(fn)``: call ``fn()`` on ``group``'s worker thread at once, without a wait-set
-        cycle (the node hands a target to its solver so; a guard condition would take one
-        more cycle of this executor). The group's callbacks all run on that one thread, so
-        they still run one at a time; an exception of ``fn`` is raised here, as a
-        callback's is."""
-        pool = self._pools[id(group)]
-
-        def run(fn) -> None:
-            self._running.append(pool.submit(fn))
-        return run
+        if self._errors:
+            raise self._errors.pop(0)
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         self._spin_once_impl(timeout_sec)
@@ -76,15 +152,21 @@ class GroupExecutor(Executor):
         self._spin_once_impl(timeout_sec, future.done)
 
     def join_workers(self) -> None:
-        """Wait for the callbacks still running on the worker threads, and end the threads
-        (before :meth:`shutdown`, which does not wait for them)."""
-        for pool in self._pools.values():
-            pool.shutdown(wait=True)
+        """End the loops' threads, each after its callback in progress (before
+        :meth:`shutdown`, which does not wait for them)."""
+        for loop in self._loops:
+            loop.stop()
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        self.join_workers()
+        for loop in self._loops:
+            loop.shutdown(timeout_sec)
+        return super().shutdown(timeout_sec)
 
 
 # [s] how long a Python thread keeps the GIL while another waits (CPython's default: 5 ms).
-# A worker thread that has an answer ready would otherwise wait up to that long per hand-over
-# behind the thread taking 1,000 targets per second.
+# A thread that has an answer ready would otherwise wait up to that long per hand-over
+# behind the thread serving parameters, or the other loop.
 SWITCH_INTERVAL = 0.0005
 
 
@@ -98,14 +180,13 @@ def tune_interpreter() -> None:
 
 
 def make_executor(node, context=None) -> GroupExecutor:
-    """The node's executor: parameters, inputs, ``~/stop`` and the status on the spinning
-    thread; solves and control ticks on one worker thread, compute_ik on another. A node
-    that takes a runner (``use_runner``) hands its targets to the solve thread directly."""
+    """The node's executor: parameters, joint_states, ``~/stop`` and the status on the
+    spinning thread; targets, solves and control ticks on a thread of their own, compute_ik
+    on another (``node.worker_groups``)."""
     executor = GroupExecutor(node.worker_groups, context=context)
     executor.add_node(node)
-    if hasattr(node, "use_runner"):
-        node.use_runner(executor.runner(node.worker_groups[0]))
     return executor
 
 
-__all__ = ["GroupExecutor", "SWITCH_INTERVAL", "tune_interpreter", "make_executor"]
+__all__ = ["GroupExecutor", "GroupLoop", "SWITCH_INTERVAL", "tune_interpreter",
+           "make_executor"]

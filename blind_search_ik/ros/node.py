@@ -27,6 +27,7 @@ from . import params
 from . import service
 from .diagnostics import DiagnosticsTask
 from .executor import make_executor, tune_interpreter
+from .long_solves import LongSolveWatch
 from .node_collisions import NodeCollisions
 from .node_inputs import TARGET_DEPTH, TARGET_QOS, NodeInputs, target_qos
 from .node_outputs import NodeOutputs
@@ -74,17 +75,23 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, NodeCollisions,
     log. The node reports ready (log line, status OK) once its solver is warm.
 
     Threads: four mutually exclusive callback groups (parameters,
-    robot_description and the 1 Hz status; targets, joint_states and
-    ``~/stop``; solves and control ticks; compute_ik). :func:`main` spins the
-    first two on its thread and the last two on a worker thread each
-    (:func:`executor.make_executor`), so a long solve never holds up the
-    others. Every callback that touches the controller takes its lock
+    robot_description and the 1 Hz status; joint_states, ``~/stop`` and
+    ``~/start``; targets, solves and control ticks; compute_ik). :func:`main`
+    spins the first two on its thread and each of the last two on a thread of
+    its own that waits for that group's work itself
+    (:func:`executor.make_executor`): a target is taken, solved and answered on
+    one thread, with no hand-over, and a long solve never holds up parameters or
+    ``~/stop``. Every callback that touches the controller takes its lock
     (``IkController.lock``) only for short sections: the solves run outside
     it, and compute_ik only takes a snapshot.
 
-    Targets: the newest wins. A target waiting for the solver, or being
-    approached, is dropped without a flag when a newer valid one arrives
-    (``targets_dropped``; PREEMPTED on ``ik_result``). An invalid target (NaN,
+    Targets: the newest wins. The target thread takes every target queued when
+    it comes to take (up to the queue's depth), answers all but the newest
+    PREEMPTED at once (no flag, ``targets_dropped``), then solves the newest. So
+    a target is superseded only when a newer one arrived before the thread was
+    done with the previous one: while solves take less than the time between
+    targets, none is. In servo mode the next valid target supersedes the motion
+    in progress (PREEMPTED). An invalid target (NaN,
     a zero quaternion, ``|norm - 1| > 1e-3``, an unknown frame) is rejected at
     once (flag True, throttled warning) and does not disturb the target in
     progress. A frame
@@ -118,8 +125,8 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, NodeCollisions,
         self._timer = self._rate = self._js_sub = self._rd_sub = None
         self._commands, self._command_kind = None, None
         self._timer_lock = threading.Lock()
-        self._inputs = MutuallyExclusiveCallbackGroup()  # target_pose, joint_states, ~/stop
-        self._motion = MutuallyExclusiveCallbackGroup()  # solves and control ticks
+        self._inputs = MutuallyExclusiveCallbackGroup()  # joint_states, ~/stop, ~/start
+        self._motion = MutuallyExclusiveCallbackGroup()  # target_pose, solves, control ticks
         self._questions = MutuallyExclusiveCallbackGroup()  # compute_ik
         self._flags = self.create_publisher(Bool, "ik_error", 10)
         result_type, srv_type = service.load_interfaces()
@@ -134,11 +141,10 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, NodeCollisions,
             command_order(setup.chain.joint_names, values["command_joints"], setup.model.joints)
             check_parameters(params.node_settings(values), setup.chain)
             checker = self._checker_for(setup, values)
-        self._wake = self.create_guard_condition(self._work, callback_group=self._motion)
         self.ik = IkController(setup, params.node_settings(values), params.search_config(values),
                                self._emit_setpoint, self._emit_outcome, self._log,
                                self._emit_result if self._results is not None else None,
-                               self._wake.trigger,
+                               None,  # no wake-up: the target callback solves what it queued
                                clock=lambda: self.get_clock().now().nanoseconds * 1e-9)
         if self._results is not None:
             self.ik.results_wanted = self._results_wanted
@@ -155,13 +161,14 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, NodeCollisions,
                 f"({srv_type}): the compute_ik service and the ik_result topic are off")
         self._target_sub = self.create_subscription(
             PoseStamped, "target_pose", self._on_target, target_qos(),
-            callback_group=self._inputs,
+            callback_group=self._motion,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._point_sub = self.create_subscription(
             PointStamped, "target_point", self._on_point, target_qos(),
-            callback_group=self._inputs,
+            callback_group=self._motion,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._collision_topics()
+        self._watch = LongSolveWatch(self._take_batch)
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)
         self.create_service(Trigger, "~/start", self._on_start, callback_group=self._inputs)
         self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)
@@ -184,16 +191,17 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, NodeCollisions,
         self.get_logger().info(f"solver warmed up for robot {self.ik.setup.label} in "
                                f"{seconds:.2f} s: ready")
 
-    def use_runner(self, run) -> None:
-        """Hand each queued target to the solve thread with ``run(fn)`` (the GroupExecutor's
-        :meth:`~.executor.GroupExecutor.runner` for the solves' group) instead of the guard
-        condition: one executor cycle less between a target and its solve."""
-        self.ik._wake = lambda: run(self._work)
+    def destroy_node(self) -> None:
+        """End the long-solve watch, then destroy the node."""
+        if getattr(self, "_watch", None) is not None:
+            self._watch.stop()
+        super().destroy_node()
 
     @property
     def worker_groups(self) -> tuple:
-        """The callback groups that must run off the thread serving parameters and inputs:
-        solves and control ticks, and compute_ik (:class:`executor.GroupExecutor`)."""
+        """The callback groups that must run off the thread serving parameters and ``~/stop``,
+        each on a thread of its own: targets, solves and control ticks; compute_ik
+        (:class:`executor.GroupExecutor`)."""
         return (self._motion, self._questions)
 
 

@@ -1,6 +1,5 @@
-"""The node's inputs: robot_description, joint_states, targets, ``~/stop``, and the wake-ups
-of the motion group (solves and control ticks). A mixin of :class:`~.node.BlindSearchIkNode`."""
-
+"""The node's inputs: robot_description, joint_states, targets (taken and solved on the
+target thread), control ticks and ``~/stop``. A mixin of :class:`~.node.BlindSearchIkNode`."""
 from __future__ import annotations
 
 import numpy as np
@@ -30,9 +29,9 @@ def target_qos() -> QoSProfile:
     """A fresh copy of :data:`TARGET_QOS` (rclpy's QoS overrides change the profile they are
     given in place)."""
     return QoSProfile(depth=TARGET_QOS.depth, reliability=TARGET_QOS.reliability)
-# At most this many queued targets are taken in one callback, then the thread goes back to
-# the executor (parameters and ~/stop are served between batches).
-TAKE_BATCH = 10
+# At most this many queued targets are taken in one callback (a queue's worth: the loop ends
+# even while targets keep coming as fast as they are taken).
+TAKE_BATCH = TARGET_DEPTH
 
 
 class NodeInputs:
@@ -82,13 +81,19 @@ class NodeInputs:
             self._outside_joints(positions)
 
     def _on_target(self, msg: PoseStamped) -> None:
-        """Take a target and those queued behind it, at most a queue's worth (a burst in one
-        go: the newest is left pending, the others are superseded at once). The bound hands
-        the thread back to the executor: targets that keep coming as fast as they are taken
-        would otherwise hold up the parameter services and ``~/stop`` for as long as they
-        come."""
-        self._submit_target(msg)
-        for _ in range(TAKE_BATCH - 1):  # the controller wakes _work when it queues one
+        """Take a target and every one queued behind it (at most :data:`TAKE_BATCH`), then
+        solve the newest on this thread: the older ones are superseded (PREEMPTED) as each
+        newer one is taken. This runs on the target thread, not the one serving parameters
+        and ``~/stop`` (``worker_groups``); during a long solve the watch takes the targets
+        (``ros.long_solves``)."""
+        with self._watch.lock:
+            self._submit_target(msg)
+            self._take_batch(TAKE_BATCH - 1)
+        self._work()
+
+    def _take_batch(self, limit: int = TAKE_BATCH) -> None:
+        """Take and submit up to ``limit`` queued targets (with the watch's lock held)."""
+        for _ in range(limit):
             msg = self._take_queued(self._target_sub)
             if msg is None:
                 return
@@ -104,12 +109,14 @@ class NodeInputs:
     def _on_point(self, msg: PointStamped) -> None:
         """A target_point (its goal: ``target_point_goal``), and those queued behind it, as
         :meth:`_on_target` takes target_pose messages."""
-        self._submit_point(msg)
-        for _ in range(TAKE_BATCH - 1):
-            msg = self._take_queued(self._point_sub)
-            if msg is None:
-                return
+        with self._watch.lock:
             self._submit_point(msg)
+            for _ in range(TAKE_BATCH - 1):
+                msg = self._take_queued(self._point_sub)
+                if msg is None:
+                    break
+                self._submit_point(msg)
+        self._work()
 
     def _submit_point(self, msg: PointStamped) -> None:
         p = (msg.point.x, msg.point.y, msg.point.z)
@@ -122,20 +129,32 @@ class NodeInputs:
                 "stamp_s": conv.stamp_seconds(msg.header.stamp)}
         self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header, point=True)
 
-    @staticmethod
-    def _take_queued(sub):
-        """The next message already waiting on ``sub``, or None (never blocks)."""
-        try:
+    def _take_queued(self, sub):
+        """The next message already waiting on ``sub``, or None (never blocks; None as well
+        once the subscription or the context is gone)."""
+        def take():
             with sub.handle:
                 got = sub.handle.take_message(sub.msg_type, sub.raw)
+            return None if got is None else got[0]
+        try:
+            return self._quietly(take)
         except InvalidHandle:
             return None
-        return None if got is None else got[0]
 
     def _work(self) -> None:
-        if self.ik.work() and self.ik.start_timer:  # a motion from rest: ticks from now on
-            with self._timer_lock:
-                self._timer.reset()
+        """Solve (or start the motion of) the pending target, and then any target the watch
+        took meanwhile."""
+        self._watch.begin()
+        try:
+            while True:
+                if self.ik.work() and self.ik.start_timer:  # a motion from rest: ticks now
+                    with self._timer_lock:
+                        self._timer.reset()
+                if self._watch.end(self.ik.has_pending):
+                    return
+        except BaseException:  # the watch must not go on taking beside this thread
+            self._watch.end(lambda: False)
+            raise
 
     def _tick(self) -> None:
         if not self.ik.tick():
