@@ -302,6 +302,30 @@ def test_burst_gives_exactly_one_result_per_target(rig, ros):
     assert all(f is False for f in r.flags)
 
 
+@pytest.mark.parametrize("mode", ["direct", "servo"])
+def test_a_backlog_of_four_is_solved_in_order_a_longer_one_superseded(rig, ros, mode):
+    """Targets found queued together: up to BACKLOG_SOLVED (4) are each solved, in the order
+    sent (a hiccup, not overload); 6 have the 5 older answered PREEMPTED and the newest
+    solved. Servo mode solves only the newest of any backlog (a motion toward an older one
+    would be superseded before its first step)."""
+    from blind_search_ik.ros.node_inputs import BACKLOG_SOLVED
+    assert BACKLOG_SOLVED == 4
+    r = rig(mode=mode)
+    r.solve(tool_down([0.4, -0.1, 0.3]))  # warm up
+    if mode == "servo":
+        assert r.spin_until(lambda: r.node.ik.motion is None)
+    for n in (4, 6):
+        n0 = len(r.results)
+        for i in range(n):  # no spinning in between: the node takes them in one go
+            r.send(tool_down([0.4, -0.1 + 0.002 * i, 0.3]), stamp=_stamp(10 * n + i))
+        assert r.spin_until(lambda: len(r.results) >= n0 + n and r.node.ik.motion is None)
+        res = r.results[n0:]
+        assert [m.header.stamp for m in res] == [_stamp(10 * n + i) for i in range(n)]
+        solved_all = n <= 4 and mode == "direct"
+        want = ["SUCCESS"] * n if solved_all else ["PREEMPTED"] * (n - 1) + ["SUCCESS"]
+        assert [code_name(m.error_code) for m in res] == want
+
+
 def test_burst_during_a_long_solve_supersedes_all_but_the_newest(rig, ros):
     """On the multi-threaded node, targets that arrive while a long solve runs are taken at
     once: all but the newest are PREEMPTED right away, then the long one finishes

@@ -3,6 +3,7 @@ ik_result out, the ``compute_ik`` and ``~/stop`` services."""
 
 from __future__ import annotations
 
+import collections
 import os
 import sys
 import threading
@@ -85,12 +86,13 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, NodeCollisions,
     (``IkController.lock``) only for short sections: the solves run outside
     it, and compute_ik only takes a snapshot.
 
-    Targets: the newest wins. The target thread takes every target queued when
-    it comes to take (up to the queue's depth), answers all but the newest
-    PREEMPTED at once (no flag, ``targets_dropped``), then solves the newest. So
-    a target is superseded only when a newer one arrived before the thread was
-    done with the previous one: while solves take less than the time between
-    targets, none is. In servo mode the next valid target supersedes the motion
+    Targets: the newest wins when the node is behind. The target thread takes
+    every target queued when it comes to take (up to the queue's depth). At most
+    ``BACKLOG_SOLVED`` (4) of them are solved in order, as a machine's hiccup
+    leaves them; more, and all but the newest are answered PREEMPTED at once (no
+    flag, ``targets_dropped``) and the newest is solved. So a target is
+    superseded only when more than 4 arrived before the thread was done with
+    the one before them (or, in servo mode, any newer one). In servo mode the next valid target supersedes the motion
     in progress (PREEMPTED). An invalid target (NaN,
     a zero quaternion, ``|norm - 1| > 1e-3``, an unknown frame) is rejected at
     once (flag True, throttled warning) and does not disturb the target in
@@ -169,6 +171,7 @@ class BlindSearchIkNode(NodeParameters, NodeInputs, NodeOutputs, NodeCollisions,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._collision_topics()
         self._watch = LongSolveWatch(self._take_batch)
+        self._backlog = collections.deque()  # (submit, message): taken, not yet submitted
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._inputs)
         self.create_service(Trigger, "~/start", self._on_start, callback_group=self._inputs)
         self.diagnostics = DiagnosticsTask(self, self.ik, self._problem)

@@ -32,6 +32,11 @@ def target_qos() -> QoSProfile:
 # At most this many queued targets are taken in one callback (a queue's worth: the loop ends
 # even while targets keep coming as fast as they are taken).
 TAKE_BATCH = TARGET_DEPTH
+# A backlog of at most this many targets found queued together is solved in order, outside
+# servo mode: a busy machine can hold the target thread up for a few periods of a stream it
+# keeps up with (a tracking solve and its answer take well under a millisecond). A longer
+# backlog means the node is behind the stream: all but the newest are superseded (PREEMPTED).
+BACKLOG_SOLVED = 4
 
 
 class NodeInputs:
@@ -81,18 +86,50 @@ class NodeInputs:
             self._outside_joints(positions)
 
     def _on_target(self, msg: PoseStamped) -> None:
-        """Take a target and every one queued behind it (at most :data:`TAKE_BATCH`), then
-        solve the newest on this thread: the older ones are superseded (PREEMPTED) as each
-        newer one is taken. This runs on the target thread, not the one serving parameters
-        and ``~/stop`` (``worker_groups``); during a long solve the watch takes the targets
+        """Take a target and every one queued behind it (at most :data:`TAKE_BATCH`). A
+        backlog of at most :data:`BACKLOG_SOLVED` is solved in order (servo mode: only the
+        newest); a longer one has all but the newest superseded (PREEMPTED) at once, and the
+        newest solved. This runs on the target thread, not the one serving parameters and
+        ``~/stop`` (``worker_groups``); during a long solve the watch takes the targets
         (``ros.long_solves``)."""
+        self._take_and_work(msg, self._target_sub, self._submit_target)
+
+    def _on_point(self, msg: PointStamped) -> None:
+        """A target_point (its goal: ``target_point_goal``), and those queued behind it, as
+        :meth:`_on_target` takes target_pose messages."""
+        self._take_and_work(msg, self._point_sub, self._submit_point)
+
+    def _take_and_work(self, msg, sub, submit) -> None:
         with self._watch.lock:
-            self._submit_target(msg)
-            self._take_batch(TAKE_BATCH - 1)
-        self._work()
+            self._backlog.append((submit, msg))
+            for _ in range(TAKE_BATCH - 1):
+                queued = self._take_queued(sub)
+                if queued is None:
+                    break
+                self._backlog.append((submit, queued))
+            behind = len(self._backlog) > BACKLOG_SOLVED or self.ik.settings.mode == "servo"
+        while True:
+            with self._watch.lock:  # the watch submits what is left of it before its takes
+                if not self._backlog:
+                    return
+                if behind:  # each supersedes the one before: the newest is pending
+                    self._submit_backlog()
+                else:
+                    submit, msg = self._backlog.popleft()
+                    submit(msg)
+            self._work()
+
+    def _submit_backlog(self) -> None:
+        """Submit every target of the backlog, oldest first (each supersedes the one before);
+        with the watch's lock held."""
+        while self._backlog:
+            submit, msg = self._backlog.popleft()
+            submit(msg)
 
     def _take_batch(self, limit: int = TAKE_BATCH) -> None:
-        """Take and submit up to ``limit`` queued targets (with the watch's lock held)."""
+        """Submit the backlog, then take and submit up to ``limit`` queued targets (the
+        watch's take, with its lock held)."""
+        self._submit_backlog()
         for _ in range(limit):
             msg = self._take_queued(self._target_sub)
             if msg is None:
@@ -105,18 +142,6 @@ class NodeInputs:
                 "target_stamp": conv.stamp_text(msg.header.stamp),
                 "stamp_s": conv.stamp_seconds(msg.header.stamp)}
         self.ik.submit(T, msg.header.frame_id, info, problem, tag=msg.header)
-
-    def _on_point(self, msg: PointStamped) -> None:
-        """A target_point (its goal: ``target_point_goal``), and those queued behind it, as
-        :meth:`_on_target` takes target_pose messages."""
-        with self._watch.lock:
-            self._submit_point(msg)
-            for _ in range(TAKE_BATCH - 1):
-                msg = self._take_queued(self._point_sub)
-                if msg is None:
-                    break
-                self._submit_point(msg)
-        self._work()
 
     def _submit_point(self, msg: PointStamped) -> None:
         p = (msg.point.x, msg.point.y, msg.point.z)
