@@ -84,7 +84,7 @@ def test_the_compiled_polish_follows_the_numpy_one():
         assert ua == ub and np.allclose(qa, qb, atol=1e-9)
         assert np.allclose(Ea, Eb, rtol=0, atol=1e-9)  # q within 1e-9: errors within that
         assert type(goal_solve.searcher(fast, goal_solve.bind(fast, goal))).__name__ == \
-            "CompiledGoalSearch"
+            "PolishedGoalSearch"
 
 
 def test_a_solve_of_a_tip_pose_and_a_link_on_a_plane_meets_both():

@@ -105,7 +105,6 @@ class CompiledGoalSearch(GoalSearch):
         self.block_cuts = np.array([b[0] for b in self.blocks] + [ch.n], np.int64)
         if not _LOADED:  # compile or load, outside a budget
             self.descend(ch.mid, ch.mid, Budget(0, math.inf))
-            self.polish(ch.mid, ch.mid, Budget(0, math.inf))
 
     def descend(self, q, seed, budget, soft: bool = True):
         max_it = 0 if budget.spent() else min(self.cfg.cmax, budget.left)
@@ -114,19 +113,6 @@ class CompiledGoalSearch(GoalSearch):
                                    *self.chain_args, *self.limits, self.rule, self.block_cuts,
                                    _LAGS, np.array(q, dtype=float), np.array(seed, dtype=float),
                                    int(max_it), bool(soft))
-        budget.left -= used
-        budget.used += used
-        return q, cost, E
-
-    def polish(self, q, seed, budget):
-        """:meth:`GoalSearch.polish` in one compiled call (``goal_fast.polish``)."""
-        from . import goal_fast, goal_polish
-        h = goal_polish.H_STEP * np.asarray(self.solver.joint_scale, dtype=float)
-        q, cost, E, used = goal_fast.polish(
-            *self.forms, np.ascontiguousarray(self.tol, dtype=float),
-            np.ascontiguousarray(self.scales, dtype=float), *self.chain_args, *self.limits[:2],
-            h, np.array(q, dtype=float), np.array(seed, dtype=float),
-            int(min(goal_polish.MAX_ITERATIONS, budget.left)))
         budget.left -= used
         budget.used += used
         return q, cost, E

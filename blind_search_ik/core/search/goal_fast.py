@@ -12,8 +12,7 @@ import numpy as np
 from numba import njit
 
 from ..goals.compiled import affine, element
-from . import goal_polish
-from .goal_compiled import _function_list, _met, links_from, total
+from .goal_compiled import _function_list, links_from
 
 _LISTS: dict = {}
 _LISTS_KEPT = 64  # typed Lists kept (one per tuple of kernels; user kernels make more)
@@ -166,59 +165,3 @@ def values_at(fns, params, poffs, eoffs, hard, G, ew, src, link_el, link_off, ne
     links_at(G, ew, src, link_el, link_off, needed, q, T)
     for i in range(len(fns)):
         costs[i] = fns[i](T, q, seed, params[poffs[i]:poffs[i + 1]], E[eoffs[i]:eoffs[i + 1]])
-
-
-_lm_step = njit(cache=True, nogil=True)(goal_polish.lm_step)
-
-
-@njit(cache=True, nogil=True)
-def polish(fns, params, poffs, eoffs, hard, tol, scales, G, ew, src, link_el, link_off,
-           needed, lo, hi, h, q, seed, max_it):
-    """:func:`~.goal_polish.polish_numpy` in one compiled call; returns ``(q, hard cost,
-    hard errors, iterations)``."""
-    chain = (G, ew, src, link_el, link_off, needed)
-    n, P = q.shape[0], tol.shape[0]
-    C = np.zeros((G.shape[0] + 1, 4, 4))
-    for k in range(4):
-        C[:, k, k] = 1.0
-    M, T = np.zeros((4, 4)), np.zeros((link_el.shape[0], 4, 4))
-    for i in range(T.shape[0]):
-        T[i, 3, 3] = 1.0
-    E, E_try = np.zeros(P), np.zeros(P)
-    q = q.copy()
-    cost = total(fns, params, poffs, eoffs, hard, chain, q, seed, False, C, M, T, E)
-    fp, fm, fpp, d, x = np.empty(n), np.empty(n), np.zeros((n, n)), np.empty(n), np.empty(n)
-    mu, used = goal_polish.MU0, 0
-    for _ in range(max_it):
-        if _met(E, tol, 1.0):
-            break
-        used += 1
-        for j in range(n):
-            x[:] = q
-            x[j] = q[j] + h[j]
-            fp[j] = total(fns, params, poffs, eoffs, hard, chain, x, seed, False, C, M, T, E_try)
-            x[j] = q[j] - h[j]
-            fm[j] = total(fns, params, poffs, eoffs, hard, chain, x, seed, False, C, M, T, E_try)
-        for i in range(n):
-            for j in range(i + 1, n):
-                x[:] = q
-                x[i] += h[i]
-                x[j] += h[j]
-                fpp[i, j] = total(fns, params, poffs, eoffs, hard, chain, x, seed, False, C, M,
-                                  T, E_try)
-        before = cost
-        for _t in range(goal_polish.TRIES):
-            if _lm_step(cost, fp, fm, fpp, h, mu, d):
-                for j in range(n):
-                    x[j] = min(max(q[j] + d[j], lo[j]), hi[j])
-                c = total(fns, params, poffs, eoffs, hard, chain, x, seed, False, C, M, T, E_try)
-                if c < cost:
-                    q[:] = x
-                    cost = c
-                    E[:] = E_try
-                    mu = max(mu / 10.0, 1e-9)
-                    break
-            mu *= 10.0
-        if not cost < (1.0 - goal_polish.PROGRESS) * before:
-            break
-    return q, cost, E, used

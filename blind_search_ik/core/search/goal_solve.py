@@ -3,14 +3,13 @@ else the goal search (compiled when every term has a compiled form, else numpy).
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
 from ..goals import Goal, Term
 from ..result import CONVERGED, SearchResult
-from .goal_toward import toward
+from .goal_toward import fast_nearest, kernel_solver, largest as _largest, report, toward
 from .problem import Budget
 
 
@@ -84,63 +83,19 @@ def _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0) -> SearchR
                         restarts, clamped, errors)
 
 
-def report(solver, bound, q, seed):
-    """``bound.report(q, seed)``, from the terms' compiled forms when it can."""
-    if solver.backend.kernels is None:
-        return bound.report(q, seed)
-    from .goal_fast import report as compiled_report
-    return compiled_report(solver, bound, q, seed)
-
-
-def fast_nearest(solver, bound, q_seed):
-    """``goal_fast.nearest`` when numba is on and the goal's one hard term has a compiled
-    nearest pose, else None."""
-    if solver.backend.kernels is None or len(bound.hard) != 1:
-        return None
-    from .goal_fast import nearest
-    return nearest(solver, bound, q_seed)
-
-
 def searcher(solver, bound):
     """The compiled goal search when numba is on and every term has a compiled form,
     else the numpy one."""
     from .goal_search import GoalSearch
     if solver.backend.kernels is not None:
-        from .goal_compiled import CompiledGoalSearch, compiled_terms, preload  # needs numba
+        from .goal_compiled import compiled_terms  # needs numba
+        from .goal_polish_compiled import preload
         preload(solver)
         forms = compiled_terms(bound)
         if forms is not None:
-            return CompiledGoalSearch(solver, bound, forms)
+            from .goal_polish_compiled import PolishedGoalSearch
+            return PolishedGoalSearch(solver, bound, forms)
     return GoalSearch(solver, bound)
-
-
-def kernel_solver(solver, changes: dict, q_pref):
-    """``solver`` itself when ``changes`` and ``q_pref`` are its settings, else a solver
-    with them (built once per setting and kept on ``solver``)."""
-    cfg = solver.config
-    same = all(getattr(cfg, k) == v for k, v in changes.items())
-    if same and (q_pref is None or np.array_equal(q_pref, solver.q_preferred)):
-        return solver
-    cache = solver.__dict__.setdefault("_goal_solvers", {})
-    key = (tuple(sorted(changes.items())), None if q_pref is None else q_pref.tobytes())
-    if key not in cache:
-        cache[key] = type(solver)(solver.chain, cfg.replace(**changes),
-                                  solver.q_preferred if q_pref is None else q_pref)
-    return cache[key]
-
-
-def _largest(bound, errors: dict):
-    """``(position error [m], orientation error [rad])``: the largest hard part of each
-    unit (0 when the goal has none)."""
-    p = o = 0.0
-    for t in bound.hard:
-        for suffix, unit in t.parts:
-            value = errors[t.name if len(t.parts) == 1 else f"{t.name}.{suffix}"]
-            if unit == "m":
-                p = max(p, value) if math.isfinite(value) else math.inf
-            else:
-                o = max(o, value) if math.isfinite(value) else math.inf
-    return p, o
 
 
 def solve_goal_batch(solver, goals, seeds=None):

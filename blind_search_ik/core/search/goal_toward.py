@@ -11,6 +11,7 @@ toward the nearest pose at its own seed.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -22,7 +23,6 @@ from .problem import Budget
 def toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> SearchResult:
     """Solve toward ``near = bound.nearest(...)`` from ``q_start``, then from restarts,
     within half the budget; success by the goal's own test. ``q0``: the clamped seed."""
-    from .goal_solve import _largest, report
     cfg = solver.config
     T, changes, q_pref = near
     kernels = toward_solver(solver, changes, q_pref)
@@ -51,7 +51,7 @@ def toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Sea
         budget.left -= result.iterations
         budget.used += result.iterations
         ok, errors, _ = report(solver, bound, result.q, q0)
-    p_err, o_err = _largest(bound, errors)
+    p_err, o_err = largest(bound, errors)
     out = SearchResult.of(result.q, ok, p_err, o_err, budget.used,
                           CONVERGED if ok else result.reason, time.perf_counter() - t0,
                           attempt, clamped)
@@ -62,7 +62,6 @@ def toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Sea
 def nearest_at(solver, bound, q):
     """``(bound.nearest at q, q clamped)``, compiled when it can; None when there is no
     nearest pose there."""
-    from .goal_solve import fast_nearest
     found = fast_nearest(solver, bound, q)
     if found is not None:
         return None if found[0] is None else (found[0], found[1])
@@ -79,10 +78,9 @@ def toward_solver(solver, changes: dict, q_pref, restarts: int = 0):
     key = (tuple(changes.items()), None if q_pref is None else q_pref.tobytes(), restarts)
     found = cache.get(key)
     if found is None:
-        from .goal_solve import kernel_solver
         cfg = solver.config
         if solver.backend.kernels is not None:
-            from .goal_compiled import preload
+            from .goal_polish_compiled import preload
             preload(solver)  # a fallback search's kernels: loaded once, outside the budget
         full = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
                     orientation_tolerance=min(max(changes["orientation_tolerance"], 1e-9), 3.2),
@@ -90,3 +88,49 @@ def toward_solver(solver, changes: dict, q_pref, restarts: int = 0):
                     timeout=max(1e-4, 0.5 * cfg.timeout), restarts=restarts)
         found = cache[key] = kernel_solver(solver, full, q_pref)
     return found
+
+
+def report(solver, bound, q, seed):
+    """``bound.report(q, seed)``, from the terms' compiled forms when it can."""
+    if solver.backend.kernels is None:
+        return bound.report(q, seed)
+    from .goal_fast import report as compiled_report
+    return compiled_report(solver, bound, q, seed)
+
+
+def fast_nearest(solver, bound, q_seed):
+    """``goal_fast.nearest`` when numba is on and the goal's one hard term has a compiled
+    nearest pose, else None."""
+    if solver.backend.kernels is None or len(bound.hard) != 1:
+        return None
+    from .goal_fast import nearest
+    return nearest(solver, bound, q_seed)
+
+
+def kernel_solver(solver, changes: dict, q_pref):
+    """``solver`` itself when ``changes`` and ``q_pref`` are its settings, else a solver
+    with them (built once per setting and kept on ``solver``)."""
+    cfg = solver.config
+    same = all(getattr(cfg, k) == v for k, v in changes.items())
+    if same and (q_pref is None or np.array_equal(q_pref, solver.q_preferred)):
+        return solver
+    cache = solver.__dict__.setdefault("_goal_solvers", {})
+    key = (tuple(sorted(changes.items())), None if q_pref is None else q_pref.tobytes())
+    if key not in cache:
+        cache[key] = type(solver)(solver.chain, cfg.replace(**changes),
+                                  solver.q_preferred if q_pref is None else q_pref)
+    return cache[key]
+
+
+def largest(bound, errors: dict):
+    """``(position error [m], orientation error [rad])``: the largest hard part of each
+    unit (0 when the goal has none)."""
+    p = o = 0.0
+    for t in bound.hard:
+        for suffix, unit in t.parts:
+            value = errors[t.name if len(t.parts) == 1 else f"{t.name}.{suffix}"]
+            if unit == "m":
+                p = max(p, value) if math.isfinite(value) else math.inf
+            else:
+                o = max(o, value) if math.isfinite(value) else math.inf
+    return p, o
