@@ -33,6 +33,14 @@ COLLISION_SPEC = {
     "collision_margin": (0.01, 0.0, 1.0, "m", "the smallest allowed distance between two "
                          "checked bodies; an answer closer than this is refused and nothing "
                          "moves"),
+    "collision_slowdown_distance": (0.1, 0.0, 10.0, "m", "streamed motions (servo, and "
+                                    "direct steps) slow down closer than this: their velocity "
+                                    "caps scale from 1 here to 0 at half of collision_margin "
+                                    "(the distance a motion keeps on its way), never below a "
+                                    "tenth of them nor faster than the acceleration cap; a step "
+                                    "that would come closer is not sent and the arm brakes "
+                                    "from the last one; 0: no slow-down (the stop stays), "
+                                    "else above collision_margin"),
     "mesh_path": (STRING_ARRAY, None, None, "-", "directories collision meshes may come "
                   "from, besides the AMENT_PREFIX_PATH share directories; no mesh outside "
                   "them is opened"),
@@ -62,7 +70,8 @@ def collision_checker(setup, values: dict, srdf_text: str = "", positions=None):
     Raises:
         ValueError: naming the parameter: an unknown ``check_collisions``, a margin out
             of range, ``check_collisions`` true on a model without collision geometry on
-            the chain, a bad obstacle, an SRDF that cannot be read or names unknown links.
+            the chain, a bad obstacle, an SRDF that cannot be read or names unknown links, a
+            ``collision_slowdown_distance`` neither 0 nor above the margin.
     """
     get = {k: values.get(k, spec[0]) for k, spec in COLLISION_SPEC.items()}
     mode = str(get["check_collisions"]).strip().lower()
@@ -73,6 +82,11 @@ def collision_checker(setup, values: dict, srdf_text: str = "", positions=None):
     low, high = COLLISION_SPEC["collision_margin"][1:3]
     if not low <= margin <= high:
         raise ValueError(f"collision_margin must be in [{low}, {high}] m, got {margin!r}")
+    slowdown = float(get["collision_slowdown_distance"])
+    low, high = COLLISION_SPEC["collision_slowdown_distance"][1:3]
+    if not (low <= slowdown <= high and (slowdown == 0.0 or slowdown > margin)):
+        raise ValueError(f"collision_slowdown_distance must be 0 (off) or in (collision_margin "
+                         f"{margin:g}, {high}] m, got {slowdown!r}")
     if mode == "false":
         return None, []
     roots = [] if get["mesh_path"] == STRING_ARRAY else list(get["mesh_path"] or [])
@@ -97,6 +111,7 @@ def collision_checker(setup, values: dict, srdf_text: str = "", positions=None):
         except ValueError as exc:
             raise ValueError(f"collision_obstacles: {exc}") from exc
         checker.set_positions(checker.positions)
+    checker.slowdown_distance = slowdown  # [m] read by app.motion_guard
     return checker, geometry.warnings
 
 

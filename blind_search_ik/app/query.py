@@ -37,6 +37,9 @@ class IkQuery:
         timeout: time budget [s]; 0: the node's own ``timeout``.
         terms: :class:`~.goals.TermRequest` s; empty: the pose above is the goal, else
             the pose is not used.
+        avoid_collisions: with the node's collision checking on, the answer keeps
+            ``collision_margin`` (else GOAL_IN_COLLISION); False: collision-blind. Without
+            checking on, it changes nothing.
     """
 
     position: tuple
@@ -46,6 +49,7 @@ class IkQuery:
     seed_positions: tuple = ()
     timeout: float = 0.0
     terms: tuple = ()
+    avoid_collisions: bool = True
 
 
 def seed_joints(chain, names, positions, current):
@@ -163,7 +167,8 @@ class QueryAnswerer:
         if problem:
             return refuse(oc.INVALID_ROBOT_STATE, f"invalid seed: {problem}", T)
         solver = self._solver(snapshot.setup, config)
-        goal = with_clearance(goal, T, snapshot.checker, config.position_only)
+        checker = snapshot.checker if query.avoid_collisions else None
+        goal = with_clearance(goal, T, checker, config.position_only)
         self.solves_started += 1
         if goal is None:
             result = solver.solve(T, q0)
@@ -173,8 +178,8 @@ class QueryAnswerer:
             except ValueError as exc:  # refused when bound to the chain (a q_ref's length)
                 return refuse(oc.INVALID_GOAL_CONSTRAINTS, f"invalid goal: {exc}")
         code, message = oc.outcome_code(result.success, result.reason), result.reason
-        collision = answer_refusal(snapshot.checker, result.q) if result.success else \
-            failure_refusal(snapshot.checker, result)
+        collision = answer_refusal(checker, result.q) if result.success else \
+            failure_refusal(checker, result)
         if collision:
             code, message = oc.GOAL_IN_COLLISION, collision
         problem = setpoint_problem(chain, result.q)

@@ -23,7 +23,9 @@ from .collision_setup import failure_refusal, path_refusal, with_clearance
 from .commands import BrakeRun, JointRun
 from .jobs import Job
 from .motion import ServoRun, ServoStep, setpoint_problem
+from .motion_guard import cap_scale, step_refusal
 from .outputs import Plan
+from .work_stops import MotionStops
 
 def waypoint_timeout(timeout: float, period: float) -> float:
     """The time budget [s] of a servo waypoint solve: one control ``period``, or less when the
@@ -38,7 +40,7 @@ def solver_error(exc: Exception) -> str:
     return f"solver error: {type(exc).__name__}: {exc}"
 
 
-class MotionWork:
+class MotionWork(MotionStops):
     """Solves and motions of :class:`~.controller.IkController` (which sets ``lock``,
     ``setup``, ``config``, ``settings``, ``q``, ``dq``, ``measured``, ``motion``,
     ``_motion_job``, ``_pending``, ``_solving``, ``_solvers``, ``stats``, ``stopped``, and
@@ -218,8 +220,12 @@ class MotionWork:
         elif plan is not None:
             plan = Plan(plan.now, [], run.q.copy(), run.dq.copy(), plan.now)
         wanted = self.steps_wanted(plan)
+        if self.checker is not None and not isinstance(run, BrakeRun):  # slow near obstacles
+            caps = self.caps()
+            run.caps = caps * cap_scale(self.checker, run.q, run.dq, caps, self._acc())
+        q0 = run.q.copy()  # where this period's steps start
         if not isinstance(run, ServoRun):  # no solve: all of it under the lock
-            return self._advance(run, plan, self._steps(run, wanted))
+            return self._advance(run, plan, self._steps(run, wanted), q0)
         self.lock.release()  # the waypoint solves run outside the lock
         try:
             steps = self._steps(run, wanted)
@@ -227,7 +233,7 @@ class MotionWork:
             self.lock.acquire()
         if self.motion is not run:
             return self.motion is not None
-        return self._advance(run, plan, steps)
+        return self._advance(run, plan, steps, q0)
 
     @staticmethod
     def _steps(run, wanted: int) -> list:
@@ -244,11 +250,12 @@ class MotionWork:
                 break
         return out
 
-    def _advance(self, run, plan, steps) -> bool:
-        """Publish the steps of ``run`` (the current motion); finish the target at its end."""
+    def _advance(self, run, plan, steps, q0) -> bool:
+        """Publish the steps of ``run`` (the current motion, its steps from ``q0 (n,)``);
+        finish the target at its end."""
         job = self._motion_job if not isinstance(run, BrakeRun) else None
         if job is not None and self.checker is not None:
-            steps = self._clear_steps(steps)
+            steps = self._clear_steps(steps, q0)
         moves = [(s.q, dq) for s, dq in steps if s.q is not None and not s.failed]
         last = steps[-1][0]
         self.stats["overruns"] += sum(1 for s, _ in steps if s.overrun)
@@ -273,104 +280,20 @@ class MotionWork:
                 self._end(job, "solved", run.solves[-1].reason, run.solves, q=last.q)
         return self.motion is not None
 
-    def _clear_steps(self, steps) -> list:
-        """``steps`` up to the first whose move from the previous setpoint fails the exact
-        collision check, which becomes a failed step naming the two bodies."""
-        out, q = [], self.q
+    def _clear_steps(self, steps, q0) -> list:
+        """``steps`` up to the first that fails :func:`motion_guard.step_refusal` (its segment
+        or its braking path too close; the first from ``q0 (n,)``), which becomes a failed
+        step naming the two bodies."""
+        out, q, acc = [], q0, self._acc()
         for step, dq in steps:
             if step.q is not None and not step.failed:
-                why = path_refusal(self.checker, q, step.q, ending="the motion stops before it",
-                                   end_clear=False)
+                why = step_refusal(self.checker, q, step.q, dq, acc)
                 if why:
                     out.append((ServoStep(None, False, True, step.result, why), None))
                     return out
                 q = step.q
             out.append((step, dq))
         return out
-
-    def _brake(self) -> str:
-        """Bring the arm to rest under the acceleration cap from where it is, then hold: one
-        trajectory to rest, or a :class:`commands.BrakeRun` of position commands."""
-        if self.settings.command_out_type == "none":
-            return ""
-        if self._trajectory_out():
-            return "braking to rest" if self._brake_trajectory() else ""
-        if self.last_pub is not None and np.any(self.dq):
-            self.motion, self._motion_job = BrakeRun(self.q, self.dq, self._acc()), None
-            return "braking to rest"
-        return ""
-
-    def _hold_if_stale(self) -> bool:
-        """True while the measured joints are stale: the motion brakes to rest and holds
-        (flag raised once); once they are fresh it resumes from rest, under the ramp."""
-        stale = self.joint_states_problem()
-        run = self.motion
-        if stale and not self._paused:
-            values = dict(self._motion_job.info if self._motion_job else {},
-                          outcome="paused", reason=stale)
-            self._emit_outcome(False, False, f"{stale}: braking to rest and holding", values)
-            self._paused = BrakeRun(self.q, self.dq, self._acc())
-            if self._trajectory_out():
-                self._brake_trajectory()
-        elif stale and not self._trajectory_out():
-            step = self._paused.step()
-            if np.any(self._paused.dq) or not step.done:
-                self._publish_position(step.q, self._paused.dq)
-        elif not stale and self._paused:
-            self._log("info", "joint_states are fresh again: the motion resumes from rest")
-            self.q, _ = self.start_state()
-            self.dq = np.zeros(self.setup.chain.n)
-            if hasattr(run, "dq"):
-                run.q, run.dq = self.q.copy(), self.dq.copy()
-            self._paused = False
-        return bool(stale)
-
-    def stop(self) -> str:
-        """Brake every joint to rest under the acceleration cap, then hold; latch: targets
-        are refused until :meth:`start`.
-
-        Each dropped target (the motion's, a direct solve's, the pending one)
-        is finished with the flag raised and the reason ``"stopped"``
-        (PREEMPTED on ``emit_result``).
-
-        Returns:
-            What was stopped, or ``"nothing to stop"`` (latched either way).
-        """
-        with self.lock:
-            self.stopped, what = True, []
-            if self.motion is not None and not isinstance(self.motion, BrakeRun):
-                run, self.motion = self.motion, None
-                self._end(self._motion_job, "stopped", "stopped", run.solves, q=run.q)
-                what.append("the motion in progress")
-            if self._solving is not None:
-                job, self._solving = self._solving, None
-                self._end(job, "stopped", "stopped", [])
-                what.append("the solve in progress")
-            if self._pending is not None:
-                job, self._pending = self._pending, None
-                self._end(job, "stopped", "stopped", [])
-                what.append("the pending target")
-            braking = self._brake() if self.motion is None else "braking to rest"
-            if braking:
-                what.append(f"the arm ({braking})")
-            done = f"stopped {' and '.join(what)}" if what else "nothing to stop"
-            return f"{done}; targets are refused until ~/start"
-
-    def start(self) -> str:
-        """Release the latch of :meth:`stop`: targets are taken again."""
-        with self.lock:
-            was, self.stopped = self.stopped, False
-            return "targets are taken again" if was else "not stopped: targets were taken"
-
-    def _drop_motion(self, why: str) -> None:
-        """A newer target or a mode change supersedes the motion: PREEMPTED, no flag.
-
-        ``why`` names the motion with ``{}`` ("the servo motion" or "the capped steps")."""
-        run, self.motion = self.motion, None
-        if run is not None and not isinstance(run, BrakeRun):
-            self.stats["dropped"] += 1
-            what = "the servo motion" if isinstance(run, ServoRun) else "the capped steps"
-            self._preempt(self._motion_job, why.format(what), run.q, run.solves)
 
 
 __all__ = ["MotionWork", "solver_error"]

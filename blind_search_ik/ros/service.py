@@ -74,11 +74,13 @@ def term_request(msg) -> TermRequest:
 
 
 def query_of(request) -> IkQuery:
-    """The plain-values question of a ComputeIK request."""
+    """The plain-values question of a ComputeIK request (an interface package built before
+    ``avoid_collisions`` existed: true, its default)."""
     position, quat = pose_arrays(request.target.pose)
     return IkQuery(tuple(position), tuple(quat), request.target.header.frame_id,
                    tuple(request.seed.name), tuple(request.seed.position),
-                   float(request.timeout), tuple(term_request(t) for t in request.terms))
+                   float(request.timeout), tuple(term_request(t) for t in request.terms),
+                   bool(getattr(request, "avoid_collisions", True)))
 
 
 class ComputeIkServer:

@@ -77,11 +77,12 @@ class RigActions:
         return stamp_text(msg.header.stamp)
 
     def ask_async(self, T=None, frame_id: str = "", seed=None, timeout: float = 0.0,
-                  msg: PoseStamped = None, terms=()):
+                  msg: PoseStamped = None, terms=(), avoid_collisions: bool | None = None):
         """Call compute_ik (a (4, 4) pose or a ready PoseStamped, or GoalTerm ``terms``);
         returns the future.
 
-        ``seed`` is None (empty) or ``(names, positions)``."""
+        ``seed`` is None (empty) or ``(names, positions)``; ``avoid_collisions`` None leaves
+        the request's default (true)."""
         assert self.ik_client is not None, "blind_search_ik_interfaces does not import"
         assert self.ik_client.wait_for_service(timeout_sec=TIMEOUT), "no compute_ik service"
         req = self.srv_type.Request()
@@ -92,6 +93,8 @@ class RigActions:
             req.seed.name = list(seed[0])
             req.seed.position = [float(v) for v in seed[1]]
         req.timeout = float(timeout)
+        if avoid_collisions is not None:
+            req.avoid_collisions = bool(avoid_collisions)
         return self.ik_client.call_async(req)
 
     def ask(self, *args, **kwargs):
