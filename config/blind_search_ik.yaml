@@ -117,6 +117,8 @@
     check_collisions: "auto"
     # the smallest allowed distance between two checked bodies; an answer closer than this is refused and nothing moves [m]; range [0, 1]
     collision_margin: 0.01
+    # streamed motions (servo, and direct steps) slow down closer than this: their velocity caps scale from 1 here to 0 at half of collision_margin (the distance a motion keeps on its way), never below a tenth of them nor faster than the acceleration cap; a step that would come closer is not sent and the arm brakes from the last one; 0: no slow-down (the stop stays), else above collision_margin [m]; range [0, 10]
+    collision_slowdown_distance: 0.1
     # directories collision meshes may come from, besides the AMENT_PREFIX_PATH share directories; no mesh outside them is opened [-]
     mesh_path: []
     # SRDF file whose <disable_collisions> pairs are not checked (the robot_description_semantic topic wins); empty: pairs sampled [-]

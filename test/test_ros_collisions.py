@@ -7,69 +7,13 @@ CollisionChecker built here from the same URDF and scene), not the node's own ch
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import Point, PointStamped
 from visualization_msgs.msg import Marker, MarkerArray
 
 from blind_search_ik.app import outcomes as oc
-from blind_search_ik.core.collision.checker import CollisionChecker
-from blind_search_ik.core.collision.geometry import load_geometry
-from blind_search_ik.core.collision.scene import load_obstacles
-from blind_search_ik.core.goals import Goal, build_term
-from blind_search_ik.core.search.solver import BlindSearchSolver
-from blind_search_ik.ros.conversions import pose_stamped
-from collision_helpers import ARM4
-from core_helpers import ETOL, require_interfaces, untimed
-
-MARGIN = 0.02
-TABLE_YAML = "table: {type: box, size: [0.5, 1.2, 0.04], xyz: [0.55, 0.0, 0.30]}"
-POINT = np.array([0.55, 0.0, 0.40])  # 8 cm above the table top
-IN_TABLE = np.array([0.55, 0.0, 0.30])  # the table's middle: no clear answer reaches it
-SEED = [-0.67, 1.56, -1.36, 0.49]
-SCENE = dict(urdf_path=ARM4, base_link="base_link", tip_link="tool", initial_positions=SEED,
-             collision_margin=MARGIN, collision_obstacles=TABLE_YAML, max_iterations=1500)
-
-
-@pytest.fixture(autouse=True)
-def _interfaces(ros):
-    require_interfaces()
-    chain = load_geometry(ARM4).model.chain("base_link", "tool")
-    ros.chains.setdefault(tuple(chain.joint_names), chain)  # the harness checks its commands
-
-
-@pytest.fixture(scope="module")
-def coal_check():
-    """``check(q, extra_obstacles=None) -> Verdict``: the exact check of the table scene
-    (plus any obstacles given), built here."""
-    geometry = load_geometry(ARM4)
-    chain = geometry.model.chain("base_link", "tool")
-
-    def check(q, extra=None):
-        scene = load_obstacles(TABLE_YAML) + (load_obstacles(extra) if extra else [])
-        return CollisionChecker(geometry, chain, MARGIN, scene).verify(np.asarray(q, float))
-    return check
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _clearance_kernels_compiled():
-    """One clearance goal solve in this process first (the node's solves run in process):
-    a first compilation inside a request would outlast the harness's wait."""
-    geometry = load_geometry(ARM4)
-    chain = geometry.model.chain("base_link", "tool")
-    checker = CollisionChecker(geometry, chain, MARGIN, load_obstacles(TABLE_YAML))
-    solver = BlindSearchSolver(chain, untimed(max_iterations=20))
-    solver.solve(Goal([build_term("position", point=POINT),
-                       build_term("clearance", checker=checker)]), chain.mid)
-
-
-def point_msg(p) -> PointStamped:
-    msg = PointStamped()
-    msg.point = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-    return msg
-
-
-def tip_of(q) -> np.ndarray:
-    chain = load_geometry(ARM4).model.chain("base_link", "tool")
-    return chain.fk(np.asarray(q, float))[:3, 3]
+from core_helpers import ETOL
+from ros_collision_helpers import (IN_TABLE, MARGIN, POINT, SCENE, SEED, TABLE_YAML,  # noqa: F401
+                                   _clearance_kernels_compiled, _interfaces, arm_chain,
+                                   coal_check, marker, point_msg, position_term, tip_of)
 
 
 def test_table_top_scene_from_parameters_keeps_the_margin(rig, coal_check):
@@ -97,27 +41,12 @@ def test_table_top_scene_from_parameters_keeps_the_margin(rig, coal_check):
         assert coal_check(sp.position).distance >= 0.5 * MARGIN
 
 
-def marker(action, ns="live", id_=0, xyz=(0.0, 0.0, 0.0), radius=0.0) -> Marker:
-    m = Marker(ns=ns, id=id_, type=Marker.SPHERE, action=action)
-    m.header.frame_id = "base_link"
-    m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in xyz)
-    m.pose.orientation.w = 1.0
-    m.scale.x = m.scale.y = m.scale.z = 2.0 * radius
-    return m
-
-
-def position_term(p):
-    from blind_search_ik_interfaces.msg import GoalTerm
-
-    return GoalTerm(kind="position", point=Point(x=float(p[0]), y=float(p[1]), z=float(p[2])))
-
-
 def test_a_marker_obstacle_added_then_deleted_changes_the_answers(rig, coal_check):
     """compute_ik of one tip position: a sphere marker on the first answer's link3 gives an
     answer clear of it; deleting the marker gives the first answer again (same seed, same
     scene)."""
     r = rig(**SCENE)
-    chain = load_geometry(ARM4).model.chain("base_link", "tool")
+    chain = arm_chain()
     terms = [position_term(chain.fk(np.array([0.3, 0.6, 0.5, 0.4]))[:3, 3])]
     first = r.ask(terms=terms)
     assert first.error_code == oc.SUCCESS, first.message
