@@ -1,0 +1,104 @@
+"""The slow-down and the stop of streamed motions near obstacles (app.motion_guard), on the
+probe fixture: a sphere (radius 0.05) whose centre is the joints q, and a pillar sphere
+(radius 0.1) at (-0.5, 0, 0), so every distance has a closed form."""
+
+import re
+
+import numpy as np
+import pytest
+
+from blind_search_ik.app.collision_setup import collision_checker
+from blind_search_ik.app.commands import BrakeRun
+from blind_search_ik.app.motion_guard import (MIN_SCALE, brake_end, cap_scale, floor_of,
+                                              slowdown_scale, step_refusal)
+from blind_search_ik.app.profile import braking_tail, point_state
+from blind_search_ik.app.robot_setup import load_robot_setup
+from collision_helpers import PROBE
+
+MARGIN, SLOWDOWN = 0.02, 0.1
+PILLAR = np.array([-0.5, 0.0, 0.0])
+
+
+def gap(q) -> float:
+    """The closed-form distance [m] of the probe from the pillar."""
+    return float(np.linalg.norm(np.asarray(q) - PILLAR)) - 0.15
+
+
+@pytest.fixture(scope="module")
+def checker():
+    setup = load_robot_setup(urdf_path=PROBE, base_link="base", tip_link="probe")
+    checker, _ = collision_checker(setup, {"collision_margin": MARGIN,
+                                           "collision_slowdown_distance": SLOWDOWN})
+    assert checker.slowdown_distance == SLOWDOWN and floor_of(checker) == 0.5 * MARGIN
+    return checker
+
+
+def test_the_scale_is_linear_from_the_slowdown_distance_to_the_floor():
+    assert slowdown_scale(0.2, 0.01, 0.1) == 1.0
+    assert slowdown_scale(0.1, 0.01, 0.1) == 1.0
+    assert slowdown_scale(0.055, 0.01, 0.1) == pytest.approx(0.5, abs=1e-15)
+    assert slowdown_scale(0.01, 0.01, 0.1) == 0.0 and slowdown_scale(-0.1, 0.01, 0.1) == 0.0
+    assert slowdown_scale(0.02, 0.01, 0.0) == 1.0  # off: only the floor
+
+
+def test_brake_end_is_where_brake_run_and_the_braking_tail_come_to_rest():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q, dq = rng.uniform(-1, 1, 3), rng.uniform(-0.02, 0.02, 3)
+        acc = rng.uniform(1e-4, 4e-3, 3)
+        run = BrakeRun(q, dq, acc)
+        while not run.step().done:
+            pass
+        np.testing.assert_allclose(brake_end(q, dq, acc), run.q, rtol=0, atol=1e-12)
+        dt = 0.02  # the trajectory's tail of the same step, from its point
+        P, W = point_state(q, dq, dt)
+        tail, _ = braking_tail(P, W, acc / dt ** 2, dt)
+        # it stops on the same line, no further than BrakeRun
+        s = (tail[-1] - q) @ (run.q - q) / max((run.q - q) @ (run.q - q), 1e-300)
+        assert -1e-9 <= s <= 1 + 1e-9
+        np.testing.assert_allclose(tail[-1], q + s * (run.q - q), atol=1e-12)
+    assert np.array_equal(brake_end(q, dq, None), q)
+
+
+def test_cap_scale_follows_the_distance_and_brakes_within_the_acceleration_cap(checker):
+    caps, acc = np.full(3, 0.02), np.full(3, 0.002)  # one acceleration step: 0.1 of the cap
+    far = PILLAR + [0.35, 0.0, 0.0]  # 0.2 m away
+    assert cap_scale(checker, far, np.zeros(3), caps, acc) == 1.0
+    for d in (0.08, 0.055, 0.03, 0.012):
+        q = PILLAR + [0.15 + d, 0.0, 0.0]
+        s = max(MIN_SCALE, (d - 0.01) / (SLOWDOWN - 0.01))
+        assert cap_scale(checker, q, np.zeros(3), caps, acc) == pytest.approx(s, abs=1e-9)
+        fast = np.array([-0.02, 0.0, 0.0])  # at the cap: lowered by one acceleration step
+        assert cap_scale(checker, q, fast, caps, acc) == pytest.approx(max(s, 0.9), abs=1e-9)
+
+
+def test_a_step_or_a_braking_path_below_the_floor_is_refused(checker):
+    acc = np.full(3, 0.002)
+    start = PILLAR + [0.15 + 0.03, 0.0, 0.0]  # 3 cm from the pillar
+    slow = np.array([-0.002, 0.0, 0.0])
+    assert step_refusal(checker, start, start + slow, slow, acc) == ""
+    into = np.array([-0.019, 0.0, 0.0])  # ends 1.1 cm away: its braking path crosses 1 cm
+    assert gap(start + into) > 0.01 and gap(brake_end(start + into, into, acc)) < 0.01
+    why = step_refusal(checker, start, start + into, into, acc)
+    match = re.fullmatch(r"answer refused: collision: pillar and probe would be (-?\d\.\d{4}) m "
+                         r"apart on its braking path \(the motion keeps 0\.0100 m, "
+                         r"collision_margin 0\.0200 m\); the motion slowed and stops before it",
+                         why)
+    assert match, why
+    assert float(match[1]) < 0.01
+    over = np.array([-0.025, 0.0, 0.0])  # the step itself ends 0.5 cm away
+    assert "0.0050 m apart on the step" in step_refusal(checker, start, start + over, over,
+                                                         None)
+    close = PILLAR + [0.155, 0.0, 0.0]  # 5 mm: already below the floor (an obstacle came)
+    away, nearer = np.array([0.001, 0, 0]), np.array([-0.001, 0, 0])
+    assert step_refusal(checker, close, close + away, away, acc) == ""
+    assert "0.00" in step_refusal(checker, close, close + nearer, nearer, acc)
+
+
+@pytest.mark.parametrize("value", [0.01, 0.02, -0.1, 11.0])
+def test_a_slowdown_distance_neither_off_nor_above_the_margin_is_refused(value):
+    setup = load_robot_setup(urdf_path=PROBE, base_link="base", tip_link="probe")
+    with pytest.raises(ValueError, match=r"collision_slowdown_distance must be 0 \(off\) or "
+                       r"in \(collision_margin 0.02, 10.0\] m"):
+        collision_checker(setup, {"collision_margin": 0.02,
+                                  "collision_slowdown_distance": value})
