@@ -72,7 +72,7 @@ def assert_stopped_short(r, stamp, flag, obstacle):
                      r"collision_margin 0\.0200 m\); the motion slowed and stops before it$",
                      reason)
     assert match, reason
-    assert match[1].startswith("link") and match[2] == obstacle and float(match[3]) < FLOOR
+    assert match[1].startswith("link") and match[2] == obstacle and float(match[3]) <= FLOOR  # rounded
 
 
 def test_a_servo_line_through_a_box_slows_and_stops_short(rig, coal_check):
@@ -128,3 +128,26 @@ def test_a_direct_run_stops_short_of_a_box_that_came_during_it(rig, coal_check):
     direction = (Q[-1] - np.array(SEED)) / np.linalg.norm(Q[-1] - np.array(SEED))
     off_line = Q - np.array(SEED) - np.outer((Q - np.array(SEED)) @ direction, direction)
     assert np.max(np.abs(off_line)) <= 1e-9
+
+
+def test_a_servo_line_with_trajectory_output_stops_short(rig, coal_check):
+    """The same line with joint_trajectory_controller's messages (the mock controller): every
+    point of every message, its braking tail included, and the straight motion between two
+    points keep the floor; the arm comes to rest short of the box."""
+    chain = arm_chain()
+    r = rig(controller="trajectory", **dict(SCENE, collision_obstacles=f"{TABLE_YAML}\n"
+                                            f"{BOX_YAML}"), mode="servo", position_only=True,
+            control_rate=RATE, acceleration_time=ACC_TIME, collision_slowdown_distance=SLOWDOWN)
+    stamp = r.send(chain.fk(FAR))
+    flag = wait_done(r, stamp)
+    assert_stopped_short(r, stamp, flag, "box")
+    assert len(r.setpoints) > 20
+    check = lambda q: coal_check(q, BOX_YAML)  # noqa: E731
+    for sp in r.setpoints:
+        names = list(sp.msg.joint_names)
+        index = [names.index(n) for n in chain.joint_names]
+        points = np.array([np.asarray(p.positions)[index] for p in sp.msg.points])
+        assert_clear(points, check, FLOOR)
+    assert r.settle()
+    q, _ = r.arm_joints()
+    assert check(q).distance >= FLOOR and q[0] < 0.0
