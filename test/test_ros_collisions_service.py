@@ -6,6 +6,7 @@ independent exact check (coal, built here), not the node's checker."""
 import re
 
 import numpy as np
+import pytest
 
 from blind_search_ik.app import outcomes as oc
 from core_helpers import ETOL
@@ -63,3 +64,29 @@ def test_no_clear_answer_is_goal_in_collision_naming_the_pair_and_distance(rig, 
     assert blind.error_code == oc.SUCCESS, blind.message
     assert np.linalg.norm(tip_of(blind.solution.position) - IN_TABLE) <= ETOL
     assert not coal_check(blind.solution.position).ok
+
+
+def test_the_ik_command_line_sets_the_field():
+    """``blind-search-ik ik``: true unless --no-avoid-collisions; an interface package without
+    the field refuses --no-avoid-collisions rather than dropping it."""
+    from types import SimpleNamespace
+
+    from blind_search_ik_interfaces.srv import ComputeIK
+
+    from blind_search_ik.tools.ik_client import _parser, _request
+
+    base = ["--xyz", "0.4", "0", "0.3", "--rpy", "0", "0", "0"]
+    assert _request(_parser().parse_args(base), ComputeIK).avoid_collisions is True
+    args = _parser().parse_args(base + ["--no-avoid-collisions"])
+    assert _request(args, ComputeIK).avoid_collisions is False
+
+    class OldRequest(SimpleNamespace):
+        def __init__(self):
+            super().__init__(target=ComputeIK.Request().target,
+                             seed=ComputeIK.Request().seed, timeout=0.0)
+
+    old = SimpleNamespace(Request=OldRequest)
+    assert not hasattr(_request(_parser().parse_args(base), old), "avoid_collisions")
+    with pytest.raises(ValueError, match="--no-avoid-collisions: the installed "
+                       "blind_search_ik_interfaces has no avoid_collisions field"):
+        _request(args, old)

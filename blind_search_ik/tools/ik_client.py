@@ -34,6 +34,10 @@ def _parser() -> argparse.ArgumentParser:
                    "(default: the node's current joints)")
     p.add_argument("--timeout", type=float, default=0.0,
                    help="time budget of the solve [s] (default 0: the node's own)")
+    p.add_argument("--avoid-collisions", action=argparse.BooleanOptionalAction, default=True,
+                   help="with the node's collision checking on, an answer that keeps "
+                   "collision_margin, else GOAL_IN_COLLISION (default); --no-avoid-collisions: "
+                   "collision-blind")
     p.add_argument("--service", default="/blind_search_ik/compute_ik",
                    help="service name (default: /blind_search_ik/compute_ik, the node's "
                    "private ~/compute_ik; e.g. /arm/blind_search_ik/compute_ik for a node in "
@@ -137,6 +141,11 @@ def _request(args, srv_type):
     o.x, o.y, o.z, o.w = (float(v) for v in quat)
     req.seed.name, req.seed.position = names, positions
     req.timeout = float(args.timeout)
+    if hasattr(req, "avoid_collisions"):
+        req.avoid_collisions = bool(args.avoid_collisions)
+    elif not args.avoid_collisions:
+        raise ValueError("--no-avoid-collisions: the installed blind_search_ik_interfaces has "
+                         "no avoid_collisions field; rebuild it (scripts/setup.sh)")
     return req
 
 
