@@ -102,3 +102,40 @@ def test_a_slowdown_distance_neither_off_nor_above_the_margin_is_refused(value):
                        r"in \(collision_margin 0.02, 10.0\] m"):
         collision_checker(setup, {"collision_margin": 0.02,
                                   "collision_slowdown_distance": value})
+
+
+def test_a_collision_check_that_raises_stops_the_motion_before_any_command():
+    """A checker whose distances raise: the servo run ends at its first step with the error
+    as its reason (flag raised) and no command goes out."""
+    from blind_search_ik.app.controller import IkController
+    from blind_search_ik.app.settings import NodeSettings
+    from blind_search_ik.core.config import SearchConfig
+    from blind_search_ik.core.kinematics import make_transform
+    from blind_search_ik.core.robots import TOOL_DOWN, robot_urdf
+    from core_helpers import UNTIMED, UR5_HOME
+
+    class Broken:
+        margin, slowdown_distance = 0.02, 0.1
+
+        def clearance(self, q):
+            raise RuntimeError("no distance today")
+
+        verify = clearance
+
+    commands, flags = [], []
+    setup = load_robot_setup(robot_description=robot_urdf("ur5"), tip_link="wrist_3_link")
+    ctl = IkController(setup, NodeSettings(mode="servo", initial_positions=UR5_HOME),
+                       SearchConfig(timeout=UNTIMED), commands.append,
+                       lambda ok, rejected, reason, values: flags.append((ok, reason)),
+                       lambda level, text: None)
+    ctl.set_checker(Broken())
+    T = make_transform(TOOL_DOWN, setup.chain.fk(np.array(UR5_HOME))[:3, 3] + [0.05, 0, 0])
+    assert ctl.submit(T, "", {"frame_id": "", "target_stamp": "0"})
+    ctl.work()
+    for _ in range(100):  # it ends at its first step; a bound, not a wait
+        if ctl.motion is None:
+            break
+        ctl.tick()
+    assert ctl.motion is None and commands == []
+    assert flags == [(False, "collision check error: RuntimeError: no distance today; the "
+                             "motion stops before the step")]

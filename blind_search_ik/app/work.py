@@ -23,7 +23,7 @@ from .collision_setup import failure_refusal, path_refusal, with_clearance
 from .commands import BrakeRun, JointRun
 from .jobs import Job
 from .motion import ServoRun, ServoStep, setpoint_problem
-from .motion_guard import cap_scale, step_refusal
+from .motion_guard import MIN_SCALE, cap_scale, step_refusal
 from .outputs import Plan
 from .work_stops import MotionStops
 
@@ -222,7 +222,11 @@ class MotionWork(MotionStops):
         wanted = self.steps_wanted(plan)
         if self.checker is not None and not isinstance(run, BrakeRun):  # slow near obstacles
             caps = self.caps()
-            run.caps = caps * cap_scale(self.checker, run.q, run.dq, caps, self._acc())
+            try:
+                scale = cap_scale(self.checker, run.q, run.dq, caps, self._acc())
+            except Exception:  # noqa: BLE001 - slow; the step check below stops the motion
+                scale = MIN_SCALE
+            run.caps = caps * scale
         q0 = run.q.copy()  # where this period's steps start
         if not isinstance(run, ServoRun):  # no solve: all of it under the lock
             return self._advance(run, plan, self._steps(run, wanted), q0)
@@ -287,7 +291,11 @@ class MotionWork(MotionStops):
         out, q, acc = [], q0, self._acc()
         for step, dq in steps:
             if step.q is not None and not step.failed:
-                why = step_refusal(self.checker, q, step.q, dq, acc)
+                try:
+                    why = step_refusal(self.checker, q, step.q, dq, acc)
+                except Exception as exc:  # noqa: BLE001 - no step goes out unchecked
+                    why = (f"collision check error: {type(exc).__name__}: {exc}; the motion "
+                           "stops before the step")
                 if why:
                     out.append((ServoStep(None, False, True, step.result, why), None))
                     return out
