@@ -1,5 +1,6 @@
 """The controller's motion work, with no ROS import: the direct solve, servo runs and joint
-runs, one control period at a time, and how they end (stop, superseded, stale joints).
+runs, one control period at a time, slowed and stopped before obstacles
+(:mod:`.motion_guard`); how they end (stop, superseded, stale joints) is :mod:`.work_stops`.
 
 A mixin of :class:`~.controller.IkController`: :meth:`MotionWork.work` and
 :meth:`MotionWork.tick` run their solves outside the controller's lock and must
