@@ -89,6 +89,11 @@ def test_a_step_or_a_braking_path_below_the_floor_is_refused(checker):
     over = np.array([-0.025, 0.0, 0.0])  # the step itself ends 0.5 cm away
     assert "0.0050 m apart on the step" in step_refusal(checker, start, start + over, over,
                                                          None)
+    end = PILLAR + [0.15 + 0.015, 0.0, 0.0]  # 1.5 cm: keeps the floor, not the margin
+    assert step_refusal(checker, end + [0.001, 0, 0], end, np.zeros(3), acc) == ""
+    assert step_refusal(checker, end + [0.001, 0, 0], end, np.zeros(3), acc, end=True) == (
+        "answer refused: collision: pillar and probe at 0.0150 m (collision_margin 0.0200 m) "
+        "at the end of the motion; the motion slowed and stops before it")
     close = PILLAR + [0.155, 0.0, 0.0]  # 5 mm: already below the floor (an obstacle came)
     away, nearer = np.array([0.001, 0, 0]), np.array([-0.001, 0, 0])
     assert step_refusal(checker, close, close + away, away, acc) == ""

@@ -11,7 +11,8 @@ last safe step instead of creeping toward the floor for ever.
 The stop: every step is checked before it goes out (:func:`step_refusal`): the joint segment
 from the last command to it, and the path the arm brakes along from it (all joints slowed by
 one factor, by the acceleration cap per period, as :class:`commands.BrakeRun` and
-:func:`profile.braking_tail` do), must keep the floor. A step that fails is not sent; the arm
+:func:`profile.braking_tail` do), must keep the floor; the motion's last step (its answer)
+keeps the whole margin. A step that fails is not sent; the arm
 brakes from the last step sent, whose braking path was checked when it went out.
 
 Distances come from the checker's sphere proxies first (never above the true distance, so
@@ -111,14 +112,20 @@ def _samples(q_a: np.ndarray, q_b: np.ndarray, first: bool) -> np.ndarray:
     return q_a + s[:, None] * (q_b - q_a)
 
 
-def step_refusal(checker, q_prev, q, dq, acc) -> str:
+def step_refusal(checker, q_prev, q, dq, acc, end: bool = False) -> str:
     """Why the step to ``q (n,)`` (after ``dq (n,)``, from the command ``q_prev (n,)``) must
     not go out, or ``""``: on the segment from ``q_prev`` or on the path the arm brakes along
-    from ``q`` (:func:`brake_end`), the exact distance falls below the floor. From a command
-    already closer than the floor (an obstacle came), only steps that come no closer pass.
-    The reason names the two bodies and their distance, and starts as every refusal in
-    collision does (GOAL_IN_COLLISION)."""
+    from ``q`` (:func:`brake_end`), the exact distance falls below the floor; or ``end`` (the
+    motion's last step: its answer) and ``q`` is closer than the whole margin. From a
+    command already closer than the floor (an obstacle came), only steps that come no closer
+    pass. The reason names the two bodies and their distance, and starts as every refusal
+    in collision does (GOAL_IN_COLLISION)."""
     q_prev, q = np.asarray(q_prev, dtype=float), np.asarray(q, dtype=float)
+    if end:
+        verdict = checker.verify(q)
+        if not verdict.ok:
+            return (f"answer refused: {verdict.reason} at the end of the motion; the motion "
+                    f"slowed and stops before it")
     floor = floor_of(checker)
     here = distance_at(checker, q_prev, floor)
     floor = min(floor, here)

@@ -293,7 +293,7 @@ class MotionWork(MotionStops):
         for step, dq in steps:
             if step.q is not None and not step.failed:
                 try:
-                    why = step_refusal(self.checker, q, step.q, dq, acc)
+                    why = step_refusal(self.checker, q, step.q, dq, acc, end=step.done)
                 except Exception as exc:  # noqa: BLE001 - no step goes out unchecked
                     why = (f"collision check error: {type(exc).__name__}: {exc}; the motion "
                            "stops before the step")
