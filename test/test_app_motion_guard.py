@@ -13,6 +13,7 @@ from blind_search_ik.app.motion_guard import (MIN_SCALE, brake_end, cap_scale, f
                                               slowdown_scale, step_refusal)
 from blind_search_ik.app.profile import braking_tail, point_state
 from blind_search_ik.app.robot_setup import load_robot_setup
+from collision_helpers import ARM4 as ARM4_PATH
 from collision_helpers import PROBE
 
 MARGIN, SLOWDOWN = 0.02, 0.1
@@ -144,3 +145,67 @@ def test_a_collision_check_that_raises_stops_the_motion_before_any_command():
     assert ctl.motion is None and commands == []
     assert flags == [(False, "collision check error: RuntimeError: no distance today; the "
                              "motion stops before the step")]
+
+
+def _arm4_servo(margin, obstacle):
+    """An IkController on the 4-joint collision arm in mode servo (positions only), checking
+    collisions with ``obstacle`` (YAML) at ``margin`` [m]; and its outcomes."""
+    from blind_search_ik.app.controller import IkController
+    from blind_search_ik.app.settings import NodeSettings
+    from blind_search_ik.core.config import SearchConfig
+    from core_helpers import UNTIMED
+
+    setup = load_robot_setup(urdf_path=ARM4_PATH, base_link="base_link", tip_link="tool")
+    checker, _ = collision_checker(setup, {"collision_margin": margin,
+                                           "collision_obstacles": obstacle})
+    commands, flags = [], []
+    ctl = IkController(setup, NodeSettings(mode="servo", initial_positions=SEED4),
+                       SearchConfig(timeout=UNTIMED, position_only=True), commands.append,
+                       lambda ok, rejected, reason, values: flags.append((ok, reason)),
+                       lambda level, text: None)
+    ctl.set_checker(checker)
+    return ctl, checker, commands, flags
+
+
+SEED4 = [-0.67, 1.56, -1.36, 0.49]
+
+
+def test_a_servo_line_ending_inside_the_margin_stops_before_its_end():
+    """A ball 1.5 cm beyond the line's end (the tool's distance there): with collision_margin
+    0.02 the end is refused (the way keeps the floor, 1 cm) and the arm stops short; with
+    0.01 the line arrives."""
+    from blind_search_ik.core.collision.scene import load_obstacles
+    from blind_search_ik.core.kinematics import make_transform
+
+    setup = load_robot_setup(urdf_path=ARM4_PATH, base_link="base_link", tip_link="tool")
+    chain = setup.chain
+    q_end = np.array(SEED4) + [0.15, 0.0, 0.0, 0.0]
+    p_start, p_end = chain.fk(np.array(SEED4))[:3, 3], chain.fk(q_end)[:3, 3]
+    centre = p_end + 0.1 * (p_end - p_start) / np.linalg.norm(p_end - p_start)
+    probe = f"ball: {{type: sphere, radius: 0.001, xyz: {centre.tolist()}}}"
+    _, probe_checker, _, _ = _arm4_servo(0.0, probe)
+    radius = probe_checker.verify(q_end).distance + 0.001 - 0.015
+    ball = f"ball: {{type: sphere, radius: {radius}, xyz: {centre.tolist()}}}"
+    for margin, arrives in ((0.02, False), (0.01, True)):
+        ctl, checker, commands, flags = _arm4_servo(margin, ball)
+        assert [o.name for o in checker.static] == [o.name for o in load_obstacles(ball)]
+        assert ctl.submit(make_transform(np.eye(3), p_end), "",
+                          {"frame_id": "", "target_stamp": "0"})
+        ctl.work()
+        for _ in range(2000):  # a bound, not a wait: the line takes about 40 periods
+            if ctl.motion is None:
+                break
+            ctl.tick()
+        assert ctl.motion is None and len(commands) > 5
+        (ok, reason), = flags
+        q_last = np.asarray(commands[-1].positions)
+        if arrives:
+            assert ok, reason
+            assert np.linalg.norm(chain.fk(q_last)[:3, 3] - p_end) <= 1e-3
+        else:
+            assert not ok and reason.startswith("answer refused: collision: ")
+            assert reason.endswith("at the end of the motion; the motion slowed and stops "
+                                   "before it") and "ball" in reason
+            assert np.linalg.norm(chain.fk(q_last)[:3, 3] - p_end) > 0.0
+        for c in commands:  # every command keeps the floor, by coal
+            assert checker.verify(np.asarray(c.positions)).distance >= 0.5 * margin
