@@ -24,6 +24,10 @@ def with_controller(rig, ros, kind, joints=UR5, q0=HOME, **params):
     """The node driving a mock controller of ``kind`` (the test kit's ``controller=``), once
     the node has the controller's joint_states."""
     params.setdefault("initial_positions", list(q0))
+    # these tests are about the controller's rules: a mock controller starved for over 1 s
+    # on a loaded machine would make joint_states stale and pause the motion (that rule has
+    # tests of its own in test_ros_joint_states.py)
+    params.setdefault("joint_states_timeout", 30.0)
     if tuple(joints) != tuple(load_robot(params.get("robot", "ur5"))[0].joint_names):
         params["command_joints"] = list(joints)
     r = rig(controller=kind, **params)

@@ -311,6 +311,9 @@ def test_a_backlog_of_four_is_solved_in_order_a_longer_one_superseded(rig, ros, 
     from blind_search_ik.ros.node_inputs import BACKLOG_SOLVED
     assert BACKLOG_SOLVED == 4
     r = rig(mode=mode)
+    # the long-solve watch out of the way: a loaded machine can stretch a short solve past
+    # its 10 ms, and the watch then supersedes the backlog (its own rule, tested apart)
+    r.node._watch.period = 3600.0
     r.solve(tool_down([0.4, -0.1, 0.3]))  # warm up
     if mode == "servo":
         assert r.spin_until(lambda: r.node.ik.motion is None)
@@ -443,7 +446,13 @@ def test_stop_during_a_long_topic_solve_answers_at_once_and_preempts_it(rig, ros
     assert [m.header.stamp for m in r.results[n_res:]] == [_stamp(7), _stamp(8)]
     assert r.results[-1].error_code == oc.SUCCESS and r.flags[n_flags:] == [True, False]
     assert r.setpoints[n_sp:]
-    assert_reaches(ur5(ros), r.setpoints[-1].position, T, ETOL, OTOL)
+    chain = ur5(ros)
+
+    def at_target():  # the stream toward the answer goes on after the answer (SUCCESS)
+        tip = chain.fk(np.asarray(r.setpoints[-1].position))[:3, 3]
+        return float(np.linalg.norm(tip - T[:3, 3])) <= ETOL * (1 + 1e-6)
+    assert r.spin_until(lambda: r.node.ik.motion is None and at_target())
+    assert_reaches(chain, r.setpoints[-1].position, T, ETOL, OTOL)
 
 
 def test_robot_replaced_during_a_service_solve_is_preempted(rig, ros):

@@ -23,6 +23,7 @@ import sys
 import threading
 
 from rclpy.exceptions import InvalidHandle
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.executors import (ConditionReachedException, Executor, ExternalShutdownException,
                              ShutdownException, TimeoutException)
 
@@ -84,6 +85,10 @@ class GroupLoop(Executor):
                     None, None, self._stop.is_set)
             except _ENDED:
                 continue
+            except (_rclpy.RCLError, InvalidHandle):
+                if self.context.ok() and not self._stop.is_set():
+                    raise
+                return  # the context was shut down (a signal) between the check and the wait
             handler()
             if handler.exception() is not None:  # raised on the spinning thread
                 self._parent.failed(handler.exception())

@@ -35,7 +35,7 @@ class LongSolveWatch:
             period: :data:`WATCH_PERIOD` [s].
         """
         self.lock = threading.Lock()
-        self._take, self._period = take, period
+        self._take, self.period = take, period  # [s]; public: a test may set it
         self._since = None  # monotonic start of the work in progress, or None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="ros-long-solves", daemon=True)
@@ -56,10 +56,10 @@ class LongSolveWatch:
             return True
 
     def _run(self) -> None:
-        while not self._stop.wait(self._period):
+        while not self._stop.wait(self.period):
             with self.lock:
                 since = self._since
-                if since is not None and time.monotonic() - since >= self._period:
+                if since is not None and time.monotonic() - since >= self.period:
                     self._take()
 
     def stop(self) -> None:
