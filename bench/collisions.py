@@ -1,152 +1,129 @@
-"""Collision-aware solving: success, share of answers in collision, and time.
+"""Collision-aware IK on example-robot-data arms: ours against TRAC-IK and MoveIt's fix.
 
-Usage (the project's .venv; no peers, no ROS)::
+Usage (the bench venv: pytracik and example-robot-data; see bench/README.md)::
 
-    .venv/bin/python bench/collisions.py                 # 40 targets per scene
-    .venv/bin/python bench/collisions.py --targets 100 --seed 3
+    .venv-bench/bin/python bench/collisions.py                 # 50 targets per arm and scene
+    .venv-bench/bin/python bench/collisions.py --targets 100 --plot docs/collisions.png
 
-The robot is the 4-joint fixture with primitive collision shapes
-(``test/urdf/collision/arm4_collision.urdf``). Targets are tip positions (the arm is
-redundant for them: many answers, some in collision) of random
-configurations that the exact check (coal) finds at least ``collision_margin`` clear,
-in two scenes: the robot alone, and a table-top scene (a table and a box). Seeds are
-random configurations within the limits. Rows per scene:
+Arms and scenes: ``bench/collision_cases.py`` (Panda and UR5 with their STL collision
+meshes and SRDF pairs; the arm alone, and a table with two boxes). Targets are tip poses
+of random configurations the exact check (coal) finds at least ``collision_margin``
+clear; every solver gets the same random seed per target. Rows per arm and scene:
 
-* ``off``: collision-blind solving (the pose kernels, position only): success, share of answers in
+* ``tracik``: TRAC-IK alone (Speed, our time budget): success, share of answers in
   collision (exact check), time per solve;
-* ``retry``: MoveIt's fix, collision-blind solves from new random seeds until the exact
-  check passes (at most 20): success, time;
-* ``on``: the ``clearance`` term in the goal search (compiled unless ``--kernel numpy``):
-  success, share in collision
-  (the goal is 0), time.
+* ``tracik_retry``: MoveIt's fix, TRAC-IK from new random seeds until the exact check
+  passes (at most 20 solves): success, time (the exact checks included);
+* ``ours_on``: our solver with the ``clearance`` term (the compiled goal search, as the
+  node runs it): success, share in collision, time;
+* ``ours_off``: our collision-blind pose solve (the compiled pose kernels): the same.
 
-Also the proxy clearance per configuration (numpy batch of 1000, numba).
+Also the proxy clearance per configuration (numba, after FK) against the time of one
+iteration of the collision-blind search, on the 7-joint arm.
 
-Prints what it measured, where and when; exits 1 when ``on`` has an answer in collision
-or its success is under 99 %.
+Pass marks (exit 1 when one misses): ``ours_on`` has no answer in collision, succeeds on
+at least 99 % of the targets, and its median time is at most 2x ``ours_off``'s on the
+same targets in the same run. The process is pinned to one core (``--cpu``).
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import os
-import platform
-import socket
 import sys
-import time
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
+import argparse  # noqa: E402
+import datetime  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import socket  # noqa: E402
+import subprocess  # noqa: E402
+import time  # noqa: E402
 
-from blind_search_ik.core.collision.checker import CollisionChecker  # noqa: E402
-from blind_search_ik.core.collision.compiled import clearance_batch  # noqa: E402
-from blind_search_ik.core.collision.geometry import load_geometry  # noqa: E402
-from blind_search_ik.core.collision.kernels import pack  # noqa: E402
-from blind_search_ik.core.collision.scene import load_obstacles  # noqa: E402
-from blind_search_ik.core.config import SearchConfig  # noqa: E402
-from blind_search_ik.core.goals import Goal  # noqa: E402
-from blind_search_ik.core.goals.clearance import ClearanceTerm  # noqa: E402
-from blind_search_ik.core.goals.spec import build_term  # noqa: E402
-from blind_search_ik.core.search.solver import BlindSearchSolver  # noqa: E402
+import numpy as np  # noqa: E402
 
-URDF = os.path.join(ROOT, "test", "urdf", "collision", "arm4_collision.urdf")
-POSITIONS = {"pan_joint": 0.5}
-MARGIN = 0.02
-SCENES = {"alone": {},
-          "table": {"table": {"type": "box", "size": [0.5, 1.2, 0.04], "xyz": [0.55, 0, 0.3]},
-                    "box": {"type": "box", "size": [0.15, 0.15, 0.15],
-                            "xyz": [0.45, -0.3, 0.395]}}}
-RETRIES = 20
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path[:0] = [ROOT, HERE]
+
+import collision_cases as cc  # noqa: E402
+import peers as peerlib  # noqa: E402
+from collision_runs import run_scene, proxy_cost  # noqa: E402
+from pinning import pin_cpu  # noqa: E402
+
+MARGIN = 0.01  # the node's default collision_margin [m]
+RATIO_MARK, SUCCESS_MARK = 2.0, 0.99
 
 
-def targets(checker, chain, count, rng):
+def header(args, cpu) -> str:
+    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()
+    return (f"bench/collisions.py at {commit} on {socket.gethostname()} "
+            f"({platform.processor() or 'cpu'}, {os.cpu_count()} CPUs, pinned to "
+            f"{'none' if cpu is None else f'cpu {cpu}'}, load {os.getloadavg()[0]:.2f}) at "
+            f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC; "
+            f"{args.targets} targets per arm and scene, margin {MARGIN} m, seed {args.seed}")
+
+
+def verdict(rows) -> list:
+    """The missed pass marks, one line each."""
     out = []
-    while len(out) < count:
-        q = rng.uniform(chain.lower, chain.upper)
-        if checker.verify(q).ok:
-            out.append(chain.fk(q)[:3, 3])
+    for (arm, scene), r in rows.items():
+        on, off = r["ours_on"], r["ours_off"]
+        if on["in_collision"] > 0:
+            out.append(f"{arm}/{scene}: ours_on has {on['in_collision']:.1%} in collision")
+        if on["success"] < SUCCESS_MARK:
+            out.append(f"{arm}/{scene}: ours_on success {on['success']:.1%} < 99 %")
+        ratio = on["median_ms"] / off["median_ms"]
+        if ratio > RATIO_MARK:
+            out.append(f"{arm}/{scene}: ours_on median {ratio:.1f}x ours_off (mark 2x)")
     return out
-
-
-def row(name, ok, hit, seconds):
-    n = len(ok)
-    share = "" if hit is None else f"{np.mean(hit):6.1%}"
-    print(f"  {name:<6} success {np.mean(ok):6.1%}  in collision {share:>6}  "
-          f"time/solve median {1e3 * np.median(seconds):7.2f} ms  max {1e3 * np.max(seconds):7.2f} ms"
-          f"  ({n} targets)")
-
-
-def scene(name, spec, args, geometry, chain):
-    checker = CollisionChecker(geometry, chain, MARGIN, load_obstacles(spec), POSITIONS)
-    rng = np.random.default_rng(args.seed)
-    goals = targets(checker, chain, args.targets, rng)
-    seeds = rng.uniform(chain.lower, chain.upper, (args.targets, chain.n))
-    blind = BlindSearchSolver(chain, SearchConfig(timeout=5.0))
-    aware = BlindSearchSolver(chain, SearchConfig(kernel=args.kernel, timeout=5.0))
-    blind.solve(build_term("position", point=goals[0]), seeds[0])  # warm (numba)
-    term = ClearanceTerm(checker)
-    print(f"scene {name}: {len(checker.proxy.link_pairs)} link pairs, "
-          f"{len(checker.obstacles_all())} obstacles, {len(checker.proxy.s_radius)} spheres")
-    res = {"off": ([], [], []), "retry": ([], [], []), "on": ([], [], [])}
-    for T, seed in zip(goals, seeds):
-        t = time.perf_counter()
-        r = blind.solve(build_term("position", point=T), seed)
-        res["off"][2].append(time.perf_counter() - t)
-        hit = not checker.verify(r.q).ok
-        res["off"][0].append(r.success)
-        res["off"][1].append(hit)
-        t = time.perf_counter()
-        ok, s = r.success and not hit, seed
-        for _ in range(RETRIES if not ok else 0):
-            s = rng.uniform(chain.lower, chain.upper)
-            r2 = blind.solve(build_term("position", point=T), s)
-            if r2.success and checker.verify(r2.q).ok:
-                ok = True
-                break
-        res["retry"][2].append(res["off"][2][-1] + time.perf_counter() - t)
-        res["retry"][0].append(ok)
-        t = time.perf_counter()
-        r = aware.solve(Goal([build_term("position", point=T), term]), seed)
-        res["on"][2].append(time.perf_counter() - t)
-        res["on"][0].append(r.success)
-        res["on"][1].append(r.success and not checker.verify(r.q).ok)
-    row("off", res["off"][0], res["off"][1], res["off"][2])
-    row("retry", res["retry"][0], None, res["retry"][2])
-    row("on", res["on"][0], res["on"][1], res["on"][2])
-    q = rng.uniform(chain.lower, chain.upper, (1000, chain.n))
-    t = time.perf_counter()
-    checker.clearance(q)
-    numpy_us = 1e6 * (time.perf_counter() - t) / len(q)
-    params = pack(checker.proxy, chain)
-    T_links = chain.fk_links(q)
-    clearance_batch(T_links[:2], params)
-    t = time.perf_counter()
-    clearance_batch(T_links, params)
-    numba_us = 1e6 * (time.perf_counter() - t) / len(q)
-    print(f"  proxy clearance per configuration: numpy {numpy_us:.2f} us, numba "
-          f"{numba_us:.2f} us (after FK)")
-    return np.mean(res["on"][0]) >= 0.99 and not any(res["on"][1])
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--targets", type=int, default=40)
+    parser.add_argument("--targets", type=int, default=50)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--kernel", default="auto", choices=("auto", "numpy"),
-                        help="the goal search with the clearance term: compiled (auto) or numpy")
+    parser.add_argument("--arms", default=",".join(cc.ARMS))
+    parser.add_argument("--scenes", default=",".join(cc.SCENES))
+    parser.add_argument("--cpu", type=int, default=None, help="core to pin to (-1: none)")
+    parser.add_argument("--json", default=None, help="write every row here")
+    parser.add_argument("--plot", default=None, help="write the PNG plot here")
     args = parser.parse_args(argv)
-    print(f"bench/collisions.py on {socket.gethostname()} ({platform.processor() or 'cpu'}, "
-          f"{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}) at "
-          f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC; "
-          f"{args.targets} targets per scene, margin {MARGIN} m, goal search kernel {args.kernel}")
-    geometry = load_geometry(URDF)
-    chain = geometry.model.chain("base_link", "tool")
-    passed = [scene(name, spec, args, geometry, chain) for name, spec in SCENES.items()]
-    print("PASS" if all(passed) else "FAIL: 'on' has answers in collision or under 99 %")
-    return 0 if all(passed) else 1
+    cpu = pin_cpu(args.cpu)
+    print(header(args, cpu), flush=True)
+    arms, notes = cc.load_arms(args.arms.split(","))
+    for note in notes:
+        print(f"  note: {note}")
+    if not arms:
+        print("FAIL: no arm loaded")
+        return 2
+    peerlib.TracIK.timeout = 2.0  # our SearchConfig().timeout
+    rows = {}
+    for arm in arms:
+        for scene in args.scenes.split(","):
+            rows[(arm.name, scene)] = run_scene(arm, scene, MARGIN, args.targets, args.seed)
+    seven = next((a for a in arms if a.case.chain.n == 7), arms[0])
+    cost = proxy_cost(seven, MARGIN, args.seed)
+    print(f"proxy clearance on {seven.name} ({seven.case.chain.n} joints, "
+          f"{cost['pairs']} pairs, {cost['spheres']} spheres, table scene): "
+          f"{cost['proxy_us']:.2f} us per configuration (numba, after FK, batches of "
+          f"{cost['batch']}); one collision-blind iteration {cost['iteration_us']:.1f} us "
+          f"(median over {cost['solves']} solves): {cost['fraction']:.1%} of it")
+    print(f"load at the end {os.getloadavg()[0]:.2f}")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump({"header": header(args, cpu), "cost": cost,
+                       "rows": {f"{a}/{s}": r for (a, s), r in rows.items()}}, f, indent=1)
+    if args.plot:
+        from collision_plot import plot
+        plot(rows, args.plot)
+        print(f"plot: {args.plot}")
+    missed = verdict(rows)
+    print("PASS" if not missed else "FAIL: " + "; ".join(missed))
+    return 0 if not missed else 1
 
 
 if __name__ == "__main__":
