@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import HEADER
+from .kernels import GROUP, HEADER
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -23,6 +23,26 @@ def _obstacle(kind, x, y, z, a, b, c):
         dr, dz = math.sqrt(x * x + y * y) - a, abs(z) - b
         return math.sqrt(max(dr, 0.0) ** 2 + max(dz, 0.0) ** 2) + min(max(dr, dz), 0.0)
     return z  # half-space z <= 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _point(T, params, i):
+    f = int(params[i])
+    x, y, z = params[i + 1], params[i + 2], params[i + 3]
+    if f < 0:
+        return x, y, z
+    return (T[f, 0, 0] * x + T[f, 0, 1] * y + T[f, 0, 2] * z + T[f, 0, 3],
+            T[f, 1, 0] * x + T[f, 1, 1] * y + T[f, 1, 2] * z + T[f, 1, 3],
+            T[f, 2, 0] * x + T[f, 2, 1] * y + T[f, 2, 2] * z + T[f, 2, 3])
+
+
+@njit(cache=True, nogil=True)
+def _bound_distance(T, params, i):
+    """Distance [m] of the bounding spheres of a link pair (a lower bound of its pairs)."""
+    ax, ay, az = _point(T, params, i)
+    bx, by, bz = _point(T, params, i + 5)
+    d = math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2)
+    return d - params[i + 4] - params[i + 9]
 
 
 @njit(cache=True, nogil=True)
@@ -41,14 +61,19 @@ def clearance_of_links(T, params):
                 c[s, k] = T[f, k, 0] * x + T[f, k, 1] * y + T[f, k, 2] * z + T[f, k, 3]
     best = math.inf
     pb = base + 5 * S
-    for p in range(SP):
-        a, b = int(params[pb + 2 * p]), int(params[pb + 2 * p + 1])
-        dx, dy, dz = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz) - params[base + 5 * a + 4] \
-            - params[base + 5 * b + 4]
-        best = min(best, d)
     sb = pb + 2 * SP
     ob = sb + 2 * SO
+    gb = ob + 16 * int(params[4])
+    for g in range(int(params[gb])):
+        row = gb + 1 + GROUP * g
+        if _bound_distance(T, params, row + 2) >= best:
+            continue  # these links' spheres cannot come closer than the best so far
+        for p in range(int(params[row]), int(params[row + 1])):
+            a, b = int(params[pb + 2 * p]), int(params[pb + 2 * p + 1])
+            dx, dy, dz = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz) - params[base + 5 * a + 4] \
+                - params[base + 5 * b + 4]
+            best = min(best, d)
     for i in range(SO):
         s, o = int(params[sb + 2 * i]), int(params[sb + 2 * i + 1])
         q = ob + 16 * o

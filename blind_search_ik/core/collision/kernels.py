@@ -3,8 +3,10 @@
 :func:`pack` lays a :class:`~.clearance.ProxyClearance` out in one flat float64
 array; :func:`.compiled.clearance_of_links` reads it. Layout: ``[margin, S, SP, SO,
 O]``, then per sphere ``(frame, cx, cy, cz, r)``, per sphere pair ``(ia, ib)``, per
-sphere-primitive pair ``(sphere, primitive)``, and per primitive ``(kind, R^-1 (9),
-t^-1 (3), par (3))``.
+sphere-primitive pair ``(sphere, primitive)``, per primitive ``(kind, R^-1 (9),
+t^-1 (3), par (3))``, then ``G`` and per link pair (a run of sphere pairs) ``(start,
+end, frame_a, centre_a (3), r_a, frame_b, centre_b (3), r_b)``: a sphere around each
+link's spheres, so a link pair that cannot come closer than the best so far is skipped.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 HEADER = 5
+GROUP = 12  # floats per link pair
 
 
 def pack(proxy, chain) -> np.ndarray:
@@ -23,4 +26,26 @@ def pack(proxy, chain) -> np.ndarray:
     prims = np.column_stack([proxy.o_kind, proxy.o_inv[:, :3, :3].reshape(-1, 9),
                              proxy.o_inv[:, :3, 3], proxy.o_par]).reshape(-1)
     head = [proxy.margin, len(frame), len(proxy.ia), len(proxy.so_s), len(proxy.o_kind)]
-    return np.concatenate([head, spheres, pairs, so, prims]).astype(float)
+    groups = _groups(proxy, frame, centers)
+    return np.concatenate([head, spheres, pairs, so, prims, [len(groups) // GROUP],
+                           groups]).astype(float)
+
+
+def _bound(frame, centers, radii, members) -> list:
+    """``[frame, centre (3), radius]`` of a sphere around the spheres ``members``."""
+    c = centers[members].mean(0)
+    r = np.max(np.linalg.norm(centers[members] - c, axis=1) + radii[members])
+    return [float(frame[members[0]]), *c, float(r)]
+
+
+def _groups(proxy, frame, centers) -> np.ndarray:
+    """The link-pair table: one row per run of sphere pairs of one link pair."""
+    out = []
+    group = proxy.ss_group
+    starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]]) if len(group) else []
+    for start in starts:
+        end = start + int(np.argmax(np.r_[group[start:] != group[start], True]))
+        a, b = np.unique(proxy.ia[start:end]), np.unique(proxy.ib[start:end])
+        out += [start, end] + _bound(frame, centers, proxy.s_radius, a) \
+            + _bound(frame, centers, proxy.s_radius, b)
+    return np.array(out, dtype=float)
