@@ -1,0 +1,79 @@
+"""Mesh sphere proxies (slabs) cover every triangle; the compiled form's link-pair
+table bounds each link's spheres."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from blind_search_ik.core.collision.checker import CollisionChecker
+from blind_search_ik.core.collision.geometry import load_geometry
+from blind_search_ik.core.collision.kernels import GROUP, HEADER, pack
+from blind_search_ik.core.collision.spheres import mesh_spheres
+from collision_helpers import ARM4, ARM4_POSITIONS
+
+
+def _surface_points(mesh, count=20000, seed=0):
+    """Points on the triangles (uniform barycentric), and every vertex."""
+    rng = np.random.default_rng(seed)
+    tri = mesh.vertices[mesh.faces[rng.integers(0, len(mesh.faces), count)]]
+    u, v = rng.random(count), rng.random(count)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    p = tri[:, 0] + u[:, None] * (tri[:, 1] - tri[:, 0]) + v[:, None] * (tri[:, 2] - tri[:, 0])
+    return np.concatenate([p, mesh.vertices])
+
+
+def _l_shape():
+    a = trimesh.creation.box([0.3, 0.06, 0.06], trimesh.transformations.translation_matrix(
+        [0.15, 0, 0]))
+    b = trimesh.creation.box([0.06, 0.06, 0.25], trimesh.transformations.translation_matrix(
+        [0.27, 0, 0.125]))
+    return trimesh.util.concatenate([a, b])
+
+
+@pytest.mark.parametrize("mesh", [
+    trimesh.creation.cylinder(radius=0.04, height=0.4, sections=32),
+    trimesh.creation.icosphere(subdivisions=2, radius=0.07),
+    _l_shape()], ids=["cylinder", "sphere", "L"])
+def test_mesh_spheres_cover_every_surface_point(mesh):
+    T = trimesh.transformations.rotation_matrix(0.7, [1, 2, 3])
+    T[:3, 3] = [0.1, -0.2, 0.3]
+    mesh = mesh.copy().apply_transform(T)
+    centers, radii = mesh_spheres(mesh.vertices, mesh.faces)
+    p = _surface_points(mesh)
+    gap = np.linalg.norm(p[:, None] - centers[None], axis=-1) - radii
+    assert np.all(gap.min(1) <= 1e-12)
+
+
+def test_a_long_cylinder_mesh_gets_ten_slab_spheres_of_its_slab_radius():
+    # radius 0.04, length 0.4: 10 slabs 0.04 thick, each within sqrt(0.04^2 + 0.02^2)
+    # of its centre (the polygon's vertices lie on the circle)
+    mesh = trimesh.creation.cylinder(radius=0.04, height=0.4, sections=32)
+    centers, radii = mesh_spheres(mesh.vertices, mesh.faces)
+    assert len(radii) == 10
+    assert np.all(radii <= np.hypot(0.04, 0.02) + 1e-9)
+    assert np.all(radii >= 0.04 - 1e-9)
+    np.testing.assert_allclose(np.sort(np.abs(centers[:, 2])),
+                               np.repeat([0.02, 0.06, 0.10, 0.14, 0.18], 2), atol=1e-9)
+
+
+def test_the_link_pair_table_bounds_each_links_spheres():
+    g = load_geometry(ARM4)
+    chain = g.model.chain("base_link", "tool")
+    checker = CollisionChecker(g, chain, 0.02, (), ARM4_POSITIONS)
+    proxy = checker.proxy
+    frame, centers = proxy.link_frame_centers(chain)
+    p = pack(proxy, chain)
+    S, SP, SO, O = (int(x) for x in p[1:5])
+    gb = HEADER + 5 * S + 2 * SP + 2 * SO + 16 * O
+    rows = p[gb + 1:].reshape(-1, GROUP)
+    assert int(p[gb]) == len(rows) == len(np.unique(proxy.ss_group))
+    assert rows[0, 0] == 0 and rows[-1, 1] == SP
+    np.testing.assert_array_equal(rows[1:, 0], rows[:-1, 1])  # consecutive runs
+    for row in rows:
+        start, end = int(row[0]), int(row[1])
+        for side, spheres in ((2, proxy.ia[start:end]), (7, proxy.ib[start:end])):
+            assert np.all(frame[spheres] == row[side])
+            reach = np.linalg.norm(centers[spheres] - row[side + 1:side + 4], axis=1) \
+                + proxy.s_radius[spheres]
+            assert np.all(reach <= row[side + 4] + 1e-12)
