@@ -77,3 +77,26 @@ def test_the_link_pair_table_bounds_each_links_spheres():
             reach = np.linalg.norm(centers[spheres] - row[side + 1:side + 4], axis=1) \
                 + proxy.s_radius[spheres]
             assert np.all(reach <= row[side + 4] + 1e-12)
+        na, nb = int(row[12]), int(row[13])
+        assert end - start == na * nb
+        np.testing.assert_array_equal(proxy.ia[start:end], np.repeat(proxy.ia[start:end:nb], nb))
+        np.testing.assert_array_equal(proxy.ib[start:end], np.tile(proxy.ib[start:start + nb], na))
+
+
+def test_a_cutoff_keeps_the_clearance_exact_below_it():
+    from blind_search_ik.core.collision.compiled import clearance_of_links
+
+    g = load_geometry(ARM4)
+    chain = g.model.chain("base_link", "tool")
+    checker = CollisionChecker(g, chain, 0.02, (), ARM4_POSITIONS)
+    q = np.random.default_rng(3).uniform(chain.lower, chain.upper, (300, chain.n))
+    T = chain.fk_links(q)
+    p = pack(checker.proxy, chain)
+    full = checker.clearance(q)
+    cut = np.array([clearance_of_links(np.ascontiguousarray(T[k]), p, 0.06)
+                    for k in range(len(q))])
+    below = full + 0.02 < 0.06  # closest proxy distance under the cutoff
+    assert 20 <= below.sum() <= 280
+    np.testing.assert_allclose(cut[below], full[below], atol=1e-12)
+    assert np.all(cut[~below] >= 0.04 - 1e-12)  # at least cutoff - margin
+    assert np.all(cut >= full - 1e-12)

@@ -67,14 +67,24 @@ def test_the_term_error_is_the_margin_violation_and_its_compiled_form_agrees(arm
         assert cost == pytest.approx((expected[k] / term.scales[0]) ** 2, abs=1e-12)
 
 
-def test_a_single_configuration_adds_the_exact_violation(arm):
+def test_a_configuration_the_exact_check_refuses_is_never_met(arm):
+    """The term does not call coal: its proxies are conservative, so every configuration
+    coal finds closer than the margin has a positive error (single ones too)."""
     checker, solver = arm
     bound = Goal([ClearanceTerm(checker)]).bind(solver.chain, 1e-4, 1e-4, solver.length,
                                                 solver.q_preferred, solver.joint_scale)
     (term,) = bound.hard
-    q = np.array([[-0.0, 2.0, -1.48, 1.73]])  # link3 in the table
-    exact = checker.verify(q[0]).distance
-    assert term.errors(solver.chain.fk_links(q), q)[0, 0] >= MARGIN - exact > 0.0
+    q = np.random.default_rng(7).uniform(solver.chain.lower, solver.chain.upper, (200, 4))
+    errors = term.errors(solver.chain.fk_links(q), q)[:, 0]
+    refused = np.array([not checker.verify(x).ok for x in q])
+    assert 10 <= refused.sum() <= 190
+    assert np.all(errors[refused] > 0.0)
+    one = np.array([[-0.0, 2.0, -1.48, 1.73]])  # link3 in the table
+    assert not checker.verify(one[0]).ok
+    expected = -checker.clearance(one)[0]
+    assert expected > 0.0
+    assert term.errors(solver.chain.fk_links(one), one)[0, 0] == pytest.approx(expected,
+                                                                             abs=1e-12)
 
 
 def test_a_checker_of_another_chain_is_refused():

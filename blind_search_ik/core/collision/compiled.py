@@ -37,17 +37,13 @@ def _point(T, params, i):
 
 
 @njit(cache=True, nogil=True)
-def _bound_distance(T, params, i):
-    """Distance [m] of the bounding spheres of a link pair (a lower bound of its pairs)."""
-    ax, ay, az = _point(T, params, i)
-    bx, by, bz = _point(T, params, i + 5)
-    d = math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2)
-    return d - params[i + 4] - params[i + 9]
+def clearance_of_links(T, params, cutoff=math.inf):
+    """``T (L, 4, 4)`` link frames -> clearance [m] (``inf`` if nothing is checked).
 
-
-@njit(cache=True, nogil=True)
-def clearance_of_links(T, params):
-    """``T (L, 4, 4)`` link frames -> clearance [m] (``inf`` if nothing is checked)."""
+    Link pairs whose bounding spheres are at least ``cutoff`` [m] apart are skipped: the
+    clearance is exact where the closest distance is below ``cutoff``, and at least
+    ``cutoff`` minus the margin elsewhere (the clearance term passes its margin: it
+    needs the value only where it is negative)."""
     S, SP, SO = int(params[1]), int(params[2]), int(params[3])
     c = np.empty((S, 3))
     base = HEADER
@@ -66,14 +62,25 @@ def clearance_of_links(T, params):
     gb = ob + 16 * int(params[4])
     for g in range(int(params[gb])):
         row = gb + 1 + GROUP * g
-        if _bound_distance(T, params, row + 2) >= best:
+        ax, ay, az = _point(T, params, row + 2)
+        bx, by, bz = _point(T, params, row + 7)
+        rb = params[row + 11]
+        d = math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2) - params[row + 6] - rb
+        if d >= min(best, cutoff):
             continue  # these links' spheres cannot come closer than the best so far
-        for p in range(int(params[row]), int(params[row + 1])):
-            a, b = int(params[pb + 2 * p]), int(params[pb + 2 * p + 1])
-            dx, dy, dz = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
-            d = math.sqrt(dx * dx + dy * dy + dz * dz) - params[base + 5 * a + 4] \
-                - params[base + 5 * b + 4]
-            best = min(best, d)
+        start, nb = int(params[row]), int(params[row + 13])
+        for i in range(int(params[row + 12])):
+            p0 = start + i * nb
+            a = int(params[pb + 2 * p0])
+            ra = params[base + 5 * a + 4]
+            if math.sqrt((c[a, 0] - bx) ** 2 + (c[a, 1] - by) ** 2 + (c[a, 2] - bz) ** 2) \
+                    - ra - rb >= min(best, cutoff):
+                continue  # this sphere of link a cannot come closer either
+            for p in range(p0, p0 + nb):
+                b = int(params[pb + 2 * p + 1])
+                dx, dy, dz = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
+                d = math.sqrt(dx * dx + dy * dy + dz * dz) - ra - params[base + 5 * b + 4]
+                best = min(best, d)
     for i in range(SO):
         s, o = int(params[sb + 2 * i]), int(params[sb + 2 * i + 1])
         q = ob + 16 * o

@@ -4,9 +4,11 @@
 array; :func:`.compiled.clearance_of_links` reads it. Layout: ``[margin, S, SP, SO,
 O]``, then per sphere ``(frame, cx, cy, cz, r)``, per sphere pair ``(ia, ib)``, per
 sphere-primitive pair ``(sphere, primitive)``, per primitive ``(kind, R^-1 (9),
-t^-1 (3), par (3))``, then ``G`` and per link pair (a run of sphere pairs) ``(start,
-end, frame_a, centre_a (3), r_a, frame_b, centre_b (3), r_b)``: a sphere around each
-link's spheres, so a link pair that cannot come closer than the best so far is skipped.
+t^-1 (3), par (3))``, then ``G`` and per link pair (a run of sphere pairs, link a's
+spheres in order, each against every sphere of link b) ``(start, end, frame_a, centre_a
+(3), r_a, frame_b, centre_b (3), r_b, count_a, count_b)``: a sphere around each link's
+spheres, so a link pair, or a sphere of link a, that cannot come closer than the best so
+far is skipped.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 HEADER = 5
-GROUP = 12  # floats per link pair
+GROUP = 14  # floats per link pair
 
 
 def pack(proxy, chain) -> np.ndarray:
@@ -47,5 +49,5 @@ def _groups(proxy, frame, centers) -> np.ndarray:
         end = start + int(np.argmax(np.r_[group[start:] != group[start], True]))
         a, b = np.unique(proxy.ia[start:end]), np.unique(proxy.ib[start:end])
         out += [start, end] + _bound(frame, centers, proxy.s_radius, a) \
-            + _bound(frame, centers, proxy.s_radius, b)
+            + _bound(frame, centers, proxy.s_radius, b) + [len(a), len(b)]
     return np.array(out, dtype=float)

@@ -2,9 +2,11 @@
 
 A hard term on the sphere proxies of :mod:`blind_search_ik.core.collision`. Error: the
 margin violation ``max(0, -(distance - margin))`` [m] of the closest checked pair; met
-when it is 0 (tolerance 0). The error of a single configuration (the result's report,
-and each descent's start) is the larger of the proxy violation and the exact one
-(coal), so no answer counts as met before the exact check passes.
+when it is 0 (tolerance 0). The proxies are conservative (never farther than the exact
+shapes, ``core/collision/spheres.py``), so the proxy violation is never below the exact
+one (coal) and a configuration the term accepts is clear by coal too; the term does not
+call coal (milliseconds per configuration on mesh arms). The node checks every answer
+exactly before it is commanded.
 """
 
 from __future__ import annotations
@@ -63,16 +65,11 @@ class ClearanceTerm(Term):
 
     def errors(self, T_links, q):
         proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
-        out = np.maximum(0.0, -(proxy + self._shift))
-        if len(q) == 1:
-            exact = self.checker.verify(np.asarray(q[0], dtype=float))
-            out = np.maximum(out, max(0.0, self.margin - exact.distance))
-        return out[:, None]
+        return np.maximum(0.0, -(proxy + self._shift))[:, None]
 
     def compiled(self):
         """``(njit function, params)``: :meth:`compiled_form` (the compiled goal search
-        computes the frames of :meth:`links_read`, every link with proxy spheres). The
-        compiled form is the proxy alone; the result's report adds the exact check."""
+        computes the frames of :meth:`links_read`, every link with proxy spheres)."""
         return self.compiled_form()
 
     def compiled_form(self):
@@ -93,6 +90,6 @@ def _kernel():
 
     @term_kernel
     def clearance_kernel(T, q, seed, params, out):
-        out[0] = max(0.0, -clearance_of_links(T, params[1:]))
+        out[0] = max(0.0, -clearance_of_links(T, params[1:], params[1]))
         return (out[0] / params[0]) ** 2
     return clearance_kernel

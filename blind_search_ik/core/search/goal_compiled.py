@@ -147,24 +147,32 @@ def links_from(C, link_el, link_off, needed, T):
 
 
 @njit(cache=True, nogil=True)
-def terms_cost(fns, params, poffs, eoffs, hard, T, q, seed, soft, E):
-    """The terms' summed cost at link frames ``T``; the hard errors into ``E``."""
+def terms_cost(fns, params, poffs, eoffs, hard, T, q, seed, soft, E, bound):
+    """The terms' summed cost at link frames ``T``; the hard errors into ``E``.
+
+    Every term's cost is >= 0: once the sum reaches ``bound`` the later terms are not
+    computed (the sum so far is returned, and ``E`` is left partly written), so a
+    candidate that cannot beat the best so far skips the costly terms (clearance)."""
     cost = 0.0
     for i in range(len(fns)):
         if soft or hard[i]:
             cost += fns[i](T, q, seed, params[poffs[i]:poffs[i + 1]], E[eoffs[i]:eoffs[i + 1]])
+            if cost >= bound:
+                return cost
     return cost
 
 
 @njit(cache=True, nogil=True)
-def total(fns, params, poffs, eoffs, hard, chain, q, seed, soft, C, M, T, E):
-    """The goal's cost at ``q`` (FK of every element); its hard errors into ``E``."""
+def total(fns, params, poffs, eoffs, hard, chain, q, seed, soft, C, M, T, E,
+          bound=math.inf):
+    """The goal's cost at ``q`` (FK of every element); its hard errors into ``E`` (see
+    :func:`terms_cost` for ``bound``)."""
     G, ew, src, link_el, link_off, needed = chain
     for e in range(G.shape[0]):
         element(G, ew, e, ew[e, 2] * q[src[e]] + ew[e, 3], M)
         affine(C[e], M, C[e + 1])
     links_from(C, link_el, link_off, needed, T)
-    return terms_cost(fns, params, poffs, eoffs, hard, T, q, seed, soft, E)
+    return terms_cost(fns, params, poffs, eoffs, hard, T, q, seed, soft, E, bound)
 
 
 @njit(cache=True, nogil=True)
@@ -204,7 +212,7 @@ def block_search(fns, params, poffs, eoffs, hard, chain, first_e, lo, hi, a, z, 
         for e in range(first_e[j], m):
             affine(C[e], Mv[e, dig[src[e]]], C[e + 1])
         links_from(C, link_el, link_off, needed, T)
-        c = terms_cost(fns, params, poffs, eoffs, hard, T, cand, seed, soft, E)
+        c = terms_cost(fns, params, poffs, eoffs, hard, T, cand, seed, soft, E, c_best)
         if c < c_best:
             c_best = c
             q_best[:] = cand
@@ -288,7 +296,7 @@ def descend(fns, params, poffs, eoffs, hard, tol, scales, G, ew, src, link_el, l
                         mv = min(max(mv, -cap), cap)
                         cand[j] = min(max(q_try[j] + mv, lo[j]), hi[j])
                     e = total(fns, params, poffs, eoffs, hard, chain, cand, seed, soft, C, M, T,
-                              E_try)
+                              E_try, k_cost)
                     if e < k_cost:
                         k_cost, k_q = e, cand.copy()
         if k_cost < cost:
