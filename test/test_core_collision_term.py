@@ -169,3 +169,28 @@ def test_the_compiled_goal_search_answer_keeps_the_margin_exactly(compiled_arm):
     verdict = checker.verify(result.q)
     assert verdict.ok and verdict.distance >= MARGIN
     np.testing.assert_allclose(solver.chain.fk(result.q)[:3, 3], POINT, atol=solver.config.etol)
+
+
+def test_a_clear_pose_kernel_answer_is_the_answer_and_one_in_collision_is_searched_on(arm):
+    """Position + clearance: the pose kernels run first (the clearance is only a test);
+    their answer stands when it is clear, else the goal search moves it clear."""
+    checker, solver = arm
+    bound = Goal([build_term("position", point=POINT), ClearanceTerm(checker)]).bind(
+        solver.chain, 1e-4, 1e-4, solver.length, solver.q_preferred, solver.joint_scale)
+    near = bound.nearest(solver.chain.fk_links(SEED[None])[0])
+    assert near is not None
+    T, changes, q_pref = near
+    np.testing.assert_array_equal(T[:3, 3], POINT)
+    assert changes == {"etol": 1e-4, "position_only": True} and q_pref is None  # the kernels
+    # a seed whose position answer is clear: the same answer as the bare position solve
+    clear_seed = np.array([0.1, 0.3, -0.5, 1.0])  # its answer 0.031 m from the table
+    bare = solver.solve(build_term("position", point=POINT), clear_seed)
+    assert bare.success and checker.verify(bare.q).ok
+    both = solver.solve(Goal([build_term("position", point=POINT), ClearanceTerm(checker)]),
+                        clear_seed)
+    assert both.success
+    np.testing.assert_array_equal(both.q, bare.q)
+    # SEED's position answer hits the table (above): the goal's answer is clear
+    hit = solver.solve(Goal([build_term("position", point=POINT), ClearanceTerm(checker)]),
+                       SEED)
+    assert hit.success and checker.verify(hit.q).ok

@@ -193,14 +193,18 @@ class ProxyClearance:
             ``(frame (S,), centers (S, 3))``: per sphere the index of the link frame it
             moves with (``-1``: the base frame), and its centre in that frame.
         """
-        frames = self.bodies.frame[self.s_body]
-        out_frame = np.full(len(frames), -1, dtype=np.int64)
-        out = np.empty((len(frames), 3))
-        for s, e in enumerate(frames):
-            T = self.bodies.T_frame_link[self.s_body[s]]
+        cached = getattr(self, "_frame_centers", None)
+        if cached is not None and cached[0] is chain:  # once per chain (every solve binds)
+            return cached[1], cached[2]
+        out_frame = np.full(len(self.s_body), -1, dtype=np.int64)
+        out = np.empty((len(self.s_body), 3))
+        for body in np.unique(self.s_body):
+            s, e = self.s_body == body, self.bodies.frame[body]
+            T = self.bodies.T_frame_link[body]
             if e >= 0:
                 j = int(np.flatnonzero(chain.link_element == e)[0])
                 T = np.linalg.inv(chain.link_offset[j]) @ T
                 out_frame[s] = j
-            out[s] = T[:3, :3] @ self.s_center[s] + T[:3, 3]
+            out[s] = self.s_center[s] @ T[:3, :3].T + T[:3, 3]
+        self._frame_centers = (chain, out_frame, out)
         return out_frame, out

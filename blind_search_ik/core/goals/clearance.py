@@ -28,6 +28,7 @@ class ClearanceTerm(Term):
 
     kind = "clearance"
     parts = (("clearance", METRE),)
+    check_only = True  # the pose kernels first, the goal search if the answer is too close
 
     def __init__(self, checker, name=None, link=None, weight=1.0, margin=None):
         if link is not None:

@@ -146,20 +146,25 @@ class BoundGoal:
         """``(T_base_target, SearchConfig changes, q_preferred or None)`` for the pose
         kernels toward the nearest pose that meets the goal's one hard term
         (``Term.nearest_pose`` at the seed's link poses ``(L, 4, 4)``), when the other
-        terms have kernel forms; else None."""
-        if len(self.hard) != 1:
+        terms have kernel forms; else None. Hard terms that are only tested on answers
+        (``Term.check_only``, the clearance) are left to that test: then the one other hard
+        term may also be a tip pose or position (its kernel form)."""
+        hard = [t for t in self.hard if not t.check_only]
+        if len(hard) != 1:
             return None
-        term = self.hard[0]
-        T = term.nearest_pose(T_links_seed[term.index])
+        term = hard[0]
+        form = term.classic() if len(hard) < len(self.hard) else None
+        T = form[2] if form else term.nearest_pose(T_links_seed[term.index])
         forms = [t.classic() for t in self.soft]
         if T is None or any(f is None for f in forms):
             return None
         keys = [k for f in forms for k in f[1]]
         if len(keys) != len(set(keys)):
             return None
-        changes = {"etol": float(term.tolerances[0]),
-                   "orientation_tolerance": float(term.nearest_share * term.tolerances[1]),
-                   "position_only": False}
+        changes = dict(form[1]) if form else {
+            "etol": float(term.tolerances[0]),
+            "orientation_tolerance": float(term.nearest_share * term.tolerances[1]),
+            "position_only": False}
         q_pref = None
         for _, change, extra in forms:
             changes.update(change)

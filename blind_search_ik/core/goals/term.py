@@ -73,6 +73,9 @@ class Term:
     parts: tuple = ()
     # Share of the orientation tolerance the pose kernels get toward ``nearest_pose``.
     nearest_share = 1.0
+    # A hard term only tested on answers (no pose of its own, e.g. clearance): the solver
+    # may run the pose kernels for the goal's other hard term first (``Goal.nearest``).
+    check_only = False
 
     def __init__(self, name=None, link=None, weight=1.0, **fields):
         self.name = self.kind if name is None else name

@@ -78,7 +78,8 @@ def _toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Se
         from .goal_compiled import preload
         preload(solver)  # a fallback search's kernels: loaded once, outside the budget
     changes = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
-                   orientation_tolerance=min(max(changes["orientation_tolerance"], 1e-9), 3.2),
+                   orientation_tolerance=min(max(changes.get(  # a position: unused
+                       "orientation_tolerance", cfg.orientation_tolerance), 1e-9), 3.2),
                    max_iterations=max(1, cfg.max_iterations // 2),
                    timeout=max(1e-4, 0.5 * cfg.timeout))
     result = kernel_solver(solver, changes, q_pref).solve(T, q_start)
