@@ -194,3 +194,15 @@ def test_a_clear_pose_kernel_answer_is_the_answer_and_one_in_collision_is_search
     hit = solver.solve(Goal([build_term("position", point=POINT), ClearanceTerm(checker)]),
                        SEED)
     assert hit.success and checker.verify(hit.q).ok
+
+
+def test_an_answer_in_collision_is_retried_from_the_same_random_starts(arm):
+    """The pose kernels' answer from SEED hits the table: the retries from random starts
+    (drawn from the seed) give a clear answer, the same one every time."""
+    checker, solver = arm
+    goal = Goal([build_term("position", point=POINT), ClearanceTerm(checker)])
+    first, second = solver.solve(goal, SEED), solver.solve(goal, SEED)
+    assert first.success and second.success
+    np.testing.assert_array_equal(first.q, second.q)
+    assert checker.verify(first.q).distance >= MARGIN
+    np.testing.assert_allclose(solver.chain.fk(first.q)[:3, 3], POINT, atol=solver.config.etol)

@@ -57,6 +57,9 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         result = _toward(solver, bound, near, q_start, budget, q0, t0, clamped)
         if result.success:
             return result
+        retried = _retry(solver, bound, near, q0, budget, t0, clamped)
+        if retried is not None:
+            return retried
         q_start, search = np.array(result.q), searcher(solver, bound)
     q, restarts = search.run(q_start, q0, budget)
     q = solver.chain.clamp(solver._nearest_turn(q, seed))
@@ -90,6 +93,26 @@ def _toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Se
     return SearchResult(result.q, ok, p_err, o_err, result.iterations,
                         CONVERGED if ok else result.reason, time.perf_counter() - t0,
                         result.restarts, clamped, errors)
+
+
+CHECK_RETRIES = 10  # pose-kernel solves from random starts when only a check is unmet
+
+
+def _retry(solver, bound, near, q0, budget: Budget, t0, clamped):
+    """MoveIt's fix for a check-only term (the clearance) left unmet: the pose kernels
+    from up to :data:`CHECK_RETRIES` random starts (the same ones for the same seed);
+    the first answer that meets the goal, or None."""
+    if not any(t.check_only for t in bound.hard):
+        return None
+    lo, hi = solver.chain.finite_box()
+    rng = np.random.default_rng(np.frombuffer(np.asarray(q0, float).tobytes(), np.uint32))
+    for _ in range(CHECK_RETRIES):
+        if budget.spent():
+            return None
+        result = _toward(solver, bound, near, rng.uniform(lo, hi), budget, q0, t0, clamped)
+        if result.success:
+            return result
+    return None
 
 
 def searcher(solver, bound):
