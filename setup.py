@@ -26,7 +26,8 @@ setup(
                     "collision": ["coal==3.0.3", "trimesh==5.2.5"],
                     # bench/run.py's peers, in their own venv (see bench/README.md)
                     "bench": ["pytracik==0.0.3", "ikpy==4.2.1", "pin==4.1.0",
-                              "example-robot-data==6.0.0", "matplotlib==3.11.2", "lxml"]},
+                              "example-robot-data==6.0.0", "matplotlib==3.11.2", "lxml",
+                              "numba==0.68.1", "coal==3.0.3", "trimesh==5.2.5"]},
     zip_safe=True,
     maintainer="Blindsearchik maintainers",
     maintainer_email="maintainers@users.noreply.blindsearchik.example",

@@ -80,11 +80,26 @@ def test_a_configuration_the_exact_check_refuses_is_never_met(arm):
     assert 10 <= refused.sum() <= 190
     assert np.all(errors[refused] > 0.0)
     one = np.array([[-0.0, 2.0, -1.48, 1.73]])  # link3 in the table
-    assert not checker.verify(one[0]).ok
-    expected = -checker.clearance(one)[0]
-    assert expected > 0.0
-    assert term.errors(solver.chain.fk_links(one), one)[0, 0] == pytest.approx(expected,
-                                                                             abs=1e-12)
+    verdict = checker.verify(one[0])
+    assert not verdict.ok and checker.clearance(one)[0] < 0.0
+    assert term.errors(solver.chain.fk_links(one), one)[0, 0] == \
+        pytest.approx(MARGIN - verdict.distance, abs=1e-12)  # coal's violation
+
+
+def test_a_single_configuration_the_proxies_refuse_but_coal_clears_is_met(arm):
+    checker, solver = arm
+    bound = Goal([ClearanceTerm(checker)]).bind(solver.chain, 1e-4, 1e-4, solver.length,
+                                                solver.q_preferred, solver.joint_scale)
+    (term,) = bound.hard
+    q = np.random.default_rng(8).uniform(solver.chain.lower, solver.chain.upper, (600, 4))
+    proxy_refused = checker.clearance(q) < 0.0
+    exact_ok = np.array([checker.verify(x).ok for x in q])
+    cautious = np.flatnonzero(proxy_refused & exact_ok)
+    assert len(cautious) >= 3
+    assert np.all(exact_ok[~proxy_refused])  # proxy clear: coal too
+    for k in cautious[:5]:
+        one = q[k][None]
+        assert term.errors(solver.chain.fk_links(one), one)[0, 0] == 0.0
 
 
 def test_a_checker_of_another_chain_is_refused():

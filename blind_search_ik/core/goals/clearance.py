@@ -2,11 +2,12 @@
 
 A hard term on the sphere proxies of :mod:`blind_search_ik.core.collision`. Error: the
 margin violation ``max(0, -(distance - margin))`` [m] of the closest checked pair; met
-when it is 0 (tolerance 0). The proxies are conservative (never farther than the exact
-shapes, ``core/collision/spheres.py``), so the proxy violation is never below the exact
-one (coal) and a configuration the term accepts is clear by coal too; the term does not
-call coal (milliseconds per configuration on mesh arms). The node checks every answer
-exactly before it is commanded.
+when it is 0 (tolerance 0). The proxies are conservative (never closer to clear than the
+exact shapes, ``core/collision/spheres.py``): a configuration they find clear is clear by
+coal too, and needs no coal call (milliseconds per configuration on mesh arms). The error
+of a single configuration (the result's report, a descent's start) that the proxies find
+too close is the exact violation (coal), so an answer is met exactly when coal agrees.
+The node checks every answer exactly again before it is commanded.
 """
 
 from __future__ import annotations
@@ -66,7 +67,11 @@ class ClearanceTerm(Term):
 
     def errors(self, T_links, q):
         proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
-        return np.maximum(0.0, -(proxy + self._shift))[:, None]
+        out = np.maximum(0.0, -(proxy + self._shift))
+        if len(q) == 1 and out[0] > 0.0:  # the proxies may be too cautious: coal decides
+            exact = self.checker.verify(np.asarray(q[0], dtype=float))
+            out[0] = max(0.0, self.margin - exact.distance)
+        return out[:, None]
 
     def compiled(self):
         """``(njit function, params)``: :meth:`compiled_form` (the compiled goal search
