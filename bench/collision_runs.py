@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from numba import njit
 
 import peers as peerlib
 from blind_search_ik.core.collision.compiled import clearance_batch
@@ -115,6 +116,22 @@ def run_scene(arm, scene, margin, count, seed) -> dict:
     return rows
 
 
+@njit(cache=False)
+def _term_loop(kernel, T_links, params):
+    out, q = np.zeros(1), np.zeros(1)
+    total = 0.0
+    for b in range(T_links.shape[0]):
+        total += kernel(np.ascontiguousarray(T_links[b]), q, q, params, out)
+    return total
+
+
+def _bound_term(checker, chain):
+    solver = BlindSearchSolver(chain, SearchConfig())
+    goal = Goal([ClearanceTerm(checker)]).bind(chain, 1e-5, 1e-4, solver.length,
+                                               solver.q_preferred, solver.joint_scale)
+    return goal.hard[0]
+
+
 def proxy_cost(arm, margin, seed, batch=1000) -> dict:
     """Proxy clearance per configuration (numba, after FK) against one search iteration."""
     chain = arm.case.chain
@@ -127,6 +144,13 @@ def proxy_cost(arm, margin, seed, batch=1000) -> dict:
     for _ in range(5):
         _, dt = _timed(lambda: clearance_batch(T_links, params))
         per.append(1e6 * dt / batch)
+    kernel, term_params = _bound_term(checker, chain).compiled_form()
+    T_c = np.ascontiguousarray(T_links)
+    _term_loop(kernel, T_c[:2], term_params)
+    term = []
+    for _ in range(5):
+        _, dt = _timed(lambda: _term_loop(kernel, T_c, term_params))
+        term.append(1e6 * dt / batch)
     solver = BlindSearchSolver(chain, SearchConfig())
     it_us = []
     for T in targets(checker, chain, 20, rng):
@@ -134,6 +158,8 @@ def proxy_cost(arm, margin, seed, batch=1000) -> dict:
         if r.iterations:
             it_us.append(1e6 * dt / r.iterations)
     proxy_us, iteration_us = float(np.median(per)), float(np.median(it_us))
-    return {"proxy_us": proxy_us, "iteration_us": iteration_us, "batch": batch,
-            "solves": len(it_us), "fraction": proxy_us / iteration_us,
+    term_us = float(np.median(term))
+    return {"proxy_us": proxy_us, "term_us": term_us, "iteration_us": iteration_us,
+            "batch": batch, "solves": len(it_us), "fraction": proxy_us / iteration_us,
+            "term_fraction": term_us / iteration_us,
             "pairs": len(checker.proxy.link_pairs), "spheres": len(checker.proxy.s_radius)}

@@ -109,9 +109,11 @@ def main(argv=None) -> int:
     cost = proxy_cost(seven, MARGIN, args.seed)
     print(f"proxy clearance on {seven.name} ({seven.case.chain.n} joints, "
           f"{cost['pairs']} pairs, {cost['spheres']} spheres, table scene): "
-          f"{cost['proxy_us']:.2f} us per configuration (numba, after FK, batches of "
-          f"{cost['batch']}); one collision-blind iteration {cost['iteration_us']:.1f} us "
-          f"(median over {cost['solves']} solves): {cost['fraction']:.1%} of it")
+          f"{cost['proxy_us']:.2f} us per configuration (numba, after FK, {cost['batch']} "
+          f"random configurations), the term's form (nothing beyond the margin) "
+          f"{cost['term_us']:.2f} us; one collision-blind iteration "
+          f"{cost['iteration_us']:.1f} us (median over {cost['solves']} solves): "
+          f"{cost['fraction']:.1%} and {cost['term_fraction']:.1%} of it")
     print(f"load at the end {os.getloadavg()[0]:.2f}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:

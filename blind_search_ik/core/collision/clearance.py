@@ -113,6 +113,9 @@ class ProxyClearance:
         self.so_s = np.concatenate([self._link_so[0], np.repeat(self.moving_spheres, len(obst))])
         self.so_o = np.concatenate([self._link_so[1], np.tile(obst, M)])
         self.so_group = np.concatenate([self._link_so[2], np.full(M * len(obst), -1)])
+        self._by_primitive = [(o, sel, self.so_s[sel]) for o in np.unique(self.so_o)
+                              for sel in [np.flatnonzero(self.so_o == o)]]
+        self._packed = None  # kernels.pack's copy, for these obstacles
 
     # ------------------------------------------------------------------ numpy
     def centers(self, q) -> np.ndarray:
@@ -128,9 +131,8 @@ class ProxyClearance:
     def primitive_distances(self, c: np.ndarray) -> np.ndarray:
         """``(B, S, 3)`` centres -> ``(B, SO)`` distances of the sphere-primitive pairs."""
         out = np.empty((c.shape[0], len(self.so_s)))
-        for o in np.unique(self.so_o):
-            sel = np.flatnonzero(self.so_o == o)
-            p = sd.to_frame(self.o_inv[o], c[:, self.so_s[sel]])
+        for o, sel, spheres in self._by_primitive:
+            p = sd.to_frame(self.o_inv[o], c[:, spheres])
             kind, par = self.o_kind[o], self.o_par[o]
             if kind == 0:
                 d = sd.box(p, par)
@@ -140,7 +142,7 @@ class ProxyClearance:
                 d = sd.cylinder(p, par[0], par[1])
             else:
                 d = sd.halfspace(p)
-            out[:, sel] = d - self.s_radius[self.so_s[sel]]
+            out[:, sel] = d - self.s_radius[spheres]
         return out
 
     def pair_distances(self, c: np.ndarray) -> np.ndarray:

@@ -20,7 +20,18 @@ GROUP = 14  # floats per link pair
 
 
 def pack(proxy, chain) -> np.ndarray:
-    """The flat parameters of ``proxy`` for ``chain``'s link frames (``fk_links``)."""
+    """The flat parameters of ``proxy`` for ``chain``'s link frames (``fk_links``); kept
+    on the proxy until its obstacles change (read-only: copy it to change it)."""
+    cached = getattr(proxy, "_packed", None)
+    if cached is not None and cached[0] is chain:
+        return cached[1]
+    out = _pack(proxy, chain)
+    out.setflags(write=False)
+    proxy._packed = (chain, out)
+    return out
+
+
+def _pack(proxy, chain) -> np.ndarray:
     frame, centers = proxy.link_frame_centers(chain)
     spheres = np.column_stack([frame, centers, proxy.s_radius]).reshape(-1)
     pairs = np.column_stack([proxy.ia, proxy.ib]).reshape(-1)

@@ -13,6 +13,7 @@ The node checks every answer exactly again before it is commanded.
 from __future__ import annotations
 
 import functools
+import sys
 
 import numpy as np
 
@@ -66,7 +67,14 @@ class ClearanceTerm(Term):
         return c
 
     def errors(self, T_links, q):
-        proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
+        if len(q) == 1 and "numba" in sys.modules:  # one configuration: the compiled form
+            from ..collision.compiled import clearance_of_links
+            from ..collision.kernels import pack
+
+            proxy = np.array([clearance_of_links(np.ascontiguousarray(T_links[0]),
+                                                 pack(self.checker.proxy, self.ctx.chain))])
+        else:
+            proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
         out = np.maximum(0.0, -(proxy + self._shift))
         if len(q) == 1 and out[0] > 0.0:  # the proxies may be too cautious: coal decides
             exact = self.checker.verify(np.asarray(q[0], dtype=float))
@@ -83,7 +91,7 @@ class ClearanceTerm(Term):
         frames of ``T`` must be computed)."""
         from ..collision.kernels import pack
 
-        packed = pack(self.checker.proxy, self.ctx.chain)
+        packed = pack(self.checker.proxy, self.ctx.chain).copy()
         packed[0] = self.margin  # the header's margin: this term's
         params = np.concatenate([self.scales, packed])
         return _kernel(), params
