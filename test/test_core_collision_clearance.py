@@ -120,3 +120,16 @@ def test_a_mesh_link_is_checked_exactly_against_a_box(tmp_path):
     assert checker.verify(np.array([np.pi / 4])).distance == \
         pytest.approx(0.4 - 0.1 * np.sqrt(2), abs=1e-6)
     assert checker.clearance(np.array([[0.0], [np.pi / 4]]))[0] <= 0.3
+
+
+def test_the_exact_violation_on_the_proxies_near_pairs_is_coals_over_all_pairs(arm):
+    checker, chain = arm
+    q = np.random.default_rng(6).uniform(chain.lower, chain.upper, (120, chain.n))
+    got = np.array([checker.exact_violation(x) for x in q])
+    full = np.array([max(0.0, MARGIN - checker.verify(x).distance) for x in q])
+    assert (full > 0).sum() >= 10 and (full == 0).sum() >= 10
+    np.testing.assert_allclose(got, full, atol=1e-12)
+    for margin in (0.0, 0.05):
+        np.testing.assert_allclose(
+            [checker.exact_violation(x, margin) for x in q[:40]],
+            [max(0.0, margin - checker.verify(x).distance) for x in q[:40]], atol=1e-12)

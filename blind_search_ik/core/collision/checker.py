@@ -130,3 +130,13 @@ class CollisionChecker:
             raise ValueError(f"verify: expected q of shape ({self.chain.n},), got {q.shape}")
         d, a, b = self.exact.closest(q)
         return Verdict(bool(d >= self.margin), float(d), a, b, self.margin)
+
+    def exact_violation(self, q, margin: float | None = None) -> float:
+        """``max(0, margin - exact distance)`` [m] of ``q: (n,)``, with coal only on the
+        pairs the proxies find closer than ``margin`` (default ``collision_margin``): the
+        others are at least that far exactly."""
+        margin = self.margin if margin is None else float(margin)
+        pairs, obstacles = self.proxy.near_pairs(q, margin)
+        if not pairs and not obstacles:
+            return 0.0
+        return max(0.0, margin - self.exact.closest(q, pairs, obstacles)[0])

@@ -172,6 +172,23 @@ class ProxyClearance:
             best = np.minimum(best, self.primitive_distances(c).min(1))
         return best - self.margin
 
+    def near_pairs(self, q, below: float) -> tuple:
+        """``(n,)`` -> ``(link pairs, (link, obstacle index) pairs)`` whose proxy distance
+        is below ``below`` [m]: the only ones that can be closer than that exactly."""
+        c = self.centers(np.asarray(q, dtype=float)[None])
+        pairs, obstacles = set(), set()
+        if len(self.ia):
+            hit = self.sphere_pair_distances(c)[0] < below
+            pairs |= {self.link_pairs[g] for g in np.unique(self.ss_group[hit])}
+        if len(self.so_s):
+            for k in np.flatnonzero(self.primitive_distances(c)[0] < below):
+                if self.so_group[k] >= 0:
+                    pairs.add(self.link_pairs[self.so_group[k]])
+                else:
+                    obstacles.add((self.bodies.links[self.s_body[self.so_s[k]]],
+                                   int(self.so_o[k]) - len(self._link_prims)))
+        return sorted(pairs), sorted(obstacles)
+
     def closest(self, q) -> tuple:
         """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest proxy pair."""
         c = self.centers(np.asarray(q, dtype=float)[None])

@@ -79,22 +79,26 @@ class ExactChecker:
         return min((self._distance(ga, T_a @ Ta, gb, T_b @ Tb)
                     for ga, Ta in geoms_a for gb, Tb in geoms_b), default=np.inf)
 
-    def closest(self, q) -> tuple:
+    def closest(self, q, link_pairs=None, link_obstacles=None) -> tuple:
         """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest checked pair or
-        obstacle (``(inf, "", "")`` when nothing is checked)."""
+        obstacle (``(inf, "", "")`` when nothing is checked); only the given link pairs
+        and ``(link, obstacle index)`` pairs when given."""
         T = self.bodies.poses(np.asarray(q, dtype=float)[None])[0]
         best = (np.inf, "", "")
-        for a, b in self.link_pairs:
+        for a, b in self.link_pairs if link_pairs is None else link_pairs:
             d = self._body_distance(self._geoms[a], T[self._index[a]], self._geoms[b],
                                     T[self._index[b]])
             if d < best[0]:
                 best = (d, a, b)
-        for name in np.array(self.bodies.links)[self.bodies.moving]:
-            for obstacle, (g, T_o) in zip(self.obstacles, self._obst):
-                d = self._body_distance(self._geoms[name], T[self._index[name]], [(g, T_o)],
-                                        np.eye(4))
-                if d < best[0]:
-                    best = (d, str(name), obstacle.name)
+        if link_obstacles is None:
+            link_obstacles = [(str(name), o) for name in
+                              np.array(self.bodies.links)[self.bodies.moving]
+                              for o in range(len(self.obstacles))]
+        for name, o in link_obstacles:
+            d = self._body_distance(self._geoms[name], T[self._index[name]], [self._obst[o]],
+                                    np.eye(4))
+            if d < best[0]:
+                best = (d, name, self.obstacles[o].name)
         return best
 
     def colliding_pairs(self, q, links_a, links_b) -> list:

@@ -77,8 +77,7 @@ class ClearanceTerm(Term):
             proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
         out = np.maximum(0.0, -(proxy + self._shift))
         if len(q) == 1 and out[0] > 0.0:  # the proxies may be too cautious: coal decides
-            exact = self.checker.verify(np.asarray(q[0], dtype=float))
-            out[0] = max(0.0, self.margin - exact.distance)
+            out[0] = self.checker.exact_violation(np.asarray(q[0], dtype=float), self.margin)
         return out[:, None]
 
     def compiled(self):
