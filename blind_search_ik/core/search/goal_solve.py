@@ -100,16 +100,19 @@ CHECK_RETRIES = 10  # pose-kernel solves from random starts when only a check is
 
 def _retry(solver, bound, near, q0, budget: Budget, t0, clamped):
     """MoveIt's fix for a check-only term (the clearance) left unmet: the pose kernels
-    from up to :data:`CHECK_RETRIES` random starts (the same ones for the same seed);
-    the first answer that meets the goal, or None."""
+    from up to :data:`CHECK_RETRIES` random starts around the seed, the k-th within k /
+    CHECK_RETRIES of the limits' half-range of it (near answers first; the same starts
+    for the same seed); the first answer that meets the goal, or None."""
     if not any(t.check_only for t in bound.hard):
         return None
     lo, hi = solver.chain.finite_box()
     rng = np.random.default_rng(np.frombuffer(np.asarray(q0, float).tobytes(), np.uint32))
-    for _ in range(CHECK_RETRIES):
+    for k in range(1, CHECK_RETRIES + 1):
         if budget.spent():
             return None
-        result = _toward(solver, bound, near, rng.uniform(lo, hi), budget, q0, t0, clamped)
+        reach = 0.5 * (hi - lo) * k / CHECK_RETRIES
+        start = np.clip(q0 + rng.uniform(-reach, reach), lo, hi)
+        result = _toward(solver, bound, near, start, budget, q0, t0, clamped)
         if result.success:
             return result
     return None
