@@ -95,14 +95,15 @@ def _toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Se
                         result.restarts, clamped, errors)
 
 
-CHECK_RETRIES = 10  # pose-kernel solves from random starts when only a check is unmet
+CHECK_RETRIES = 20  # pose-kernel solves from random starts when only a check is unmet
+CHECK_SPREAD = 10   # the k-th start is within min(1, k / CHECK_SPREAD) of the half-range
 
 
 def _retry(solver, bound, near, q0, budget: Budget, t0, clamped):
     """MoveIt's fix for a check-only term (the clearance) left unmet: the pose kernels
-    from up to :data:`CHECK_RETRIES` random starts around the seed, the k-th within k /
-    CHECK_RETRIES of the limits' half-range of it (near answers first; the same starts
-    for the same seed); the first answer that meets the goal, or None."""
+    from up to :data:`CHECK_RETRIES` random starts around the seed, the k-th within
+    ``min(1, k / CHECK_SPREAD)`` of the limits' half-range of it (near answers first; the
+    same starts for the same seed); the first answer that meets the goal, or None."""
     if not any(t.check_only for t in bound.hard):
         return None
     lo, hi = solver.chain.finite_box()
@@ -110,7 +111,7 @@ def _retry(solver, bound, near, q0, budget: Budget, t0, clamped):
     for k in range(1, CHECK_RETRIES + 1):
         if budget.spent():
             return None
-        reach = 0.5 * (hi - lo) * k / CHECK_RETRIES
+        reach = 0.5 * (hi - lo) * min(1.0, k / CHECK_SPREAD)
         start = np.clip(q0 + rng.uniform(-reach, reach), lo, hi)
         result = _toward(solver, bound, near, start, budget, q0, t0, clamped)
         if result.success:
