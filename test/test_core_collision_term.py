@@ -196,7 +196,8 @@ def test_a_clear_pose_kernel_answer_is_the_answer_and_one_in_collision_is_search
     assert near is not None
     T, changes, q_pref = near
     np.testing.assert_array_equal(T[:3, 3], POINT)
-    assert changes == {"etol": 1e-4, "position_only": True} and q_pref is None  # the kernels
+    assert changes == {"etol": 1e-4, "position_only": True, "orientation_tolerance": 1e-4}
+    assert q_pref is None
     # a seed whose position answer is clear: the same answer as the bare position solve
     clear_seed = np.array([0.1, 0.3, -0.5, 1.0])  # its answer 0.031 m from the table
     bare = solver.solve(build_term("position", point=POINT), clear_seed)
@@ -212,8 +213,8 @@ def test_a_clear_pose_kernel_answer_is_the_answer_and_one_in_collision_is_search
 
 
 def test_an_answer_in_collision_is_retried_from_the_same_random_starts(arm):
-    """The pose kernels' answer from SEED hits the table: the retries from random starts
-    (drawn from the seed) give a clear answer, the same one every time."""
+    """The pose kernels' answer from SEED hits the table: the restarts from random seeds
+    (the solver's random_seed) give a clear answer, the same one every time."""
     checker, solver = arm
     goal = Goal([build_term("position", point=POINT), ClearanceTerm(checker)])
     first, second = solver.solve(goal, SEED), solver.solve(goal, SEED)

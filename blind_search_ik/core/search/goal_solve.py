@@ -3,14 +3,13 @@ else the goal search (compiled when every term has a compiled form, else numpy).
 
 from __future__ import annotations
 
-import dataclasses
-import math
 import time
 
 import numpy as np
 
 from ..goals import Goal, Term
 from ..result import CONVERGED, SearchResult
+from .goal_toward import fast_nearest, kernel_solver, largest as _largest, report, toward
 from .problem import Budget
 
 
@@ -31,15 +30,22 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
     """Solve a goal; see :meth:`BlindSearchSolver.solve`."""
     t0 = time.perf_counter()
     bound = bind(solver, goal)
-    seed = solver._mid if q_seed is None else solver._check_q(q_seed, "q_seed")
     classic = bound.classic()
+    found = fast_nearest(solver, bound, q_seed) if classic is None and extra_seeds is None \
+        else None
+    if found is not None:  # the nearest pose and the clamped seed in one compiled call
+        near, q0, clamped, seed = found
+        return _goal_search(solver, bound, seed, q0, q0, clamped, near, t0)
+    seed = solver._mid if q_seed is None else solver._check_q(q_seed, "q_seed")
     if classic is not None:  # the pose kernels, as a bare pose with these settings
         T, changes, q_pref = classic
         result = kernel_solver(solver, changes, q_pref).solve(T, q_seed, extra_seeds)
-        _, errors, unmet = bound.report(result.q, solver.chain.clamp(seed))
+        _, errors, unmet = report(solver, bound, result.q, solver.chain.clamp(seed))
         reason = result.reason if result.success or not unmet else \
             f"{result.reason}; unmet: {', '.join(unmet)}"
-        return dataclasses.replace(result, term_errors=errors, reason=reason)
+        out = object.__new__(SearchResult)  # dataclasses.replace, without its checks
+        out.__dict__.update(result.__dict__, term_errors=errors, reason=reason)
+        return out
     q0 = solver.chain.clamp(seed)
     clamped = bool((q0 != seed).any())
     if extra_seeds is not None:
@@ -48,22 +54,29 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         q_start = starts[int(np.argmin(bound.evaluate(starts, q0)[0]))]
     else:
         q_start = q0
-    near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
+    near = None
+    checks = any(t.check_only for t in bound.hard)  # the pose kernels first (clearance)
+    if checks or (len(bound.hard) == 1 and
+                  type(bound.hard[0]).nearest_pose is not Term.nearest_pose):
+        near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
+    return _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0)
+
+
+def _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0) -> SearchResult:
+    """The pose kernels toward ``near`` (if not None), then the goal search, from
+    ``q_start``; ``q0`` is the clamped seed."""
     # the goal search's kernels are compiled or loaded before the budget starts; with a
     # nearest pose, built only if the pose kernels do not meet the goal
     search = searcher(solver, bound) if near is None else None
     budget = Budget(solver.config.max_iterations, solver.config.timeout)
     if near is not None:  # the pose kernels toward the nearest pose that meets the goal
-        result = _toward(solver, bound, near, q_start, budget, q0, t0, clamped)
+        result = toward(solver, bound, near, q_start, budget, q0, t0, clamped)
         if result.success:
             return result
-        retried = _retry(solver, bound, near, q0, budget, t0, clamped)
-        if retried is not None:
-            return retried
         q_start, search = np.array(result.q), searcher(solver, bound)
     q, restarts = search.run(q_start, q0, budget)
     q = solver.chain.clamp(solver._nearest_turn(q, seed))
-    ok, errors, unmet = bound.report(q, q0)
+    ok, errors, unmet = report(solver, bound, q, q0)
     reason = CONVERGED if ok else \
         f"{solver._failure_reason(q, budget)}; unmet: {', '.join(unmet)}"
     p_err, o_err = _largest(bound, errors)
@@ -72,93 +85,19 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
                         restarts, clamped, errors)
 
 
-def _toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> SearchResult:
-    """Solve toward ``bound.nearest``'s pose with half the budget; success by the goal's
-    own test."""
-    T, changes, q_pref = near
-    cfg = solver.config
-    if solver.backend.kernels is not None:
-        from .goal_compiled import preload
-        preload(solver)  # a fallback search's kernels: loaded once, outside the budget
-    changes = dict(changes, etol=min(max(changes["etol"], 1e-9), 1.0),
-                   orientation_tolerance=min(max(changes.get(  # a position: unused
-                       "orientation_tolerance", cfg.orientation_tolerance), 1e-9), 3.2),
-                   max_iterations=max(1, cfg.max_iterations // 2),
-                   timeout=max(1e-4, 0.5 * cfg.timeout))
-    result = kernel_solver(solver, changes, q_pref).solve(T, q_start)
-    budget.left -= result.iterations
-    budget.used += result.iterations
-    ok, errors, _ = bound.report(result.q, q0)
-    p_err, o_err = _largest(bound, errors)
-    return SearchResult(result.q, ok, p_err, o_err, result.iterations,
-                        CONVERGED if ok else result.reason, time.perf_counter() - t0,
-                        result.restarts, clamped, errors)
-
-
-CHECK_RETRIES = 20  # pose-kernel solves from random starts when only a check is unmet
-CHECK_SPREAD = 10   # the k-th start is within min(1, k / CHECK_SPREAD) of the half-range
-
-
-def _retry(solver, bound, near, q0, budget: Budget, t0, clamped):
-    """MoveIt's fix for a check-only term (the clearance) left unmet: the pose kernels
-    from up to :data:`CHECK_RETRIES` random starts around the seed, the k-th within
-    ``min(1, k / CHECK_SPREAD)`` of the limits' half-range of it (near answers first; the
-    same starts for the same seed); the first answer that meets the goal, or None."""
-    if not any(t.check_only for t in bound.hard):
-        return None
-    lo, hi = solver.chain.finite_box()
-    rng = np.random.default_rng(np.frombuffer(np.asarray(q0, float).tobytes(), np.uint32))
-    for k in range(1, CHECK_RETRIES + 1):
-        if budget.spent():
-            return None
-        reach = 0.5 * (hi - lo) * min(1.0, k / CHECK_SPREAD)
-        start = np.clip(q0 + rng.uniform(-reach, reach), lo, hi)
-        result = _toward(solver, bound, near, start, budget, q0, t0, clamped)
-        if result.success:
-            return result
-    return None
-
-
 def searcher(solver, bound):
     """The compiled goal search when numba is on and every term has a compiled form,
     else the numpy one."""
     from .goal_search import GoalSearch
     if solver.backend.kernels is not None:
-        from .goal_compiled import CompiledGoalSearch, compiled_terms, preload  # needs numba
+        from .goal_compiled import compiled_terms  # needs numba
+        from .goal_polish_compiled import preload
         preload(solver)
         forms = compiled_terms(bound)
         if forms is not None:
-            return CompiledGoalSearch(solver, bound, forms)
+            from .goal_polish_compiled import PolishedGoalSearch
+            return PolishedGoalSearch(solver, bound, forms)
     return GoalSearch(solver, bound)
-
-
-def kernel_solver(solver, changes: dict, q_pref):
-    """``solver`` itself when ``changes`` and ``q_pref`` are its settings, else a solver
-    with them (built once per setting and kept on ``solver``)."""
-    cfg = solver.config
-    same = all(getattr(cfg, k) == v for k, v in changes.items())
-    if same and (q_pref is None or np.array_equal(q_pref, solver.q_preferred)):
-        return solver
-    cache = solver.__dict__.setdefault("_goal_solvers", {})
-    key = (tuple(sorted(changes.items())), None if q_pref is None else q_pref.tobytes())
-    if key not in cache:
-        cache[key] = type(solver)(solver.chain, cfg.replace(**changes),
-                                  solver.q_preferred if q_pref is None else q_pref)
-    return cache[key]
-
-
-def _largest(bound, errors: dict):
-    """``(position error [m], orientation error [rad])``: the largest hard part of each
-    unit (0 when the goal has none)."""
-    p = o = 0.0
-    for t in bound.hard:
-        for suffix, unit in t.parts:
-            value = errors[t.name if len(t.parts) == 1 else f"{t.name}.{suffix}"]
-            if unit == "m":
-                p = max(p, value) if math.isfinite(value) else math.inf
-            else:
-                o = max(o, value) if math.isfinite(value) else math.inf
-    return p, o
 
 
 def solve_goal_batch(solver, goals, seeds=None):
