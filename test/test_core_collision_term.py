@@ -67,14 +67,39 @@ def test_the_term_error_is_the_margin_violation_and_its_compiled_form_agrees(arm
         assert cost == pytest.approx((expected[k] / term.scales[0]) ** 2, abs=1e-12)
 
 
-def test_a_single_configuration_adds_the_exact_violation(arm):
+def test_a_configuration_the_exact_check_refuses_is_never_met(arm):
+    """The term does not call coal: its proxies are conservative, so every configuration
+    coal finds closer than the margin has a positive error (single ones too)."""
     checker, solver = arm
     bound = Goal([ClearanceTerm(checker)]).bind(solver.chain, 1e-4, 1e-4, solver.length,
                                                 solver.q_preferred, solver.joint_scale)
     (term,) = bound.hard
-    q = np.array([[-0.0, 2.0, -1.48, 1.73]])  # link3 in the table
-    exact = checker.verify(q[0]).distance
-    assert term.errors(solver.chain.fk_links(q), q)[0, 0] >= MARGIN - exact > 0.0
+    q = np.random.default_rng(7).uniform(solver.chain.lower, solver.chain.upper, (200, 4))
+    errors = term.errors(solver.chain.fk_links(q), q)[:, 0]
+    refused = np.array([not checker.verify(x).ok for x in q])
+    assert 10 <= refused.sum() <= 190
+    assert np.all(errors[refused] > 0.0)
+    one = np.array([[-0.0, 2.0, -1.48, 1.73]])  # link3 in the table
+    verdict = checker.verify(one[0])
+    assert not verdict.ok and checker.clearance(one)[0] < 0.0
+    assert term.errors(solver.chain.fk_links(one), one)[0, 0] == \
+        pytest.approx(MARGIN - verdict.distance, abs=1e-12)  # coal's violation
+
+
+def test_a_single_configuration_the_proxies_refuse_but_coal_clears_is_met(arm):
+    checker, solver = arm
+    bound = Goal([ClearanceTerm(checker)]).bind(solver.chain, 1e-4, 1e-4, solver.length,
+                                                solver.q_preferred, solver.joint_scale)
+    (term,) = bound.hard
+    q = np.random.default_rng(8).uniform(solver.chain.lower, solver.chain.upper, (600, 4))
+    proxy_refused = checker.clearance(q) < 0.0
+    exact_ok = np.array([checker.verify(x).ok for x in q])
+    cautious = np.flatnonzero(proxy_refused & exact_ok)
+    assert len(cautious) >= 3
+    assert np.all(exact_ok[~proxy_refused])  # proxy clear: coal too
+    for k in cautious[:5]:
+        one = q[k][None]
+        assert term.errors(solver.chain.fk_links(one), one)[0, 0] == 0.0
 
 
 def test_a_checker_of_another_chain_is_refused():
@@ -159,3 +184,41 @@ def test_the_compiled_goal_search_answer_keeps_the_margin_exactly(compiled_arm):
     verdict = checker.verify(result.q)
     assert verdict.ok and verdict.distance >= MARGIN
     np.testing.assert_allclose(solver.chain.fk(result.q)[:3, 3], POINT, atol=solver.config.etol)
+
+
+def test_a_clear_pose_kernel_answer_is_the_answer_and_one_in_collision_is_searched_on(arm):
+    """Position + clearance: the pose kernels run first (the clearance is only a test);
+    their answer stands when it is clear, else the goal search moves it clear."""
+    checker, solver = arm
+    bound = Goal([build_term("position", point=POINT), ClearanceTerm(checker)]).bind(
+        solver.chain, 1e-4, 1e-4, solver.length, solver.q_preferred, solver.joint_scale)
+    near = bound.nearest(solver.chain.fk_links(SEED[None])[0])
+    assert near is not None
+    T, changes, q_pref = near
+    np.testing.assert_array_equal(T[:3, 3], POINT)
+    assert changes == {"etol": 1e-4, "position_only": True, "orientation_tolerance": 1e-4}
+    assert q_pref is None
+    # a seed whose position answer is clear: the same answer as the bare position solve
+    clear_seed = np.array([0.1, 0.3, -0.5, 1.0])  # its answer 0.031 m from the table
+    bare = solver.solve(build_term("position", point=POINT), clear_seed)
+    assert bare.success and checker.verify(bare.q).ok
+    both = solver.solve(Goal([build_term("position", point=POINT), ClearanceTerm(checker)]),
+                        clear_seed)
+    assert both.success
+    np.testing.assert_array_equal(both.q, bare.q)
+    # SEED's position answer hits the table (above): the goal's answer is clear
+    hit = solver.solve(Goal([build_term("position", point=POINT), ClearanceTerm(checker)]),
+                       SEED)
+    assert hit.success and checker.verify(hit.q).ok
+
+
+def test_an_answer_in_collision_is_retried_from_the_same_random_starts(arm):
+    """The pose kernels' answer from SEED hits the table: the restarts from random seeds
+    (the solver's random_seed) give a clear answer, the same one every time."""
+    checker, solver = arm
+    goal = Goal([build_term("position", point=POINT), ClearanceTerm(checker)])
+    first, second = solver.solve(goal, SEED), solver.solve(goal, SEED)
+    assert first.success and second.success
+    np.testing.assert_array_equal(first.q, second.q)
+    assert checker.verify(first.q).distance >= MARGIN
+    np.testing.assert_allclose(solver.chain.fk(first.q)[:3, 3], POINT, atol=solver.config.etol)

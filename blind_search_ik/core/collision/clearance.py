@@ -113,6 +113,9 @@ class ProxyClearance:
         self.so_s = np.concatenate([self._link_so[0], np.repeat(self.moving_spheres, len(obst))])
         self.so_o = np.concatenate([self._link_so[1], np.tile(obst, M)])
         self.so_group = np.concatenate([self._link_so[2], np.full(M * len(obst), -1)])
+        self._by_primitive = [(o, sel, self.so_s[sel]) for o in np.unique(self.so_o)
+                              for sel in [np.flatnonzero(self.so_o == o)]]
+        self._packed = None  # kernels.pack's copy, for these obstacles
 
     # ------------------------------------------------------------------ numpy
     def centers(self, q) -> np.ndarray:
@@ -128,9 +131,8 @@ class ProxyClearance:
     def primitive_distances(self, c: np.ndarray) -> np.ndarray:
         """``(B, S, 3)`` centres -> ``(B, SO)`` distances of the sphere-primitive pairs."""
         out = np.empty((c.shape[0], len(self.so_s)))
-        for o in np.unique(self.so_o):
-            sel = np.flatnonzero(self.so_o == o)
-            p = sd.to_frame(self.o_inv[o], c[:, self.so_s[sel]])
+        for o, sel, spheres in self._by_primitive:
+            p = sd.to_frame(self.o_inv[o], c[:, spheres])
             kind, par = self.o_kind[o], self.o_par[o]
             if kind == 0:
                 d = sd.box(p, par)
@@ -140,7 +142,7 @@ class ProxyClearance:
                 d = sd.cylinder(p, par[0], par[1])
             else:
                 d = sd.halfspace(p)
-            out[:, sel] = d - self.s_radius[self.so_s[sel]]
+            out[:, sel] = d - self.s_radius[spheres]
         return out
 
     def pair_distances(self, c: np.ndarray) -> np.ndarray:
@@ -170,6 +172,23 @@ class ProxyClearance:
             best = np.minimum(best, self.primitive_distances(c).min(1))
         return best - self.margin
 
+    def near_pairs(self, q, below: float) -> tuple:
+        """``(n,)`` -> ``(link pairs, (link, obstacle index) pairs)`` whose proxy distance
+        is below ``below`` [m]: the only ones that can be closer than that exactly."""
+        c = self.centers(np.asarray(q, dtype=float)[None])
+        pairs, obstacles = set(), set()
+        if len(self.ia):
+            hit = self.sphere_pair_distances(c)[0] < below
+            pairs |= {self.link_pairs[g] for g in np.unique(self.ss_group[hit])}
+        if len(self.so_s):
+            for k in np.flatnonzero(self.primitive_distances(c)[0] < below):
+                if self.so_group[k] >= 0:
+                    pairs.add(self.link_pairs[self.so_group[k]])
+                else:
+                    obstacles.add((self.bodies.links[self.s_body[self.so_s[k]]],
+                                   int(self.so_o[k]) - len(self._link_prims)))
+        return sorted(pairs), sorted(obstacles)
+
     def closest(self, q) -> tuple:
         """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest proxy pair."""
         c = self.centers(np.asarray(q, dtype=float)[None])
@@ -193,14 +212,18 @@ class ProxyClearance:
             ``(frame (S,), centers (S, 3))``: per sphere the index of the link frame it
             moves with (``-1``: the base frame), and its centre in that frame.
         """
-        frames = self.bodies.frame[self.s_body]
-        out_frame = np.full(len(frames), -1, dtype=np.int64)
-        out = np.empty((len(frames), 3))
-        for s, e in enumerate(frames):
-            T = self.bodies.T_frame_link[self.s_body[s]]
+        cached = getattr(self, "_frame_centers", None)
+        if cached is not None and cached[0] is chain:  # once per chain (every solve binds)
+            return cached[1], cached[2]
+        out_frame = np.full(len(self.s_body), -1, dtype=np.int64)
+        out = np.empty((len(self.s_body), 3))
+        for body in np.unique(self.s_body):
+            s, e = self.s_body == body, self.bodies.frame[body]
+            T = self.bodies.T_frame_link[body]
             if e >= 0:
                 j = int(np.flatnonzero(chain.link_element == e)[0])
                 T = np.linalg.inv(chain.link_offset[j]) @ T
                 out_frame[s] = j
-            out[s] = T[:3, :3] @ self.s_center[s] + T[:3, 3]
+            out[s] = self.s_center[s] @ T[:3, :3].T + T[:3, 3]
+        self._frame_centers = (chain, out_frame, out)
         return out_frame, out

@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import HEADER
+from .kernels import GROUP, HEADER
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -25,9 +25,25 @@ def _obstacle(kind, x, y, z, a, b, c):
     return z  # half-space z <= 0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _point(T, params, i):
+    f = int(params[i])
+    x, y, z = params[i + 1], params[i + 2], params[i + 3]
+    if f < 0:
+        return x, y, z
+    return (T[f, 0, 0] * x + T[f, 0, 1] * y + T[f, 0, 2] * z + T[f, 0, 3],
+            T[f, 1, 0] * x + T[f, 1, 1] * y + T[f, 1, 2] * z + T[f, 1, 3],
+            T[f, 2, 0] * x + T[f, 2, 1] * y + T[f, 2, 2] * z + T[f, 2, 3])
+
+
 @njit(cache=True, nogil=True)
-def clearance_of_links(T, params):
-    """``T (L, 4, 4)`` link frames -> clearance [m] (``inf`` if nothing is checked)."""
+def clearance_of_links(T, params, cutoff=math.inf):
+    """``T (L, 4, 4)`` link frames -> clearance [m] (``inf`` if nothing is checked).
+
+    Link pairs whose bounding spheres are at least ``cutoff`` [m] apart are skipped: the
+    clearance is exact where the closest distance is below ``cutoff``, and at least
+    ``cutoff`` minus the margin elsewhere (the clearance term passes its margin: it
+    needs the value only where it is negative)."""
     S, SP, SO = int(params[1]), int(params[2]), int(params[3])
     c = np.empty((S, 3))
     base = HEADER
@@ -41,14 +57,30 @@ def clearance_of_links(T, params):
                 c[s, k] = T[f, k, 0] * x + T[f, k, 1] * y + T[f, k, 2] * z + T[f, k, 3]
     best = math.inf
     pb = base + 5 * S
-    for p in range(SP):
-        a, b = int(params[pb + 2 * p]), int(params[pb + 2 * p + 1])
-        dx, dy, dz = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz) - params[base + 5 * a + 4] \
-            - params[base + 5 * b + 4]
-        best = min(best, d)
     sb = pb + 2 * SP
     ob = sb + 2 * SO
+    gb = ob + 16 * int(params[4])
+    for g in range(int(params[gb])):
+        row = gb + 1 + GROUP * g
+        ax, ay, az = _point(T, params, row + 2)
+        bx, by, bz = _point(T, params, row + 7)
+        rb = params[row + 11]
+        d = math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2) - params[row + 6] - rb
+        if d >= min(best, cutoff):
+            continue  # these links' spheres cannot come closer than the best so far
+        start, nb = int(params[row]), int(params[row + 13])
+        for i in range(int(params[row + 12])):
+            p0 = start + i * nb
+            a = int(params[pb + 2 * p0])
+            ra = params[base + 5 * a + 4]
+            if math.sqrt((c[a, 0] - bx) ** 2 + (c[a, 1] - by) ** 2 + (c[a, 2] - bz) ** 2) \
+                    - ra - rb >= min(best, cutoff):
+                continue  # this sphere of link a cannot come closer either
+            for p in range(p0, p0 + nb):
+                b = int(params[pb + 2 * p + 1])
+                dx, dy, dz = c[a, 0] - c[b, 0], c[a, 1] - c[b, 1], c[a, 2] - c[b, 2]
+                d = math.sqrt(dx * dx + dy * dy + dz * dz) - ra - params[base + 5 * b + 4]
+                best = min(best, d)
     for i in range(SO):
         s, o = int(params[sb + 2 * i]), int(params[sb + 2 * i + 1])
         q = ob + 16 * o

@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .mesh_cover import mesh_spheres, points_box
 from .shapes import Shape
 
 MAX_CELLS_PER_AXIS = 6
+__all__ = ["box_spheres", "cylinder_spheres", "mesh_spheres", "points_box", "shape_spheres"]
 
 
 def box_spheres(half: np.ndarray, max_cells: int = MAX_CELLS_PER_AXIS) -> tuple:
@@ -45,21 +47,6 @@ def cylinder_spheres(radius: float, length: float, max_cells: int = 2 * MAX_CELL
     return centers, np.full(k, float(np.hypot(radius, 0.5 * h)))
 
 
-def points_box(points: np.ndarray) -> tuple:
-    """The principal-axes box around points: ``(T_frame_box (4, 4), half (3,))``."""
-    centre = points.mean(0)
-    _, _, Vt = np.linalg.svd(points - centre, full_matrices=False)
-    R = Vt.T if Vt.shape == (3, 3) else np.eye(3)
-    if np.linalg.det(R) < 0:
-        R[:, 2] = -R[:, 2]
-    local = (points - centre) @ R
-    lo, hi = local.min(0), local.max(0)
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = centre + R @ (0.5 * (lo + hi))
-    return T, np.maximum(0.5 * (hi - lo), 1e-4)
-
-
 def shape_spheres(shape: Shape) -> tuple:
     """``(centers (k, 3), radii (k,))`` in the frame the shape is attached to.
 
@@ -76,7 +63,5 @@ def shape_spheres(shape: Shape) -> tuple:
     elif shape.kind == "cylinder":
         centers, radii = cylinder_spheres(*shape.size)
     else:
-        T_shape_box, half = points_box(shape.local_points())
-        centers, radii = box_spheres(half)
-        T = T @ T_shape_box
+        centers, radii = mesh_spheres(shape.vertices, shape.faces)
     return centers @ T[:3, :3].T + T[:3, 3], radii

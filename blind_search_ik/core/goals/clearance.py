@@ -2,14 +2,18 @@
 
 A hard term on the sphere proxies of :mod:`blind_search_ik.core.collision`. Error: the
 margin violation ``max(0, -(distance - margin))`` [m] of the closest checked pair; met
-when it is 0 (tolerance 0). The error of a single configuration (the result's report,
-and each descent's start) is the larger of the proxy violation and the exact one
-(coal), so no answer counts as met before the exact check passes.
+when it is 0 (tolerance 0). The proxies are conservative (never closer to clear than the
+exact shapes, ``core/collision/spheres.py``): a configuration they find clear is clear by
+coal too, and needs no coal call (milliseconds per configuration on mesh arms). The error
+of a single configuration (the result's report, a descent's start) that the proxies find
+too close is the exact violation (coal), so an answer is met exactly when coal agrees.
+The node checks every answer exactly again before it is commanded.
 """
 
 from __future__ import annotations
 
 import functools
+import sys
 
 import numpy as np
 
@@ -26,6 +30,7 @@ class ClearanceTerm(Term):
 
     kind = "clearance"
     parts = (("clearance", METRE),)
+    check_only = True  # the pose kernels first, the goal search if the answer is too close
 
     def __init__(self, checker, name=None, link=None, weight=1.0, margin=None):
         if link is not None:
@@ -62,17 +67,22 @@ class ClearanceTerm(Term):
         return c
 
     def errors(self, T_links, q):
-        proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
+        if len(q) == 1 and "numba" in sys.modules:  # one configuration: the compiled form
+            from ..collision.compiled import clearance_of_links
+            from ..collision.kernels import pack
+
+            proxy = np.array([clearance_of_links(np.ascontiguousarray(T_links[0]),
+                                                 pack(self.checker.proxy, self.ctx.chain))])
+        else:
+            proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
         out = np.maximum(0.0, -(proxy + self._shift))
-        if len(q) == 1:
-            exact = self.checker.verify(np.asarray(q[0], dtype=float))
-            out = np.maximum(out, max(0.0, self.margin - exact.distance))
+        if len(q) == 1 and out[0] > 0.0:  # the proxies may be too cautious: coal decides
+            out[0] = self.checker.exact_violation(np.asarray(q[0], dtype=float), self.margin)
         return out[:, None]
 
     def compiled(self):
         """``(njit function, params)``: :meth:`compiled_form` (the compiled goal search
-        computes the frames of :meth:`links_read`, every link with proxy spheres). The
-        compiled form is the proxy alone; the result's report adds the exact check."""
+        computes the frames of :meth:`links_read`, every link with proxy spheres)."""
         return self.compiled_form()
 
     def compiled_form(self):
@@ -80,7 +90,7 @@ class ClearanceTerm(Term):
         frames of ``T`` must be computed)."""
         from ..collision.kernels import pack
 
-        packed = pack(self.checker.proxy, self.ctx.chain)
+        packed = pack(self.checker.proxy, self.ctx.chain).copy()
         packed[0] = self.margin  # the header's margin: this term's
         params = np.concatenate([self.scales, packed])
         return _kernel(), params
@@ -93,6 +103,6 @@ def _kernel():
 
     @term_kernel
     def clearance_kernel(T, q, seed, params, out):
-        out[0] = max(0.0, -clearance_of_links(T, params[1:]))
+        out[0] = max(0.0, -clearance_of_links(T, params[1:], params[1]))
         return (out[0] / params[0]) ** 2
     return clearance_kernel

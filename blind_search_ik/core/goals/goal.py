@@ -146,29 +146,42 @@ class BoundGoal:
         """``(T_base_target, SearchConfig changes, q_preferred or None)`` for the pose
         kernels toward the nearest pose that meets the goal's one hard term
         (``Term.nearest_pose`` at the seed's link poses ``(L, 4, 4)``), when the other
-        terms have kernel forms; else None."""
-        if len(self.hard) != 1:
+        terms have kernel forms; else None. Hard terms that are only tested on answers
+        (``Term.check_only``, the clearance) are left to that test: then the one other hard
+        term may also be a tip pose or position (its kernel form)."""
+        term = self._pose_term()
+        if term is None:
             return None
-        term = self.hard[0]
+        form = term.classic() if len(self.hard) > 1 else None
+        if form is not None:
+            changes = dict(form[1])
+            changes.setdefault("orientation_tolerance", float(term.ctx.orientation_tolerance))
+            return self.toward(form[2], changes)
         return self.toward(term.nearest_pose(T_links_seed[term.index]))
 
-    def toward(self, T):
-        """:meth:`nearest`'s answer for the nearest pose ``T (4, 4)`` (None: none)."""
-        term = self.hard[0]
-        if T is None:
+    def _pose_term(self):
+        """The one hard term that is not check-only, or None."""
+        hard = [t for t in self.hard if not t.check_only]
+        return hard[0] if len(hard) == 1 else None
+
+    def toward(self, T, changes=None):
+        """:meth:`nearest`'s answer for the nearest pose ``T (4, 4)`` (None: none);
+        ``changes``: the kernels' settings for it (default: the term's tolerances)."""
+        term = self._pose_term()
+        if T is None or term is None:
             return None
+        if changes is None:
+            changes = {"etol": float(term.tolerances[0]), "orientation_tolerance": float(
+                term.nearest_share * term.tolerances[1]), "position_only": False}
         if not self.soft:
-            return T, {"etol": float(term.tolerances[0]), "orientation_tolerance": float(
-                term.nearest_share * term.tolerances[1]), "position_only": False}, None
+            return T, changes, None
         forms = [t.classic() for t in self.soft]
         if any(f is None for f in forms):
             return None
         keys = [k for f in forms for k in f[1]]
         if len(keys) != len(set(keys)):
             return None
-        changes = {"etol": float(term.tolerances[0]),
-                   "orientation_tolerance": float(term.nearest_share * term.tolerances[1]),
-                   "position_only": False}
+        changes = dict(changes)
         q_pref = None
         for _, change, extra in forms:
             changes.update(change)

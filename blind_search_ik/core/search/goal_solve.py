@@ -55,7 +55,9 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
     else:
         q_start = q0
     near = None
-    if len(bound.hard) == 1 and type(bound.hard[0]).nearest_pose is not Term.nearest_pose:
+    checks = any(t.check_only for t in bound.hard)  # the pose kernels first (clearance)
+    if checks or (len(bound.hard) == 1 and
+                  type(bound.hard[0]).nearest_pose is not Term.nearest_pose):
         near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
     return _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0)
 

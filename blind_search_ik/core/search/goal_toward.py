@@ -91,8 +91,9 @@ def toward_solver(solver, changes: dict, q_pref, restarts: int = 0):
 
 
 def report(solver, bound, q, seed):
-    """``bound.report(q, seed)``, from the terms' compiled forms when it can."""
-    if solver.backend.kernels is None:
+    """``bound.report(q, seed)``, from the terms' compiled forms when it can (not with a
+    check-only term: its own test of one configuration decides, coal for the clearance)."""
+    if solver.backend.kernels is None or any(t.check_only for t in bound.hard):
         return bound.report(q, seed)
     from .goal_fast import report as compiled_report
     return compiled_report(solver, bound, q, seed)
