@@ -117,6 +117,23 @@ def test_trajectory_problem_catches_what_jtc_or_the_caps_would_not_take():
                                                  [0.04], vcaps, accel)
 
 
+def test_a_first_segment_microseconds_long_on_the_curve_at_the_cap_passes():
+    """A message taken 1.4 us before its first point, from a state on the curve it follows
+    (accelerating at exactly the cap): the cubic's rounding at so short a segment is below
+    the check's slack, so it passes; 1 % above the cap still fails on a 40 ms segment."""
+    vcaps, accel = np.full(6, 1.0), np.full(6, 5.0)
+    t = 0.04 - 1.4e-6  # on the segment from rest to p1 at 5 rad/s^2
+    start = (HOME + 0.5 * 5.0 * t ** 2, np.full(6, 5.0 * t))
+    p1, p2 = HOME + 0.004, HOME + 0.008
+    points, velocities = np.array([p1, p2]), np.array([np.full(6, 0.2), np.zeros(6)])
+    assert trajectory_problem(start, points, velocities, [1.4e-6, 0.04 + 1.4e-6],
+                              vcaps, accel) == ""
+    over = HOME + 0.5 * 5.05 * 0.04 ** 2  # 1 % above the cap, from rest
+    assert "accelerations" in trajectory_problem(
+        (HOME, np.zeros(6)), np.array([over, over + 0.004]),
+        np.array([np.full(6, 5.05 * 0.04), np.zeros(6)]), [0.04, 0.08], vcaps, accel)
+
+
 def test_brake_run_slows_on_one_line_to_rest():
     """BrakeRun: steps shrink by at most acc per period, one factor for all joints, to rest."""
     dq, acc = np.array([0.02, -0.01, 0.0, 0.005, 0.0, 0.0]), np.full(6, 0.002)

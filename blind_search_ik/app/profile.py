@@ -27,6 +27,10 @@ import numpy as np
 
 # Relative slack of the checks (rounding), as in motion.VELOCITY_SLACK.
 SLACK = 1e-9
+# Bound of the rounding error of a cubic's peak velocity and acceleration, in units of
+# (|q0| + |q1| + 1) / T and / T^2: the coefficients sum about 40 terms of that size, each
+# rounded to float64 (machine epsilon 2.2e-16).
+ROUNDING = 64 * np.finfo(float).eps
 
 
 def point_state(q, dq, period: float) -> tuple:
@@ -136,10 +140,15 @@ def trajectory_problem(start, positions, velocities, times, vcaps, accel) -> str
     v0 = np.vstack([np.asarray(start[1], float)[None], velocities[:-1]])
     T = np.diff(np.r_[0.0, times])[:, None]
     v_peak, a_peak = _peaks(q0, v0, positions, velocities, T)
+    # The rounding of the cubic's coefficients: positions of size |q| over T^2 (T^1 for the
+    # velocity). Negligible, but for a first segment that ends microseconds after the
+    # controller takes the message, where it is larger than a real excess could be.
+    size = np.abs(q0) + np.abs(positions) + 1.0
+    round_v, round_a = ROUNDING * size / T, ROUNDING * size / T ** 2
     bad_v = np.zeros(len(T), bool) if vcaps is None else np.any(
-        v_peak > vcaps * (1.0 + SLACK) + 1e-12, axis=1)
+        v_peak > vcaps * (1.0 + SLACK) + 1e-12 + round_v, axis=1)
     bad_a = np.zeros(len(T), bool) if accel is None else np.any(
-        a_peak > accel * (1.0 + 1e-6) + 1e-9, axis=1)
+        a_peak > accel * (1.0 + 1e-6) + 1e-9 + round_a, axis=1)
     if np.any(bad_v | bad_a):
         i = int(np.argmax(bad_v | bad_a))
         if bad_v[i]:

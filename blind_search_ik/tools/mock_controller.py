@@ -97,6 +97,9 @@ def main(argv=None) -> int:
                                                       "blind_search_ik_logs"))
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+    RCLError = _rclpy.RCLError
 
     from ..ros.mock_controller import MockControllerNode
     from ..ros.spinning import close
@@ -115,6 +118,9 @@ def main(argv=None) -> int:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:  # a publish of a callback on the context a signal shut down meanwhile
+        if rclpy.ok():
+            raise
     finally:
         close([node], executor=executor)
     return 0
