@@ -70,6 +70,24 @@ def snake(n, link=0.08):
     return chain_from_dh(rows)
 
 
+def two_link_arm(l1: float = 0.4, l2: float = 0.3):
+    """A planar 2R chain (D-H, links ``l1``, ``l2`` [m]) for closed-form checks."""
+    rows = [{"name": f"j{i}", "type": "rotary", "a": a, "alpha": 0.0, "d": 0.0, "theta": 0.0,
+             "lower": -3.0, "upper": 3.0, "velocity": 1.0} for i, a in enumerate((l1, l2))]
+    return chain_from_dh(rows)
+
+
+def two_link_manipulability(l1: float, l2: float, q, length: float) -> float:
+    """Yoshikawa's measure sqrt(det(J^T J)) of :func:`two_link_arm` at ``q`` (2,), from its
+    analytic Jacobian (linear rows divided by ``length`` [m], the chain's length scale)."""
+    s1, c1 = np.sin(q[0]), np.cos(q[0])
+    s12, c12 = np.sin(q[0] + q[1]), np.cos(q[0] + q[1])
+    J = np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12],
+                  [0, 0], [0, 0], [0, 0], [1, 1]], dtype=float)
+    J[:3] /= length
+    return float(np.sqrt(np.linalg.det(J.T @ J)))
+
+
 def smooth_path(chain, rng, poses, max_move=1e-3, max_rot=np.radians(0.5)):
     """Joint-space random walk whose tip moves at most ``max_move`` [m] and ``max_rot`` [rad]
     per pose; returns ``(q_start, [T_base_tip, ...])``."""

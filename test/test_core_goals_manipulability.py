@@ -6,13 +6,12 @@ import pytest
 
 numba = pytest.importorskip("numba")
 
-from blind_search_ik.core.dh import chain_from_dh  # noqa: E402
 from blind_search_ik.core.goals import build_term  # noqa: E402
 from blind_search_ik.core.goals.manipulability import HALF, measure  # noqa: E402
 from blind_search_ik.core.robots import load_robot  # noqa: E402
 from blind_search_ik.core.search import BlindSearchSolver, goal_solve  # noqa: E402
 from blind_search_ik.core.search.goal_compiled import CompiledGoalSearch  # noqa: E402
-from core_helpers import sample_q, untimed  # noqa: E402
+from core_helpers import sample_q, two_link_arm, two_link_manipulability, untimed  # noqa: E402
 
 
 def compiled_cost(solver, term, q):
@@ -24,19 +23,12 @@ def compiled_cost(solver, term, q):
 
 def test_the_compiled_measure_is_the_analytic_two_link_one():
     l1, l2 = 0.4, 0.3
-    rows = [{"name": f"j{i}", "type": "rotary", "a": a, "alpha": 0.0, "d": 0.0, "theta": 0.0,
-             "lower": -3.0, "upper": 3.0, "velocity": 1.0} for i, a in enumerate((l1, l2))]
-    chain = chain_from_dh(rows)
+    chain = two_link_arm(l1, l2)
     solver = BlindSearchSolver(chain, untimed(kernel="numba"))
     L = solver.length
     for q, weight in (([0.3, 0.9], 1.0), ([0.1, 0.0], 2.0), ([-1.0, 2.5], 0.5)):
         q = np.array(q)
-        s1, c1 = np.sin(q[0]), np.cos(q[0])
-        s12, c12 = np.sin(q.sum()), np.cos(q.sum())
-        J = np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12],
-                      [0, 0], [0, 0], [0, 0], [1, 1]])
-        J[:3] /= L
-        w = np.sqrt(np.linalg.det(J.T @ J))
+        w = two_link_manipulability(l1, l2, q, L)
         cost = compiled_cost(solver, build_term("manipulability", weight=weight), q)
         assert cost == pytest.approx(weight * HALF / (HALF + w), abs=1e-5)
 

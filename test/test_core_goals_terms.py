@@ -4,11 +4,10 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from blind_search_ik.core.dh import chain_from_dh
 from blind_search_ik.core.goals import FIELDS, KINDS, Goal, build_term
 from blind_search_ik.core.kinematics import make_transform, rot_z
 from blind_search_ik.core.robots import load_robot, robot_path
-from core_helpers import sample_q
+from core_helpers import sample_q, two_link_arm, two_link_manipulability
 
 RNG = np.random.default_rng(7)
 
@@ -128,19 +127,12 @@ def test_limit_margin_is_one_per_joint_at_a_limit(ur5):
 
 def test_manipulability_matches_the_analytic_two_link_jacobian():
     l1, l2 = 0.4, 0.3
-    rows = [{"name": f"j{i}", "type": "rotary", "a": a, "alpha": 0.0, "d": 0.0, "theta": 0.0,
-             "lower": -3.0, "upper": 3.0, "velocity": 1.0} for i, a in enumerate((l1, l2))]
-    chain = chain_from_dh(rows)
+    chain = two_link_arm(l1, l2)
     L = chain.length_scale()
     g = bound(chain, build_term("manipulability"))
     for q in ([0.3, 0.9], [0.1, 0.0], [-1.0, 2.5]):
         q = np.array(q)
-        s1, c1 = np.sin(q[0]), np.cos(q[0])
-        s12, c12 = np.sin(q.sum()), np.cos(q.sum())
-        J = np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12],
-                      [0, 0], [0, 0], [0, 0], [1, 1]])
-        J[:3] /= L
-        w = np.sqrt(np.linalg.det(J.T @ J))
+        w = two_link_manipulability(l1, l2, q, L)
         got = g.terms[0].value(chain.fk_links(q[None]), q[None], q)[0]
         assert got == pytest.approx(w, abs=1e-5)
         assert g.terms[0].cost(chain.fk_links(q[None]), q[None], q)[0] == \
