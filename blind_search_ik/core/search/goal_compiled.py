@@ -218,18 +218,26 @@ def _step(E, scales, rule, sliding, scale, out):
 
 
 @njit(cache=True, nogil=True)
-def descend(fns, params, poffs, eoffs, hard, tol, scales, G, ew, src, link_el, link_off,
-            needed, lo, hi, sliding, rule, cuts, lags, q, seed, max_it, soft):
-    """One descent of :meth:`GoalSearch.descend`; returns ``(q, cost, E, iterations)``."""
-    chain = (G, ew, src, link_el, link_off, needed)
-    n, P, H = q.shape[0], tol.shape[0], 9
+def scratch(G, link_el, P):
+    """The work arrays of one goal-cost evaluation: ``C`` (m + 1, 4, 4) the chain's running
+    products (identities), ``M`` (4, 4), ``T`` (links, 4, 4) the link poses (bottom row
+    set), ``E`` and ``E_try`` (P,) the hard terms' errors."""
     C = np.zeros((G.shape[0] + 1, 4, 4))
     for k in range(4):
         C[:, k, k] = 1.0
     M, T = np.zeros((4, 4)), np.zeros((link_el.shape[0], 4, 4))
     for i in range(T.shape[0]):
         T[i, 3, 3] = 1.0
-    E, E_try = np.zeros(P), np.zeros(P)
+    return C, M, T, np.zeros(P), np.zeros(P)
+
+
+@njit(cache=True, nogil=True)
+def descend(fns, params, poffs, eoffs, hard, tol, scales, G, ew, src, link_el, link_off,
+            needed, lo, hi, sliding, rule, cuts, lags, q, seed, max_it, soft):
+    """One descent of :meth:`GoalSearch.descend`; returns ``(q, cost, E, iterations)``."""
+    chain = (G, ew, src, link_el, link_off, needed)
+    n, P, H = q.shape[0], tol.shape[0], 9
+    C, M, T, E, E_try = scratch(G, link_el, P)
     m = G.shape[0]
     Mv, vals, dig = np.zeros((m, 3, 4, 4)), np.empty((n, 3)), np.zeros(n, np.int64)
     first_e = np.full(n, m, np.int64)  # the first element driven by joint j or a later one

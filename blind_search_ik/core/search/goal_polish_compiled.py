@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit
 
 from . import goal_compiled, goal_polish
-from .goal_compiled import CompiledGoalSearch, _met, total
+from .goal_compiled import CompiledGoalSearch, _met, scratch, total
 from .problem import Budget
 
 
@@ -58,13 +58,7 @@ def polish(fns, params, poffs, eoffs, hard, tol, scales, G, ew, src, link_el, li
     hard errors, iterations)``."""
     chain = (G, ew, src, link_el, link_off, needed)
     n, P = q.shape[0], tol.shape[0]
-    C = np.zeros((G.shape[0] + 1, 4, 4))
-    for k in range(4):
-        C[:, k, k] = 1.0
-    M, T = np.zeros((4, 4)), np.zeros((link_el.shape[0], 4, 4))
-    for i in range(T.shape[0]):
-        T[i, 3, 3] = 1.0
-    E, E_try = np.zeros(P), np.zeros(P)
+    C, M, T, E, E_try = scratch(G, link_el, P)
     q = q.copy()
     cost = total(fns, params, poffs, eoffs, hard, chain, q, seed, False, C, M, T, E)
     fp, fm, fpp, d, x = np.empty(n), np.empty(n), np.zeros((n, n)), np.empty(n), np.empty(n)
