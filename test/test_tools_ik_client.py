@@ -146,31 +146,30 @@ def test_ik_client_goal_options_are_sent_as_terms(ros, node_process):
     (checked here by FK), with the node's term errors; a bad field exits 2 naming it."""
     chain = ros.chains[UR5_NAMES]
     service = ["--service", f"{NS}/blind_search_ik/compute_ik", "--json"]
+
+    def solved(terms, *args):
+        """The joints of a solved answer to ``ik *args``, whose term errors are ``terms``."""
+        proc = ik(ros, *args, *service)
+        assert proc.returncode == 0, proc.stderr
+        out = json.loads(proc.stdout)
+        assert sorted(out["term_errors"]) == terms
+        return np.array(out["positions"])
+
+    def tool_down_at(q, point):
+        T = chain.fk(q)
+        assert np.linalg.norm(T[:3, 3] - point) <= 2e-5
+        assert np.arccos(np.clip(T[:3, 2] @ [0, 0, -1], -1, 1)) <= 1e-4 + 1e-12
+
     # the tool z down at a point; the rotation about z is free, so any turn of the target
     # about it is met (here 1 rad)
-    proc = ik(ros, "--xyz", 0.4, 0.2, 0.3, "--rpy", np.pi, 0, 1.0, "--free-axis", 0, 0, 1,
-              *service)
-    assert proc.returncode == 0, proc.stderr
-    out = json.loads(proc.stdout)
-    assert sorted(out["term_errors"]) == ["free_axis.orientation", "free_axis.position"]
-    T = chain.fk(np.array(out["positions"]))
-    assert np.linalg.norm(T[:3, 3] - [0.4, 0.2, 0.3]) <= 2e-5
-    assert np.arccos(np.clip(T[:3, 2] @ [0, 0, -1], -1, 1)) <= 1e-4 + 1e-12
+    tool_down_at(solved(["free_axis.orientation", "free_axis.position"], "--xyz", 0.4, 0.2,
+                        0.3, "--rpy", np.pi, 0, 1.0, "--free-axis", 0, 0, 1), [0.4, 0.2, 0.3])
     # the tool at the point, its z through (0.4, 0.2, 0): straight down
-    proc = ik(ros, "--xyz", 0.4, 0.2, 0.3, "--rpy", 0, 0, 0, "--look-at", 0.4, 0.2, 0, *service)
-    assert proc.returncode == 0, proc.stderr
-    out = json.loads(proc.stdout)
-    assert sorted(out["term_errors"]) == ["look_at", "position"]
-    T = chain.fk(np.array(out["positions"]))
-    assert np.linalg.norm(T[:3, 3] - [0.4, 0.2, 0.3]) <= 2e-5
-    assert np.arccos(np.clip(T[:3, 2] @ [0, 0, -1], -1, 1)) <= 1e-4 + 1e-12
+    tool_down_at(solved(["look_at", "position"], "--xyz", 0.4, 0.2, 0.3, "--rpy", 0, 0, 0,
+                        "--look-at", 0.4, 0.2, 0), [0.4, 0.2, 0.3])
     # the tip at a point, the forearm link's origin on the plane z = 0.45
-    proc = ik(ros, "--xyz", 0.55, 0.355, 0.464, "--rpy", 0, 0, 0, "--position-only", "--plane",
-              0, 0, 0.45, 0, 0, 1, "--plane-link", "forearm_link", *service)
-    assert proc.returncode == 0, proc.stderr
-    out = json.loads(proc.stdout)
-    assert sorted(out["term_errors"]) == ["plane", "position"]
-    q = np.array(out["positions"])
+    q = solved(["plane", "position"], "--xyz", 0.55, 0.355, 0.464, "--rpy", 0, 0, 0,
+               "--position-only", "--plane", 0, 0, 0.45, 0, 0, 1, "--plane-link", "forearm_link")
     assert np.linalg.norm(chain.fk(q)[:3, 3] - [0.55, 0.355, 0.464]) <= 2e-5
     forearm = chain.fk_links(q[None])[0, chain.link_names.index("forearm_link"), :3, 3]
     assert abs(forearm[2] - 0.45) <= 2e-5
