@@ -49,11 +49,17 @@ def test_with_the_term_the_answer_keeps_the_margin_exactly(arm):
     np.testing.assert_allclose(solver.chain.fk(result.q)[:3, 3], POINT, atol=solver.config.etol)
 
 
-def test_the_term_error_is_the_margin_violation_and_its_compiled_form_agrees(arm):
-    checker, solver = arm
+def _bound_clearance(checker, solver):
+    """The clearance term of ``checker`` bound to ``solver``'s chain (its one hard term)."""
     bound = Goal([ClearanceTerm(checker)]).bind(solver.chain, 1e-4, 1e-4, solver.length,
                                                 solver.q_preferred, solver.joint_scale)
     (term,) = bound.hard
+    return term
+
+
+def test_the_term_error_is_the_margin_violation_and_its_compiled_form_agrees(arm):
+    checker, solver = arm
+    term = _bound_clearance(checker, solver)
     q = np.random.default_rng(5).uniform(solver.chain.lower, solver.chain.upper, (64, 4))
     T = solver.chain.fk_links(q)
     expected = np.maximum(0.0, -checker.clearance(q))
@@ -71,9 +77,7 @@ def test_a_configuration_the_exact_check_refuses_is_never_met(arm):
     """The term does not call coal: its proxies are conservative, so every configuration
     coal finds closer than the margin has a positive error (single ones too)."""
     checker, solver = arm
-    bound = Goal([ClearanceTerm(checker)]).bind(solver.chain, 1e-4, 1e-4, solver.length,
-                                                solver.q_preferred, solver.joint_scale)
-    (term,) = bound.hard
+    term = _bound_clearance(checker, solver)
     q = np.random.default_rng(7).uniform(solver.chain.lower, solver.chain.upper, (200, 4))
     errors = term.errors(solver.chain.fk_links(q), q)[:, 0]
     refused = np.array([not checker.verify(x).ok for x in q])
@@ -88,9 +92,7 @@ def test_a_configuration_the_exact_check_refuses_is_never_met(arm):
 
 def test_a_single_configuration_the_proxies_refuse_but_coal_clears_is_met(arm):
     checker, solver = arm
-    bound = Goal([ClearanceTerm(checker)]).bind(solver.chain, 1e-4, 1e-4, solver.length,
-                                                solver.q_preferred, solver.joint_scale)
-    (term,) = bound.hard
+    term = _bound_clearance(checker, solver)
     q = np.random.default_rng(8).uniform(solver.chain.lower, solver.chain.upper, (600, 4))
     proxy_refused = checker.clearance(q) < 0.0
     exact_ok = np.array([checker.verify(x).ok for x in q])
