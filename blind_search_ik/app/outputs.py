@@ -327,6 +327,14 @@ class CommandOutputs:
         """A superseded target: its outcome (PREEMPTED) only, no flag."""
         self._result(job, oc.PREEMPTED, why, list(solves), q)
 
+    def _tip_pose(self, chain, q) -> np.ndarray:
+        """``T_base_tip (4, 4)`` of ``q (n,)``: by the direct solver's kernels when it is of
+        this chain (compiled: a few us, against about 30 us for ``chain.fk``)."""
+        solver = getattr(self._solvers[0], "solver", None) if self._solvers else None
+        if solver is not None and solver.chain is chain:
+            return solver.backend.fk_batch(q[None])[0]
+        return chain.fk(q)
+
     def _result(self, job: Job, code: int, message: str, solves: list, q=None) -> None:
         """Emit a target's outcome: the joints are ``q``, else the last solve's, else the
         current ones, with their errors against the target (NaN for a rejected one)."""
@@ -345,7 +353,7 @@ class CommandOutputs:
             if cached is not None and cached[0] is chain and np.array_equal(cached[1], q):
                 T_tip = cached[2]
             else:
-                T_tip = chain.fk(chain.clamp(np.asarray(q, dtype=float)))
+                T_tip = self._tip_pose(chain, chain.clamp(np.asarray(q, dtype=float)))
                 self._fk_cache = (chain, np.array(q, dtype=float), T_tip)
         self._emit_result(job.tag, oc.make_outcome(chain, code, message, q, job.T, solves,
                                                    T_tip, job.goal is not None, job.point))

@@ -12,8 +12,10 @@ callbacks where it took them: a target message is taken, solved and answered on
 one thread, and a compute_ik request is taken, answered and responded to on
 another, with no hand-over between threads. A long solve therefore never holds
 up the parameter services or ``~/stop``, and those cost no more than on a single
-thread. The groups' own rules still hold (rclpy's handlers take and release the
-group), so a mutually exclusive group runs one callback at a time.
+thread. A loop builds its wait set from its own group's entities, not from every
+entity of the node (``ros.group_loop``), and the groups' own rules still hold (each
+callback runs inside the group's ``beginning_execution``/``ending_execution``), so a
+mutually exclusive group runs one callback at a time.
 """
 
 from __future__ import annotations
@@ -22,83 +24,9 @@ import gc
 import sys
 import threading
 
-from rclpy.exceptions import InvalidHandle
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.executors import (ConditionReachedException, Executor, ExternalShutdownException,
-                             ShutdownException, TimeoutException)
+from rclpy.executors import Executor
 
-_ENDED = (ExternalShutdownException, ShutdownException, TimeoutException,
-          ConditionReachedException)
-
-
-class _NoWake:
-    """A guard condition's ``trigger`` that does nothing (:meth:`GroupLoop._make_handler`)."""
-
-    @staticmethod
-    def trigger() -> None:
-        pass
-
-
-_NO_WAKE = _NoWake()
-
-
-class GroupLoop(Executor):
-    """One offloaded callback group's thread: waits on that group's entities of the parent's
-    nodes and runs their callbacks itself. Started and ended by :class:`GroupExecutor`."""
-
-    def __init__(self, parent: "GroupExecutor", group, index: int):
-        super().__init__(context=parent.context)
-        self._parent, self._group, self._stop = parent, group, threading.Event()
-        self._wake_guard = self._guard
-        self.thread = threading.Thread(target=self._run, name=f"ros-group{index}", daemon=True)
-
-    def wake(self) -> None:
-        if self._guard is None:  # shut down
-            return
-        try:
-            self._wake_guard.trigger()
-        except InvalidHandle:  # destroyed meanwhile
-            pass
-
-    def _make_handler(self, entity, node, take_from_wait_list):
-        """rclpy's handler, minus its two wake-ups of this executor after the callback: the
-        loop runs each callback itself and builds its next wait set after it anyway, so they
-        would only cost one more empty wait-set cycle per callback."""
-        guard, self._guard = self._guard, _NO_WAKE
-        try:
-            return super()._make_handler(entity, node, take_from_wait_list)
-        finally:
-            self._guard = guard
-
-    def get_nodes(self) -> list:
-        return self._parent.get_nodes()
-
-    def can_execute(self, entity) -> bool:
-        return entity.callback_group is self._group and super().can_execute(entity)
-
-    def _run(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            try:
-                # no timeout: rclpy would make a timer for each wait; stop() and the
-                # context's shutdown wake this wait instead
-                handler, _entity, _node = self.wait_for_ready_callbacks(
-                    None, None, self._stop.is_set)
-            except _ENDED:
-                continue
-            except (_rclpy.RCLError, InvalidHandle):
-                if self.context.ok() and not self._stop.is_set():
-                    raise
-                return  # the context was shut down (a signal) between the check and the wait
-            handler()
-            if handler.exception() is not None:  # raised on the spinning thread
-                self._parent.failed(handler.exception())
-
-    def stop(self, timeout: float | None = None) -> None:
-        """End the loop (after the callback in progress) and join its thread."""
-        self._stop.set()
-        self.wake()
-        if self.thread.is_alive() and self.thread is not threading.current_thread():
-            self.thread.join(timeout)
+from .group_loop import ENDED, GroupLoop
 
 
 class GroupExecutor(Executor):
@@ -141,7 +69,7 @@ class GroupExecutor(Executor):
         try:
             handler, _entity, _node = self.wait_for_ready_callbacks(timeout_sec, None,
                                                                    wait_condition)
-        except _ENDED:
+        except ENDED:
             handler = None
         if handler is not None:
             handler()
