@@ -114,6 +114,34 @@ def test_the_compiled_report_is_the_numpy_report(solver):
         assert [u.split(" (")[0] for u in unmet_a] == [u.split(" (")[0] for u in unmet_b]
 
 
+def test_reports_of_goals_that_share_kernels_or_links_are_each_their_own(solver):
+    """The kernels' offsets are kept per layout and the link masks per set of links, shared
+    by the goals that have them: goals in turn, in both orders, on different links and with
+    the same kinds in another order, each give the numpy report."""
+    chain, rng = solver.chain, np.random.default_rng(8)
+    T = chain.fk(sample_q(chain, rng))
+    a, b = chain.link_names[2], chain.link_names[-2]
+    goals = [[build_term("plane", point=[0, 0, 0.3], normal=[0, 0, 1], link=a)],
+             [build_term("plane", point=[0, 0, 0.3], normal=[0, 0, 1], link=b)],
+             [build_term("free_axis", target=T, axis=[0, 0, 1]), build_term("posture", weight=0.3)],
+             [build_term("posture", weight=0.3), build_term("free_axis", target=T, axis=[0, 0, 1])],
+             [build_term("pose", target=T),
+              build_term("plane", point=[0, 0, 0.2], normal=[0, 1, 0], link=a, name="p2")]]
+    compared = 0
+    for goal in goals + goals[::-1]:
+        bound = goal_solve.bind(solver, goal)
+        for _ in range(2):
+            q, seed = sample_q(chain, rng), sample_q(chain, rng)
+            ok_a, errors_a, unmet_a = bound.report(q, seed)
+            ok_b, errors_b, unmet_b = goal_fast.report(solver, bound, q, seed)
+            assert list(errors_a) == list(errors_b)
+            for key in errors_a:
+                assert errors_b[key] == pytest.approx(errors_a[key], rel=1e-9, abs=1e-12), key
+            assert ok_a == ok_b and len(unmet_a) == len(unmet_b)
+            compared += 1
+    assert compared == 20
+
+
 def test_the_report_of_a_zero_weight_or_numpy_term_falls_back_to_numpy(solver):
     chain = solver.chain
     T = chain.fk(chain.mid)

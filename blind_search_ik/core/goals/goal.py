@@ -26,7 +26,7 @@ class Goal:
                 raise ValueError(f"goal: expected Term objects (spec.build_term), got "
                                  f"{type(t).__name__}")
         names = [t.name for t in terms]
-        repeated = sorted({n for n in names if names.count(n) > 1})
+        repeated = sorted({n for n in names if names.count(n) > 1}) if len(terms) > 1 else ()
         if repeated:
             raise ValueError(f"goal: term names must be unique, repeated: {repeated}; set "
                              "name= on one of them")
@@ -56,7 +56,12 @@ class Goal:
             ValueError: for a link that is not in the chain (listing its links) or a
                 ``q_ref`` of the wrong length.
         """
-        ctx = Context(chain, etol, orientation_tolerance, length, q_preferred, joint_scale)
+        return self.bind_in(Context(chain, etol, orientation_tolerance, length, q_preferred,
+                                    joint_scale))
+
+    def bind_in(self, ctx: Context) -> "BoundGoal":
+        """:meth:`bind` with the chain and settings of ``ctx`` (a solver keeps one)."""
+        chain = ctx.chain
         for t in self.terms:
             q_ref = t.fields.get("q_ref")
             if q_ref is not None and np.shape(q_ref) != (chain.n,):

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 METRE, RADIAN = "m", "rad"
+_TOLERANCE_FIELDS = {METRE: "position_tolerance", RADIAN: "orientation_tolerance"}
 
 
 class Context:
@@ -101,10 +102,12 @@ class Term:
     def default_tolerances(self, ctx: Context) -> list:
         """``(P,)`` tolerances: the fields' values, else the solver's etol and
         orientation tolerance."""
-        keys = {METRE: "position_tolerance", RADIAN: "orientation_tolerance"}
-        defaults = {METRE: ctx.etol, RADIAN: ctx.orientation_tolerance}
-        return [defaults[u] if self.fields.get(keys[u]) is None else self.fields[keys[u]]
-                for _, u in self.parts]
+        out = []
+        for _, unit in self.parts:
+            given = self.fields.get(_TOLERANCE_FIELDS[unit])
+            out.append((ctx.etol if unit == METRE else ctx.orientation_tolerance)
+                       if given is None else given)
+        return out
 
     def prepare(self, ctx: Context) -> None:
         """Precompute what the term needs once bound (overridden by terms that do)."""

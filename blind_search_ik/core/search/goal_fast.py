@@ -15,6 +15,7 @@ from ..goals.compiled import affine, element
 from .goal_compiled import _function_list, links_from
 
 _LISTS: dict = {}
+_LAYOUTS: dict = {}  # forms_of's offsets and flags per layout of kernels and sizes
 _LISTS_KEPT = 64  # typed Lists kept (one per tuple of kernels; user kernels make more)
 
 
@@ -31,11 +32,12 @@ def function_list(kernels: tuple):
 def forms_of(bound):
     """``(functions, params, param offsets, error offsets, hard flags)`` of ``bound``'s
     compiled forms (as ``goal_compiled.compiled_terms``), or None when a term has none.
-    Kept on ``bound``."""
+    Kept on ``bound``; the offsets and flags, which depend only on the kernels and the
+    sizes, are built once per such layout and shared (never written)."""
     cached = bound.__dict__.get("_forms", False)
     if cached is not False:
         return cached
-    fns, params, poffs, eoffs, hard = [], [], [0], [0], []
+    fns, params = [], []
     for t in bound.terms:
         try:
             fn, p = t.compiled()
@@ -44,28 +46,52 @@ def forms_of(bound):
             return None
         fns.append(fn)
         params.append(p)
-        poffs.append(poffs[-1] + len(p))
-        eoffs.append(eoffs[-1] + len(t.parts) if t.hard else eoffs[-1])
-        hard.append(t.hard)
-    bound._forms = (function_list(tuple(fns)),
-                    np.ascontiguousarray(np.concatenate(params), dtype=np.float64),
-                    np.array(poffs, np.int64), np.array(eoffs, np.int64),
-                    np.array(hard, np.bool_))
+    key = (tuple(fns), tuple(len(p) for p in params),
+           tuple(len(t.parts) if t.hard else -1 for t in bound.terms))
+    layout = _LAYOUTS.get(key)
+    if layout is None:
+        layout = _layout(key)
+    flat = params[0] if len(params) == 1 else np.concatenate(params)
+    bound._forms = (layout[0], np.ascontiguousarray(flat, dtype=np.float64)) + layout[1:]
     return bound._forms
+
+
+def _layout(key):
+    """``(typed List of the kernels, param offsets, error offsets, hard flags)`` of a
+    :func:`forms_of` key ``(kernels, params' sizes, parts per term or -1 for a soft one)``,
+    kept in ``_LAYOUTS``."""
+    kernels, sizes, parts = key
+    poffs, eoffs = [0], [0]
+    for size, k in zip(sizes, parts):
+        poffs.append(poffs[-1] + size)
+        eoffs.append(eoffs[-1] + max(k, 0))
+    arrays = [np.array(poffs, np.int64), np.array(eoffs, np.int64),
+              np.array([k >= 0 for k in parts], np.bool_)]
+    if len(_LAYOUTS) >= _LISTS_KEPT:
+        _LAYOUTS.clear()
+    _LAYOUTS[key] = layout = (function_list(kernels), *arrays)
+    return layout
 
 
 def chain_args(solver, bound):
     """``(G, ew, src, link_element, link_offset, needed)``: the compiled backend's chain
-    arrays and the mask of the link frames ``bound``'s terms read."""
+    arrays and the mask of the link frames ``bound``'s terms read (one mask per set of
+    links, kept on ``solver``)."""
     base = solver.__dict__.get("_goal_chain_args")
     if base is None:
         G, ew, src, _ = solver.backend._arrays
         ch = solver.chain
         base = solver._goal_chain_args = (G, ew, src, np.array(ch.link_element, np.int64),
                                           np.array(ch.link_offset, dtype=float))
-    needed = np.zeros(len(solver.chain.link_names), np.bool_)
-    for t in bound.terms:
-        needed[t.links_read()] = True
+        solver._goal_needed = {}
+    links = tuple(i for t in bound.terms for i in t.links_read())
+    needed = solver._goal_needed.get(links)
+    if needed is None:
+        needed = np.zeros(len(solver.chain.link_names), np.bool_)
+        needed[list(links)] = True
+        if len(solver._goal_needed) >= _LISTS_KEPT:
+            solver._goal_needed.clear()
+        solver._goal_needed[links] = needed
     return base + (needed,)
 
 

@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from ..goals import Goal, Term
+from ..goals.term import Context
 from ..result import CONVERGED, SearchResult
 from .goal_toward import fast_nearest, kernel_solver, largest as _largest, report, toward
 from .problem import Budget
@@ -21,9 +22,13 @@ def is_goal(x) -> bool:
 
 def bind(solver, goal):
     """``goal`` (or anything ``Goal.of`` takes) bound to ``solver``'s chain and settings."""
-    cfg = solver.config
-    return Goal.of(goal).bind(solver.chain, cfg.etol, cfg.orientation_tolerance, solver.length,
-                              solver.q_preferred, solver.joint_scale)
+    ctx = solver.__dict__.get("_goal_context")
+    if ctx is None:  # a solver's settings are fixed once built: one context each
+        cfg = solver.config
+        ctx = solver._goal_context = Context(solver.chain, cfg.etol, cfg.orientation_tolerance,
+                                             solver.length, solver.q_preferred,
+                                             solver.joint_scale)
+    return Goal.of(goal).bind_in(ctx)
 
 
 def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
