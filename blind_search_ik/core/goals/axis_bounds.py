@@ -63,6 +63,14 @@ class AxisBoundsTerm(Term):
             return None
         return target @ make_transform(rotvec_to_matrix(w), d)
 
+    def free_rotation(self):
+        """The target frame's axis ``k`` when the bounds free the rotation about ``k``
+        alone (no position bounds; the other rotation bounds zero)."""
+        free = np.flatnonzero(self.fields["rotation_bounds"] > 0)
+        if np.any(self.fields["position_bounds"] > 0) or len(free) != 1:
+            return None
+        return np.eye(3)[free[0]]
+
     def nearest_compiled(self):
         if self.link is not None and self.link != self.ctx.chain.tip_link:
             return None

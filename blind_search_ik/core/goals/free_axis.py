@@ -45,6 +45,9 @@ class FreeAxisTerm(Term):
         out[:3, 3] = target[:3, 3]
         return out
 
+    def free_rotation(self):
+        return np.asarray(self.fields["axis"], dtype=float)
+
     def nearest_compiled(self):
         if self.link is not None and self.link != self.ctx.chain.tip_link:
             return None

@@ -154,7 +154,7 @@ class BoundGoal:
         terms have kernel forms; else None. Hard terms that are only tested on answers
         (``Term.check_only``, the clearance) are left to that test: then the one other hard
         term may also be a tip pose or position (its kernel form)."""
-        term = self._pose_term()
+        term = self.pose_term()
         if term is None:
             return None
         form = term.classic() if len(self.hard) > 1 else None
@@ -164,7 +164,13 @@ class BoundGoal:
             return self.toward(form[2], changes)
         return self.toward(term.nearest_pose(T_links_seed[term.index]))
 
-    def _pose_term(self):
+    def given_target(self):
+        """``(4, 4)`` the given ``target`` of the one hard term that is not check-only (a
+        pose that meets a free axis or a box of bounds exactly), or None."""
+        term = self.pose_term()
+        return None if term is None else term.fields.get("target")
+
+    def pose_term(self):
         """The one hard term that is not check-only, or None."""
         hard = [t for t in self.hard if not t.check_only]
         return hard[0] if len(hard) == 1 else None
@@ -172,7 +178,7 @@ class BoundGoal:
     def toward(self, T, changes=None):
         """:meth:`nearest`'s answer for the nearest pose ``T (4, 4)`` (None: none);
         ``changes``: the kernels' settings for it (default: the term's tolerances)."""
-        term = self._pose_term()
+        term = self.pose_term()
         if T is None or term is None:
             return None
         if changes is None:

@@ -160,6 +160,12 @@ class Term:
         """
         return None
 
+    def free_rotation(self):
+        """``(3,)`` the unit axis, in the link frame, when the poses that meet this term
+        exactly are the target turned about that axis through the link origin (and by
+        nothing else); None otherwise."""
+        return None
+
     def nearest_compiled(self):
         """:meth:`nearest_pose` compiled, at the link frame of a seed clamped into the
         limits: ``(njit function of compiled.NEAREST_SIGNATURE, params (k,))``, or None

@@ -153,6 +153,23 @@ def resume(solver, fast, fb, ib, T, q_in, out, t0: float) -> SearchResult:
     return _result(q, met, p, o, reason, budget, t0, restarts, clamped)
 
 
+def restarts_toward(solver, T, q_best, q_seed, budget: Budget):
+    """The restarts of a compiled solve toward ``T`` alone, after a first attempt (made
+    elsewhere) that ended at ``q_best (n,)``: the same random starts, in the same order,
+    as :func:`solve` runs after its first attempt, while ``budget`` lasts.
+
+    Returns:
+        ``(q (n,) turned to q_seed, position error [m], orientation error [rad], met,
+        restarts used)``.
+    """
+    fast, fb, ib = solver.compiled_solve
+    T, q_best = c64(T), np.array(q_best, dtype=float)
+    err = float(solver._problem(T, q_best).evaluate(q_best[None])[0][0])
+    q, restarts = _restarts(solver, fast, fb, ib, T, q_best, err, budget)
+    q_out, p, o, met = fast.finish(fb, ib, q, np.array(q_seed, dtype=float), T)
+    return q_out, float(p), float(o), bool(met), restarts
+
+
 def _restarts(solver, fast, fb, ib, T, q_best, err, budget: Budget):
     """Restarts from seeded random starts, in chunks, while the budget lasts.
 

@@ -1,12 +1,15 @@
-"""The pose kernels toward the nearest pose that meets a goal's one hard term.
+"""The pose kernels toward a pose that meets a goal's one hard term.
 
-A ``free_axis`` or ``axis_bounds`` term is met by a family of poses; the one nearest
-the seed's (``Term.nearest_pose``) is the pose kernels' first target (one descent from
-the seed, no restarts), within half the budget, and the goal's own test decides. When
-it is missed: the term's given target, which meets it too, with the kernels' restarts
-(the nearest pose can need a joint past its limit, where the given one does not); then
+A ``free_axis`` or ``axis_bounds`` term is met by a family of poses. Its given target
+is one of them, and the first the pose kernels go to: one attempt from the seed (the
+pose goal's first attempt; measured on eight arms, 6 and 7 joints, tracking, far and
+edge targets, it needs fewer iterations on average than the member nearest the seed,
+which can need a joint past a limit close by). When it is missed: one attempt toward
+the member nearest the seed (``Term.nearest_pose``); then the kernels' restarts toward
+the given target (the pose goal's random starts, its seed attempt not repeated); then
 restarts from random seeds within the limits (the solver's generator and box), each
-toward the nearest pose at its own seed.
+toward the nearest pose at its own seed; all within half the budget. The goal's own
+test decides each time.
 """
 
 from __future__ import annotations
@@ -21,42 +24,137 @@ from .problem import Budget
 
 
 def toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> SearchResult:
-    """Solve toward ``near = bound.nearest(...)`` from ``q_start``, then from restarts,
-    within half the budget; success by the goal's own test. ``q0``: the clamped seed."""
+    """Solve toward the given target, then ``near = bound.nearest(...)``, from
+    ``q_start``, then from restarts, within half the budget; success by the goal's own
+    test. ``q0``: the clamped seed."""
     cfg = solver.config
-    T, changes, q_pref = near
-    kernels = toward_solver(solver, changes, q_pref)
-    result = kernels.solve(T, q_start)
-    budget.left -= result.iterations
-    budget.used += result.iterations
-    ok, errors, _ = report(solver, bound, result.q, q0)
-    rng, attempt, half = None, 0, max(1, cfg.max_iterations // 2)
-    given = bound.hard[0].fields.get("target")  # meets the term too
-    if not ok and given is not None:  # then the given pose, with the kernels' restarts
-        attempt = 1
-        result = toward_solver(solver, changes, q_pref, cfg.restarts).solve(given, q_start)
-        budget.left -= result.iterations
-        budget.used += result.iterations
-        ok, errors, _ = report(solver, bound, result.q, q0)
-    while not ok and attempt < cfg.restarts and budget.used < half and \
+    T_near, changes, q_pref = near
+    half = max(1, cfg.max_iterations // 2)
+    state = _Attempts(solver, bound, budget, q0)
+    given = bound.given_target()
+    if given is not None and np.array_equal(given, T_near):
+        # the nearest pose is the given one (a pose term beside a check-only term)
+        state.run(toward_solver(solver, changes, q_pref), T_near, q_start)
+        if not state.ok:
+            state.given_restarts(toward_solver(solver, changes, q_pref, cfg.restarts), T_near,
+                                 q_start, t0)
+    elif given is None:
+        state.run(toward_solver(solver, changes, q_pref), T_near, q_start)
+    elif turns_last_joint(solver, bound):  # the nearest pose: the seed's last joint kept
+        state.run(toward_solver(solver, changes, q_pref), T_near, q_start)
+        if not state.ok:
+            state.attempt = 1
+            state.run(toward_solver(solver, given_changes(bound, changes), q_pref, cfg.restarts),
+                      given, q_start)
+    else:  # the given pose first, with the term's own tolerances; then the nearest one
+        state.run(toward_solver(solver, given_changes(bound, changes), q_pref), given, q_start)
+        if not state.ok:
+            state.attempt = 1
+            state.run(toward_solver(solver, changes, q_pref), T_near, q_start)
+        if not state.ok:
+            state.given_restarts(toward_solver(solver, given_changes(bound, changes), q_pref,
+                                               cfg.restarts), given, q_start, t0)
+    rng = None
+    while not state.ok and state.attempt < cfg.restarts and budget.used < half and \
             time.perf_counter() - t0 < 0.5 * cfg.timeout:
         rng = rng or np.random.default_rng(cfg.random_seed)
-        attempt += 1
+        state.attempt += 1
         found = nearest_at(solver, bound, rng.uniform(*solver._restart_box))
         if found is None:
             continue
         (T, changes, q_pref), q_r = found
-        kernels = toward_solver(solver, changes, q_pref)
-        result = kernels.solve(T, q_r)
-        budget.left -= result.iterations
-        budget.used += result.iterations
-        ok, errors, _ = report(solver, bound, result.q, q0)
-    p_err, o_err = largest(bound, errors)
-    out = SearchResult.of(result.q, ok, p_err, o_err, budget.used,
-                          CONVERGED if ok else result.reason, time.perf_counter() - t0,
-                          attempt, clamped)
-    out.__dict__["term_errors"] = errors
+        state.run(toward_solver(solver, changes, q_pref), T, q_r)
+    p_err, o_err = largest(bound, state.errors)
+    out = SearchResult.of(state.q, state.ok, p_err, o_err, budget.used,
+                          CONVERGED if state.ok else state.reason, time.perf_counter() - t0,
+                          state.attempt, clamped)
+    out.__dict__["term_errors"] = state.errors
     return out
+
+
+def turns_last_joint(solver, bound) -> bool:
+    """Whether the poses that meet the goal's term are the given one turned about an axis
+    (``Term.free_rotation``) that is the chain's last joint's, through the tip origin:
+    then each is reached by the given pose's joints with the last one turned, and the
+    one nearest the seed keeps the seed's last joint (the first target of :func:`toward`)."""
+    term = bound.pose_term()
+    axis = None if term is None or term.index != len(solver.chain.link_names) - 1 \
+        else term.free_rotation()
+    if axis is None:
+        return False
+    roll = solver.__dict__.get("_roll_axis", False)
+    if roll is False:
+        roll = solver._roll_axis = roll_axis(solver.chain)
+    return roll is not None and abs(abs(float(axis @ roll)) - 1.0) < 1e-9
+
+
+def roll_axis(chain):
+    """``(3,)`` the unit axis, in the tip frame, of the chain's last joint when it turns
+    the tip about a line through the tip origin (the same at two configurations), else
+    None (a sliding last joint, or a tip off the joint's axis)."""
+    if chain.is_sliding[-1]:
+        return None
+    from ..kinematics import matrix_to_rotvec
+    step, axes = 1e-3, []
+    for q in (chain.mid, chain.mid + 0.25):
+        q_turned = np.array(q, dtype=float)
+        q_turned[-1] += step
+        D = np.linalg.inv(chain.fk(q)) @ chain.fk(q_turned)
+        w = matrix_to_rotvec(D[:3, :3]) / step
+        if np.linalg.norm(D[:3, 3]) > 1e-9 * max(1.0, chain.length_scale()) or \
+                np.linalg.norm(w) < 0.5:
+            return None
+        axes.append(w / np.linalg.norm(w))
+    return axes[0] if abs(float(axes[0] @ axes[1]) - 1.0) < 1e-9 else None
+
+
+def given_changes(bound, changes: dict) -> dict:
+    """The kernels' settings toward the term's given target: ``changes`` with the term's
+    own orientation tolerance. A pose within it of the given target meets the term (its
+    offset and rotation vector there are at most the distance and the angle), where the
+    nearest pose of a box of bounds needs a share of it (``Term.nearest_share``)."""
+    term = bound.pose_term()
+    if term is None or term.nearest_share == 1.0 or "orientation_tolerance" not in changes:
+        return changes
+    return dict(changes, orientation_tolerance=float(term.tolerances[1]))
+
+
+class _Attempts:
+    """The attempts of :func:`toward`: the last answer, whether it meets the goal, its
+    errors, the failure reason and the number of attempts after the first."""
+
+    def __init__(self, solver, bound, budget: Budget, q0):
+        self.solver, self.bound, self.budget, self.q0 = solver, bound, budget, q0
+        self.q, self.ok, self.errors, self.reason, self.attempt = None, False, {}, "", 0
+
+    def run(self, kernels, T, q_start):
+        """One solve of ``kernels`` toward ``T`` from ``q_start``."""
+        result = kernels.solve(T, q_start)
+        self._take(result.q, result.iterations, result.reason)
+
+    def given_restarts(self, kernels, T, q_start, t0):
+        """The kernels' restarts toward ``T`` after their first attempt (the first
+        :meth:`run`), compiled when the kernels are; else their whole solve again."""
+        if kernels.compiled_solve is None or kernels.compiled_descent is None:
+            self.run(kernels, T, q_start)
+            self.attempt += 1
+            return
+        from .compiled import restarts_toward
+        cfg = kernels.config
+        sub = Budget(max(0, cfg.max_iterations - self.budget.used),
+                     cfg.timeout - (time.perf_counter() - t0))
+        q, _, _, met, restarts = restarts_toward(kernels, T, self.first, self.q0, sub)
+        self.attempt += restarts
+        self._take(q, sub.used, "" if met else
+                   kernels._failure_reason(q, sub))
+
+    def _take(self, q, iterations, reason):
+        self.budget.left -= iterations
+        self.budget.used += iterations
+        if self.q is None:
+            self.first = q
+        self.q, self.reason = q, reason
+        self.ok, self.errors, _ = report(self.solver, self.bound, q, self.q0)
 
 
 def nearest_at(solver, bound, q):
