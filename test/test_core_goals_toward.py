@@ -43,7 +43,7 @@ def test_the_roll_axis_is_the_last_joints_through_the_tip():
 def test_which_free_rotations_are_the_last_joints(ur5, term, turns):
     fields = dict(term)
     bound = goal_solve.bind(ur5, build_term(fields.pop("kind"), target=np.eye(4), **fields))
-    assert turns_last_joint(ur5, bound) is turns
+    assert turns_last_joint(ur5, bound.pose_term()) is turns
 
 
 def _tracking(chain, rng):

@@ -164,14 +164,9 @@ class BoundGoal:
             return self.toward(form[2], changes)
         return self.toward(term.nearest_pose(T_links_seed[term.index]))
 
-    def given_target(self):
-        """``(4, 4)`` the given ``target`` of the one hard term that is not check-only (a
-        pose that meets a free axis or a box of bounds exactly), or None."""
-        term = self.pose_term()
-        return None if term is None else term.fields.get("target")
-
     def pose_term(self):
-        """The one hard term that is not check-only, or None."""
+        """The one hard term that is not check-only (the one a nearest pose is for), or
+        None."""
         hard = [t for t in self.hard if not t.check_only]
         return hard[0] if len(hard) == 1 else None
 

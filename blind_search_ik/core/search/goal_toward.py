@@ -31,29 +31,29 @@ def toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Sea
     T_near, changes, q_pref = near
     half = max(1, cfg.max_iterations // 2)
     state = _Attempts(solver, bound, budget, q0)
-    given = bound.given_target()
-    if given is not None and np.array_equal(given, T_near):
-        # the nearest pose is the given one (a pose term beside a check-only term)
+    term = bound.pose_term()
+    given = None if term is None else term.fields.get("target")
+    if given is None or given is T_near:  # no given pose, or it is the nearest one (the
+        # pose term beside a check-only term: its target itself, Goal.nearest)
         state.run(toward_solver(solver, changes, q_pref), T_near, q_start)
-        if not state.ok:
-            state.given_restarts(toward_solver(solver, changes, q_pref, cfg.restarts), T_near,
+        if not state.ok and given is not None:
+            state.given_restarts(toward_solver(solver, changes, q_pref, cfg.restarts), given,
                                  q_start, t0)
-    elif given is None:
-        state.run(toward_solver(solver, changes, q_pref), T_near, q_start)
-    elif turns_last_joint(solver, bound):  # the nearest pose: the seed's last joint kept
+    elif turns_last_joint(solver, term):  # the nearest pose: the seed's last joint kept
         state.run(toward_solver(solver, changes, q_pref), T_near, q_start)
         if not state.ok:
             state.attempt = 1
-            state.run(toward_solver(solver, given_changes(bound, changes), q_pref, cfg.restarts),
+            state.run(toward_solver(solver, given_changes(term, changes), q_pref, cfg.restarts),
                       given, q_start)
     else:  # the given pose first, with the term's own tolerances; then the nearest one
-        state.run(toward_solver(solver, given_changes(bound, changes), q_pref), given, q_start)
+        exact = given_changes(term, changes)
+        state.run(toward_solver(solver, exact, q_pref), given, q_start)
         if not state.ok:
             state.attempt = 1
             state.run(toward_solver(solver, changes, q_pref), T_near, q_start)
         if not state.ok:
-            state.given_restarts(toward_solver(solver, given_changes(bound, changes), q_pref,
-                                               cfg.restarts), given, q_start, t0)
+            state.given_restarts(toward_solver(solver, exact, q_pref, cfg.restarts), given,
+                                 q_start, t0)
     rng = None
     while not state.ok and state.attempt < cfg.restarts and budget.used < half and \
             time.perf_counter() - t0 < 0.5 * cfg.timeout:
@@ -72,20 +72,23 @@ def toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Sea
     return out
 
 
-def turns_last_joint(solver, bound) -> bool:
-    """Whether the poses that meet the goal's term are the given one turned about an axis
-    (``Term.free_rotation``) that is the chain's last joint's, through the tip origin:
-    then each is reached by the given pose's joints with the last one turned, and the
-    one nearest the seed keeps the seed's last joint (the first target of :func:`toward`)."""
-    term = bound.pose_term()
-    axis = None if term is None or term.index != len(solver.chain.link_names) - 1 \
-        else term.free_rotation()
-    if axis is None:
-        return False
+def turns_last_joint(solver, term) -> bool:
+    """Whether the poses that meet ``term`` (bound) are its given one turned about an
+    axis (``Term.free_rotation``) that is the chain's last joint's, through the tip
+    origin: then each is reached by the given pose's joints with the last one turned, and
+    the one nearest the seed keeps the seed's last joint (the first target of
+    :func:`toward`)."""
     roll = solver.__dict__.get("_roll_axis", False)
     if roll is False:
         roll = solver._roll_axis = roll_axis(solver.chain)
-    return roll is not None and abs(abs(float(axis @ roll)) - 1.0) < 1e-9
+        roll = solver._roll_axis = None if roll is None else tuple(roll.tolist())
+    if roll is None or term.index != len(solver.chain.link_names) - 1:
+        return False
+    axis = term.free_rotation()
+    if axis is None:
+        return False
+    x, y, z = axis.tolist()
+    return abs(abs(x * roll[0] + y * roll[1] + z * roll[2]) - 1.0) < 1e-9
 
 
 def roll_axis(chain):
@@ -108,13 +111,12 @@ def roll_axis(chain):
     return axes[0] if abs(float(axes[0] @ axes[1]) - 1.0) < 1e-9 else None
 
 
-def given_changes(bound, changes: dict) -> dict:
-    """The kernels' settings toward the term's given target: ``changes`` with the term's
+def given_changes(term, changes: dict) -> dict:
+    """The kernels' settings toward ``term``'s given target: ``changes`` with the term's
     own orientation tolerance. A pose within it of the given target meets the term (its
     offset and rotation vector there are at most the distance and the angle), where the
     nearest pose of a box of bounds needs a share of it (``Term.nearest_share``)."""
-    term = bound.pose_term()
-    if term is None or term.nearest_share == 1.0 or "orientation_tolerance" not in changes:
+    if term.nearest_share == 1.0 or "orientation_tolerance" not in changes:
         return changes
     return dict(changes, orientation_tolerance=float(term.tolerances[1]))
 
