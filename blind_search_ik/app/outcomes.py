@@ -155,13 +155,20 @@ class IkOutcome:
 def pose_errors(T_tip: np.ndarray, T: np.ndarray) -> tuple:
     """``(position error [m], orientation error [rad])`` of one tip pose against ``T``:
     :func:`pose_error.position_error` and :func:`pose_error.orientation_error` for a
-    single pose, in plain floats (this runs for every target)."""
-    d = T[:3, 3] - T_tip[:3, 3]
-    R = T_tip[:3, :3].T @ T[:3, :3]
-    vx, vy, vz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
-    return (math.sqrt(float(d @ d)),
+    single pose, in plain floats (this runs for every target: Python floats of the two
+    poses cost less than numpy's per-element indexing)."""
+    (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3), _ = np.asarray(T_tip).tolist()
+    (d0, d1, d2, d3), (e0, e1, e2, e3), (f0, f1, f2, f3), _ = np.asarray(T).tolist()
+    dx, dy, dz = d3 - a3, e3 - b3, f3 - c3
+    # R = T_tip[:3, :3].T @ T[:3, :3]: its trace and the off-diagonal differences
+    r00, r11, r22 = a0 * d0 + b0 * e0 + c0 * f0, a1 * d1 + b1 * e1 + c1 * f1, \
+        a2 * d2 + b2 * e2 + c2 * f2
+    vx = (a2 * d1 + b2 * e1 + c2 * f1) - (a1 * d2 + b1 * e2 + c1 * f2)
+    vy = (a0 * d2 + b0 * e2 + c0 * f2) - (a2 * d0 + b2 * e0 + c2 * f0)
+    vz = (a1 * d0 + b1 * e0 + c1 * f0) - (a0 * d1 + b0 * e1 + c0 * f1)
+    return (math.sqrt(dx * dx + dy * dy + dz * dz),
             math.atan2(0.5 * math.sqrt(vx * vx + vy * vy + vz * vz),
-                       0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
+                       0.5 * (r00 + r11 + r22 - 1.0)))
 
 
 def make_outcome(chain: Chain, code: int, message: str, q, T=None, solves=(),

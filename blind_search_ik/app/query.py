@@ -191,7 +191,8 @@ class QueryAnswerer:
         if still_current is not None and not still_current(snapshot):
             code = oc.PREEMPTED
             message = f"robot model replaced during the solve (it had: {message})"
-        return oc.make_outcome(chain, code, message, result.q, T, [result],
+        T_tip = None if T is None else solver.backend.fk_batch(result.q[None])[0]
+        return oc.make_outcome(chain, code, message, result.q, T, [result], T_tip,
                                goal=goal is not None)
 
 
