@@ -61,9 +61,9 @@ def setpoint_problem(chain: Chain, q, q_prev=None, caps=None) -> str:
         return f"expected {chain.n} joint values, got shape {q.shape}"
     if not np.all(np.isfinite(q)):
         return f"the setpoint contains NaN or inf: {q.tolist()}"
-    out = [chain.joint_names[i] for i in range(chain.n)
-           if not chain.lower[i] - LIMIT_SLACK <= q[i] <= chain.upper[i] + LIMIT_SLACK]
-    if out:
+    inside = (q >= chain.lower - LIMIT_SLACK) & (q <= chain.upper + LIMIT_SLACK)
+    if not inside.all():
+        out = [chain.joint_names[i] for i in np.flatnonzero(~inside)]
         return f"joints {out} are outside their limits: {q.tolist()}"
     if q_prev is not None and caps is not None:
         step = np.abs(q - np.asarray(q_prev, dtype=float))
