@@ -140,6 +140,7 @@ class GroupLoop(Executor):
     def _cycle(self, e: _Entities) -> None:
         """Wait for the group's entities, take what is ready, run the callbacks."""
         calls, ready_waitables, rebuild = self._wait_and_take(e)
+        self.cycles += 1
         if rebuild:
             self._entities = None  # woken, or a handle is gone: build the lists again
         for entity, args in calls:
@@ -193,8 +194,12 @@ class GroupLoop(Executor):
         return ws
 
     def _take(self, e: _Entities, ws):
-        """What :meth:`_wait_and_take` returns, from a wait set that is ready."""
+        """What :meth:`_wait_and_take` returns, from a wait set that is ready. Woken, it
+        takes nothing: the node's entities may have changed (one destroyed must not run
+        again), so the lists are built again first, and what is ready stays queued."""
         guards = ws.get_ready_entities("guard_condition")
+        if self._wake_guard.handle.pointer in guards:
+            return [], (), True
         timers = ws.get_ready_entities("timer")
         subs = ws.get_ready_entities("subscription")
         services = ws.get_ready_entities("service")
@@ -220,7 +225,7 @@ class GroupLoop(Executor):
                     calls.append((srv, (request, header)))
         waitables = [w for w in e.waitables
                      if w.is_ready(ws) and w.callback_group.can_execute(w)]
-        return calls, waitables, self._wake_guard.handle.pointer in guards
+        return calls, waitables, False
 
     def _call(self, entity, args) -> None:
         """Run one taken callback inside its group's execution and the work tracker; an
