@@ -108,44 +108,59 @@ def test_spin_thread_stops_and_joins_before_the_context_goes(ros):
     assert not thread.is_alive() and not ctx.ok() and spinner.error is None
 
 
-def param_tool(domain_id, *args):
-    """Run ``blind-search-ik param ARGS`` (this tree) to its end; returns the CompletedProcess."""
+def _param_command(args):
+    return [sys.executable, "-m", "blind_search_ik.tools.cli", "param", *map(str, args)]
+
+
+def param_tools(domain_id, *calls):
+    """Run one ``param`` tool per argument list of ``calls``, all at once (their start-up and
+    discovery overlap), and return them done, in order; give them calls whose order does not
+    matter (different parameters, or gets)."""
     env = package_env(ROS_DOMAIN_ID=str(domain_id))
-    return subprocess.run([sys.executable, "-m", "blind_search_ik.tools.cli", "param",
-                           *map(str, args)], cwd=IMPORT_ROOT, env=env, capture_output=True, text=True,
-                          timeout=120)
+    procs = [subprocess.Popen(_param_command(args), cwd=IMPORT_ROOT, env=env, text=True,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE) for args in calls]
+    done = []
+    for proc in procs:
+        out, err = proc.communicate(timeout=120)
+        done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
+    return done
 
 
 def test_param_get_and_set_from_another_process(rig, ros):
     """param get prints a running node's value; param set changes it (an integer for a
     double, a string, a list), a refused value exits 1 with the node's reason and leaves the
-    value, an undeclared name exits 1, a node not found within --wait exits 2."""
+    value, an undeclared name exits 1, a node not found within --wait exits 2. Calls whose
+    order does not matter run side by side; each round follows the one before."""
     r = rig(threaded=True)
     node = f"{r.ns}/blind_search_ik"
     value = lambda name: r.node.get_parameter(name).value  # noqa: E731
-    proc = param_tool(ros.domain_id, "get", node, "velocity_limit_scale", "--wait", 20)
-    assert proc.returncode == 0 and proc.stdout.strip() == "1.0", proc.stderr
-    for name, text, expected in (("velocity_limit_scale", "0.5", 0.5),
-                                 ("velocity_limit_scale", "1", 1.0),
-                                 ("mode", "servo", "servo"),
-                                 ("initial_positions", "[0, -1.57, 1.57, -1.57, -1.57, 0]",
-                                  [0.0, -1.57, 1.57, -1.57, -1.57, 0.0])):
-        proc = param_tool(ros.domain_id, "set", node, name, text, "--wait", 20)
-        assert proc.returncode == 0, (name, text, proc.stderr)
-        assert value(name) == expected or list(value(name)) == expected, (name, value(name))
-    proc = param_tool(ros.domain_id, "get", node, "mode", "--wait", 20)
-    assert proc.returncode == 0 and proc.stdout.strip() == "servo", proc.stderr
-    proc = param_tool(ros.domain_id, "get", node, "initial_positions", "--wait", 20)
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "[0.0, -1.57, 1.57, -1.57, -1.57, 0.0]"
-    proc = param_tool(ros.domain_id, "set", node, "velocity_limit_scale", "1.5", "--wait", 20)
-    assert proc.returncode == 1 and "refused velocity_limit_scale=1.5" in proc.stderr
-    assert "velocity_limit_scale" in proc.stderr.split("refused velocity_limit_scale=1.5")[1]
+    got, unknown, nobody = param_tools(
+        ros.domain_id, ["get", node, "velocity_limit_scale", "--wait", 20],
+        ["get", node, "no_such_parameter", "--wait", 20],
+        ["get", "/nobody/blind_search_ik", "mode", "--wait", 1])
+    assert got.returncode == 0 and got.stdout.strip() == "1.0", got.stderr
+    assert unknown.returncode == 1 and "has no parameter 'no_such_parameter'" in unknown.stderr
+    assert nobody.returncode == 2 and "no node /nobody/blind_search_ik within 1 s" in nobody.stderr
+    rounds = [[("velocity_limit_scale", "0.5", 0.5), ("mode", "servo", "servo"),
+               ("initial_positions", "[0, -1.57, 1.57, -1.57, -1.57, 0]",
+                [0.0, -1.57, 1.57, -1.57, -1.57, 0.0])],
+              [("velocity_limit_scale", "1", 1.0)]]  # an integer for a double, after 0.5
+    for sets in rounds:
+        procs = param_tools(ros.domain_id, *[["set", node, name, text, "--wait", 20]
+                                             for name, text, _ in sets])
+        for (name, text, expected), proc in zip(sets, procs):
+            assert proc.returncode == 0, (name, text, proc.stderr)
+            assert value(name) == expected or list(value(name)) == expected, (name, value(name))
+    mode, positions, refused = param_tools(
+        ros.domain_id, ["get", node, "mode", "--wait", 20],
+        ["get", node, "initial_positions", "--wait", 20],
+        ["set", node, "velocity_limit_scale", "1.5", "--wait", 20])
+    assert mode.returncode == 0 and mode.stdout.strip() == "servo", mode.stderr
+    assert positions.returncode == 0, positions.stderr
+    assert positions.stdout.strip() == "[0.0, -1.57, 1.57, -1.57, -1.57, 0.0]"
+    assert refused.returncode == 1 and "refused velocity_limit_scale=1.5" in refused.stderr
+    assert "velocity_limit_scale" in refused.stderr.split("refused velocity_limit_scale=1.5")[1]
     assert value("velocity_limit_scale") == 1.0
-    proc = param_tool(ros.domain_id, "get", node, "no_such_parameter", "--wait", 20)
-    assert proc.returncode == 1 and "has no parameter 'no_such_parameter'" in proc.stderr
-    proc = param_tool(ros.domain_id, "get", "/nobody/blind_search_ik", "mode", "--wait", 1)
-    assert proc.returncode == 2 and "no node /nobody/blind_search_ik within 1 s" in proc.stderr
 
 
 def test_param_values_fit_the_declared_type():

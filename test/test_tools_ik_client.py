@@ -40,13 +40,29 @@ def node_process(ros):
     proc.communicate(timeout=10)
 
 
+def _ik_command(args, wait):
+    cmd = [sys.executable, "-m", "blind_search_ik.tools.cli", "ik", *map(str, args)]
+    return cmd + ["--wait", wait] if wait is not None else cmd
+
+
 def ik(ros, *args, wait="20"):
     """Run ``python -m blind_search_ik.tools.cli ik ARGS`` (the imported package) and return it done."""
-    cmd = [sys.executable, "-m", "blind_search_ik.tools.cli", "ik", *map(str, args)]
-    if wait is not None:
-        cmd += ["--wait", wait]
-    return subprocess.run(cmd, env=_env(ros), cwd=IMPORT_ROOT, capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run(_ik_command(args, wait), env=_env(ros), cwd=IMPORT_ROOT,
+                          capture_output=True, text=True, timeout=120)
+
+
+def ik_all(ros, calls, wait="20"):
+    """Run one ``ik`` client per argument list of ``calls``, all at once (each its own
+    process: their start-up and discovery overlap; the node answers them one by one), and
+    return them done, in the order of ``calls``."""
+    procs = [subprocess.Popen(_ik_command(args, wait), env=_env(ros), cwd=IMPORT_ROOT,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for args in calls]
+    done = []
+    for proc in procs:
+        out, err = proc.communicate(timeout=120)
+        done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
+    return done
 
 
 def test_ik_client_success_prints_the_joints(ros, node_process):
@@ -83,18 +99,18 @@ def test_ik_client_failure_code_exits_1(ros, node_process):
     """Out of reach: exit 1 with NO_IK_SOLUTION and the reason; a short --timeout on an
     unreachable pose: TIMED_OUT; a bad seed: INVALID_ROBOT_STATE."""
     service = ["--service", f"{NS}/blind_search_ik/compute_ik"]
-    proc = ik(ros, "--xyz", 2.0, 0, 0, "--rpy", 0, 0, 0, "--json", *service)
-    assert proc.returncode == 1, proc.stderr
-    assert json.loads(proc.stdout)["error_name"] == "NO_IK_SOLUTION"
-    assert "NO_IK_SOLUTION: out of reach" in proc.stderr
-    proc = ik(ros, "--xyz", 0, 0, 0, "--rpy", np.pi, 0, 0, "--timeout", 0.1, "--json", *service)
-    assert proc.returncode == 1 and json.loads(proc.stdout)["error_name"] == "TIMED_OUT"
+    far, short, bad_seed = ik_all(ros, [
+        ["--xyz", 2.0, 0, 0, "--rpy", 0, 0, 0, "--json", *service],
+        ["--xyz", 0, 0, 0, "--rpy", np.pi, 0, 0, "--timeout", 0.1, "--json", *service],
+        ["--xyz", 0.4, 0, 0.3, "--rpy", np.pi, 0, 0, "--seed", "elbow_joint=0", *service]])
+    assert far.returncode == 1, far.stderr
+    assert json.loads(far.stdout)["error_name"] == "NO_IK_SOLUTION"
+    assert "NO_IK_SOLUTION: out of reach" in far.stderr
+    assert short.returncode == 1 and json.loads(short.stdout)["error_name"] == "TIMED_OUT"
     # TIMED_OUT says the budget ended the solve; at least the budget was spent (no upper
     # bound: that is a wall-clock limit, which a loaded machine breaks)
-    assert json.loads(proc.stdout)["solve_time"] >= 0.1
-    proc = ik(ros, "--xyz", 0.4, 0, 0.3, "--rpy", np.pi, 0, 0, "--seed", "elbow_joint=0",
-              *service)
-    assert proc.returncode == 1 and "INVALID_ROBOT_STATE: invalid seed" in proc.stderr
+    assert json.loads(short.stdout)["solve_time"] >= 0.1
+    assert bad_seed.returncode == 1 and "INVALID_ROBOT_STATE: invalid seed" in bad_seed.stderr
 
 
 def test_ik_client_failure_prints_no_joints(ros, node_process):
@@ -109,12 +125,14 @@ def test_ik_client_failure_prints_no_joints(ros, node_process):
               "FRAME_TRANSFORM_FAILURE"),
              (["--xyz", 0.4, 0, 0.3, "--rpy", np.pi, 0, 0, "--seed", "elbow_joint=0"],
               "INVALID_ROBOT_STATE")]
-    for args, code in cases:
-        proc = ik(ros, *args, *service)
+    runs = ik_all(ros, [call for args, _ in cases
+                        for call in ([*args, *service], [*args, *service, "--json"])])
+    for k, (args, code) in enumerate(cases):
+        proc = runs[2 * k]
         assert proc.returncode == 1 and proc.stdout == "", (code, proc.stdout, proc.stderr)
         assert f"ik: {code}: " in proc.stderr, (code, proc.stderr)
         assert ("position error" in proc.stderr) == (code == "NO_IK_SOLUTION"), proc.stderr
-        proc = ik(ros, *args, *service, "--json")
+        proc = runs[2 * k + 1]
         out = json.loads(proc.stdout)
         assert proc.returncode == 1 and out["error_name"] == code, proc.stderr
         assert out["joint_names"] == [] and out["positions"] == [], out
@@ -124,12 +142,12 @@ def test_ik_client_failure_prints_no_joints(ros, node_process):
 
 def test_ik_client_bad_input_or_no_service_exits_2(ros, node_process):
     """Bad input exits 2 before any ROS traffic; no service within --wait exits 2."""
-    for args in (["--xyz", 0.4, 0, "--rpy", 0, 0, 0],  # two values
-                 ["--xyz", 0.4, 0, 0.3],  # no orientation
-                 ["--xyz", 0.4, 0, "nan", "--rpy", 0, 0, 0],
-                 ["--xyz", 0.4, 0, 0.3, "--rpy", 0, 0, 0, "--seed", "elbow_joint"],
-                 ["--xyz", 0.4, 0, 0.3, "--rpy", 0, 0, 0, "--timeout", -1]):
-        proc = ik(ros, *args)
+    bad = (["--xyz", 0.4, 0, "--rpy", 0, 0, 0],  # two values
+           ["--xyz", 0.4, 0, 0.3],  # no orientation
+           ["--xyz", 0.4, 0, "nan", "--rpy", 0, 0, 0],
+           ["--xyz", 0.4, 0, 0.3, "--rpy", 0, 0, 0, "--seed", "elbow_joint"],
+           ["--xyz", 0.4, 0, 0.3, "--rpy", 0, 0, 0, "--timeout", -1])
+    for args, proc in zip(bad, ik_all(ros, bad)):
         assert proc.returncode == 2, (args, proc.stdout, proc.stderr)
         assert proc.stderr
     proc = ik(ros, "--xyz", 0.4, 0, 0.3, "--rpy", 0, 0, 0, "--service", "/nobody/compute_ik",
