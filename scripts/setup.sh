@@ -52,8 +52,14 @@ scripts/build_interfaces.sh
 for exe in blind_search_ik_node blind-search-ik; do
   [ -x ".venv/bin/$exe" ] || { echo "setup.sh: .venv/bin/$exe was not installed" >&2; exit 1; }
 done
-# Compile the numba kernels once now (cached next to the installed package), so
-# that the node's first solve does not wait for the compiler.
-# The warm-up solves (tracking, far, restarts, batch), so every signature a solve uses is cached.
-(cd / && "$OLDPWD/.venv/bin/python" -m blind_search_ik.core.search.warm)
+# Compile the numba kernels once now, so that the node's first solve does not wait for the
+# compiler: the warm-up solves (tracking, far, restarts, batch, goals), so every signature a
+# solve uses is cached. Twice, side by side (one core each): next to the installed package
+# (what the node and the console scripts run) and in this tree (what the test suite
+# imports: numba's cache is per source file, and two test workers would otherwise both
+# compile every kernel at their start).
+(cd / && "$OLDPWD/.venv/bin/python" -m blind_search_ik.core.search.warm) &
+installed=$!
+PYTHONPATH="$PWD" .venv/bin/python -m blind_search_ik.core.search.warm
+wait "$installed"
 echo "setup.sh: ready. Environment for ROS tools: AMENT_PREFIX_PATH=$PWD/.venv (set by the tools themselves)."

@@ -8,6 +8,7 @@ the ROS wheels do not support).
 """
 
 import ast
+import functools
 import importlib.util
 import os
 
@@ -30,12 +31,14 @@ PKG = os.path.dirname(importlib.util.find_spec("blind_search_ik").origin)
 EXCLUDED = {"test_docs.py", "test_colcon.py", "test_testing_kit.py", "test_tools_load.py"}
 
 
+@functools.lru_cache(maxsize=None)  # each file is read once per process
 def _tree(path: str) -> ast.AST:
     with open(path, encoding="utf-8") as f:
         return ast.parse(f.read())
 
 
-def _imports(path: str, anywhere: bool) -> set:
+@functools.lru_cache(maxsize=None)
+def _imports(path: str, anywhere: bool) -> frozenset:
     """Absolute names ``path`` imports: anywhere in the file (a test module: its tests run
     their lazy imports) or at module level only (a helper or package module, whose functions
     may import ROS lazily for callers the ROS-free tests are not)."""
@@ -61,7 +64,7 @@ def _imports(path: str, anywhere: bool) -> set:
                 module = ".".join(base + ([module] if module else []))
             out.add(module)
             out.update(f"{module}.{a.name}" for a in node.names)
-    return out
+    return frozenset(out)
 
 
 def _local_file(name: str):
