@@ -19,9 +19,10 @@ methods must be called from one thread at a time (they share the solvers). A
 motion or solve that was ended meanwhile (stop, a newer target, a new robot)
 publishes nothing when its solve returns.
 
-The class is in three parts: this module (inputs: robots, settings, joints,
-targets), :mod:`.work` (solves, motions, stop) and :mod:`.outputs` (checked
-commands, outcomes); :mod:`.jobs` holds its records.
+The class is in parts: this module (robots, settings, joints), :mod:`.target_intake`
+(targets taken or refused), :mod:`.work` (solves, motions, stop), :mod:`.outputs`
+(checked commands) and :mod:`.target_outcomes` (the flag and outcome of each target);
+:mod:`.jobs` holds its records.
 """
 
 from __future__ import annotations
@@ -32,27 +33,24 @@ from typing import Callable
 import numpy as np
 
 from ..core.config import SearchConfig
-from . import goals
 from . import outcomes as oc
-from .jobs import Job, Snapshot
+from .jobs import Snapshot
 from .outputs import CommandOutputs
-from .collision_setup import with_clearance
+from .target_intake import STOPPED, TargetIntake
+from .target_outcomes import TargetOutcomes
 from .robot_setup import RobotSetup, initial_joints
 from .settings import NodeSettings
 from .status import COUNTERS, OutcomeWindow
-from .targets import UnknownFrame, frame_transform
 from .work import MotionWork
 
 NO_MODEL = oc.NO_MODEL
 NO_JOINT_STATES = oc.NO_JOINT_STATES
-STOPPED = "stopped: ~/stop is latched; targets are refused until ~/start"
-# [rad or m] a measured joint this far outside its limits (soft limits included) refuses targets
-MEASURED_SLACK = 1e-3
+
 
 __all__ = ["IkController", "Snapshot", "NO_MODEL", "NO_JOINT_STATES", "STOPPED"]
 
 
-class IkController(MotionWork, CommandOutputs):
+class IkController(TargetIntake, MotionWork, CommandOutputs, TargetOutcomes):
     """Newest-target-wins IK for one chain, in ``direct`` or ``servo`` mode.
 
     No command moves a joint faster than ``velocity_limit_scale`` x its URDF
@@ -234,110 +232,7 @@ class IkController(MotionWork, CommandOutputs):
         with self.lock:
             return snapshot.setup is self.setup
 
-    def _refusal(self, stamp: float | None):
-        """``(reason, code)`` why no target can be taken now, or None.
-
-        Args:
-            stamp: the target's header stamp [s] on the node clock; None or 0: now.
-        """
-        v = self.settings
-        if self.setup is None:
-            return NO_MODEL, oc.FAILURE
-        if self.stopped:
-            return STOPPED, oc.PREEMPTED
-        if v.measured_required and self.measured is None:
-            return NO_JOINT_STATES, oc.INVALID_ROBOT_STATE
-        stale = self.joint_states_problem() or self._measured_outside()
-        if stale:
-            return f"{stale}; targets are refused", oc.INVALID_ROBOT_STATE
-        if self.command_problem():
-            return self.command_problem(), oc.FAILURE
-        if stamp and v.max_target_age > 0 and self._clock is not None:
-            age = self._clock() - stamp
-            if age > v.max_target_age:
-                return (f"stale target: its stamp is {age:.3f} s old (max_target_age "
-                        f"{v.max_target_age:g} s)"), oc.INVALID_GOAL_CONSTRAINTS
-        return None
-
-    def _goal_of(self, T, point: bool):
-        """The goal of a target in the base frame (None: the plain pose ``T``).
-
-        Raises:
-            ValueError: for a goal the chain refuses, or one mode servo cannot stream.
-        """
-        chain, v = self.setup.chain, self.settings
-        goal = goals.point_goal(v, chain, T[:3, 3]) if point else goals.target_goal(
-            v, chain, T)
-        if v.mode == "direct":  # servo checks each waypoint (app.work)
-            goal = with_clearance(goal, T, self.checker, self.config.position_only)
-        if goal is not None and v.mode != "direct":
-            what = f"target_point ({v.target_point_goal})" if point else f"goal {v.goal}"
-            raise ValueError(f"mode servo streams a straight line to a pose; {what} "
-                             f"needs mode direct")
-        return goal
-
-    def _measured_outside(self) -> str:
-        """Why the measured joints are outside the chain's limits (beyond MEASURED_SLACK), or
-        ``""``: a motion from there would start with a jump to the limit."""
-        if self.measured is None:
-            return ""
-        chain = self.setup.chain
-        q = np.array([self.measured[n] for n in chain.joint_names])
-        out = [f"{n} at {x:.6g} (limits [{lo:.6g}, {hi:.6g}])" for n, x, lo, hi in zip(
-            chain.joint_names, q, chain.lower, chain.upper)
-            if not lo - MEASURED_SLACK <= x <= hi + MEASURED_SLACK]
-        return f"measured joints outside their limits: {', '.join(out)}" if out else ""
-
     def has_pending(self) -> bool:
         """True while a target waits for :meth:`work`."""
         with self.lock:
             return self._pending is not None
-
-    def submit(self, T_frame, frame_id: str, info: dict, problem: str = "",
-               tag=None, point: bool = False) -> bool:
-        """Take a new target; an invalid one is rejected (flagged) at once.
-
-        A target still waiting for the solver is superseded: it gets its
-        outcome (PREEMPTED) through ``emit_result`` only, no error flag.
-
-        Args:
-            T_frame: ``(4, 4)`` target in ``frame_id``, or None with ``problem``.
-            frame_id: the target's frame (see :func:`targets.frame_transform`).
-            info: fields for the diagnostics (frame_id, stamp).
-            problem: why the pose is invalid, or ``""``.
-            tag: handed back with the target's outcome (``emit_result``).
-            point: a target_point: ``T_frame`` is the point's translation, its goal
-                ``target_point_goal`` (else the goal is the ``goal`` parameters').
-
-        Returns:
-            True if the target was queued (call :meth:`work`).
-        """
-        with self.lock:
-            self.stats["received"] += 1
-            refusal = self._refusal(info.get("stamp_s"))
-            if refusal is not None:
-                reason, code = refusal
-                self._end(Job(None, info, tag, self.setup), "rejected", reason, [], code=code)
-                return False
-            code, goal = oc.INVALID_GOAL_CONSTRAINTS, None
-            if not problem:
-                try:
-                    T = frame_transform(self.setup.model, self.setup.chain.base_link, frame_id,
-                                        self._frame_joints()) @ T_frame
-                    goal = self._goal_of(T, point)
-                except UnknownFrame as exc:
-                    problem, code = str(exc), oc.FRAME_TRANSFORM_FAILURE
-                except ValueError as exc:  # a goal parameter this robot's chain refuses
-                    problem = str(exc)
-            if problem:
-                self._end(Job(None, info, tag, self.setup), "rejected",
-                          f"invalid target: {problem}", [], code=code)
-                return False
-            waiting = self._pending is not None
-            if waiting:
-                self.stats["dropped"] += 1
-                self._preempt(self._pending, "superseded by a newer target before its solve")
-            self._pending = Job(T, info, tag, self.setup, goal, point)
-            if not waiting:
-                self._wake()
-            return True

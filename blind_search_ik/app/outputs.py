@@ -1,12 +1,10 @@
 """The controller's outputs, with no ROS import: caps, joint order, checked commands,
-outcomes, and where the arm is taken to be.
+and where the arm is taken to be (targets are finished by :mod:`.target_outcomes`).
 
 :class:`CommandOutputs` is the part of
 :class:`~blind_search_ik.app.controller.IkController` that turns the motions'
 chain-order steps into checked :class:`commands.Command` objects for the
-``emit_setpoint`` sink, finishes targets through the ``emit_outcome`` sink
-(the flag) and the ``emit_result`` sink (the code, once per target), and
-knows the caps (velocity, acceleration) and the age of the measured joints.
+``emit_setpoint`` sink, and knows the caps (velocity, acceleration) and the age of the measured joints.
 
 The motions keep a position command ``q`` and its step ``dq`` per control
 period. Position outputs publish ``q``; a trajectory publishes the point of the
@@ -23,12 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import outcomes as oc
 from .commands import (command_order, joint_velocity_limits, position_command,
                        trajectory_command, velocity_caps)
-from .jobs import Job
-from .motion import outcome_values
-from .outcomes import kind_code
 from .profile import braking_tail, point_state, ramp_state, sample_trajectory
 from .settings import velocity_limit_entries
 
@@ -76,31 +70,8 @@ class CommandOutputs:
     """Caps and checked commands of :class:`IkController` (which sets the attributes used here:
     ``setup``, ``settings``, ``q``, ``dq``, ``last_pub``, ``measured``, ``_order``,
     ``_order_problem``, ``_clock``, ``_js_time``, ``_sent``, ``_motion_job``, ``stats``,
-    ``window``, ``_emit_setpoint``, ``_emit_outcome``, ``_log``, and ``_result(job, code,
-    message, solves, q)`` for the ``emit_result`` sink)."""
-
-    def _end(self, job, kind: str, reason: str, solves: list, code: int | None = None,
-             q=None) -> None:
-        """Finish a target: count it, add it to the window, emit its flag, then its outcome.
-
-        Args:
-            job: the target (``info`` for the flag's values, ``tag`` for its outcome).
-            kind: ``"solved"``, ``"failed"``, ``"rejected"`` or ``"stopped"``.
-            reason: why (the solver's reason, or why it was refused or stopped).
-            solves: the SearchResults spent on it.
-            code: its outcome code; None: :func:`outcomes.kind_code` of kind and reason.
-            q: the joints its outcome reports; None: the last solve's, else the current.
-        """
-        self.stats[kind] += 1
-        self.window.add(kind, sum(r.solve_time for r in solves) if solves else None)
-        ok, rejected = kind == "solved", kind == "rejected"
-        values = outcome_values(ok, rejected, reason, dict(job.info, mode=self.settings.mode),
-                                solves, self.stats)
-        values["outcome"] = kind
-        code = kind_code(kind, reason) if code is None else code
-        values["code"] = code
-        self._emit_outcome(ok, rejected, reason, values)
-        self._result(job, code, reason, solves, q)
+    ``window``, ``_emit_setpoint`` and ``_log``; targets are finished by
+    :class:`~.target_outcomes.TargetOutcomes`)."""
 
     def _update_order(self) -> None:
         """Output order and velocity limits; a problem with either blocks every command."""
@@ -323,40 +294,6 @@ class CommandOutputs:
         return np.full(self.setup.chain.n, np.inf) if accel is None else accel
 
     # ------------------------------------------------------------ outcomes
-    def _preempt(self, job: Job, why: str, q=None, solves=()) -> None:
-        """A superseded target: its outcome (PREEMPTED) only, no flag."""
-        self._result(job, oc.PREEMPTED, why, list(solves), q)
-
-    def _tip_pose(self, chain, q) -> np.ndarray:
-        """``T_base_tip (4, 4)`` of ``q (n,)``: by the direct solver's kernels when it is of
-        this chain (compiled: a few us, against about 30 us for ``chain.fk``)."""
-        solver = getattr(self._solvers[0], "solver", None) if self._solvers else None
-        if solver is not None and solver.chain is chain:
-            return solver.backend.fk_batch(q[None])[0]
-        return chain.fk(q)
-
-    def _result(self, job: Job, code: int, message: str, solves: list, q=None) -> None:
-        """Emit a target's outcome: the joints are ``q``, else the last solve's, else the
-        current ones, with their errors against the target (NaN for a rejected one)."""
-        if self._emit_result is None or not self.results_wanted():
-            return
-        if job.setup is None:
-            self._emit_result(job.tag, oc.no_robot_outcome(code, message))
-            return
-        chain = job.setup.chain
-        if q is None:
-            q = solves[-1].q if solves else (self.current_q() if job.setup is self.setup
-                                              else chain.mid)
-        T_tip = None
-        if job.T is not None:  # a burst reports the same joints many times: FK them once
-            cached = self._fk_cache
-            if cached is not None and cached[0] is chain and np.array_equal(cached[1], q):
-                T_tip = cached[2]
-            else:
-                T_tip = self._tip_pose(chain, chain.clamp(np.asarray(q, dtype=float)))
-                self._fk_cache = (chain, np.array(q, dtype=float), T_tip)
-        self._emit_result(job.tag, oc.make_outcome(chain, code, message, q, job.T, solves,
-                                                   T_tip, job.goal is not None, job.point))
 
 
 __all__ = ["CommandOutputs", "Plan", "Sent", "TRACKING_PERIODS"]

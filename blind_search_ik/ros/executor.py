@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import gc
 import sys
-import threading
 
 from rclpy.executors import Executor
 
