@@ -29,6 +29,9 @@ def rotvecs(M: np.ndarray) -> np.ndarray:
     return out
 
 
+_AXES = tuple(np.eye(3))  # the target frame's axes, as free_rotation gives them
+
+
 class AxisBoundsTerm(Term):
     """Errors: the length [m] of the part of ``d`` outside ``position_bounds`` and
     the length [rad] of the part of ``w`` outside ``rotation_bounds``."""
@@ -66,10 +69,11 @@ class AxisBoundsTerm(Term):
     def free_rotation(self):
         """The target frame's axis ``k`` when the bounds free the rotation about ``k``
         alone (no position bounds; the other rotation bounds zero)."""
-        free = np.flatnonzero(self.fields["rotation_bounds"] > 0)
-        if np.any(self.fields["position_bounds"] > 0) or len(free) != 1:
+        rotation = self.fields["rotation_bounds"].tolist()  # plain floats: once per solve
+        if any(b > 0 for b in self.fields["position_bounds"].tolist()) or \
+                sum(b > 0 for b in rotation) != 1:
             return None
-        return np.eye(3)[free[0]]
+        return _AXES[[b > 0 for b in rotation].index(True)]
 
     def nearest_compiled(self):
         if self.link is not None and self.link != self.ctx.chain.tip_link:
