@@ -109,3 +109,23 @@ def test_the_given_targets_restarts_follow_without_its_seed_attempt_again(ur5):
         if found == 2:
             break
     assert found == 2
+
+
+def test_with_a_posture_pull_the_given_targets_restarts_are_a_whole_solve(ur5):
+    """Tool x free plus a posture pull (the kernels then have no compiled solve): far
+    targets from mid-limits are met (origin and tool x checked by FK), some only after
+    the given target's and the nearest pose's first attempts missed."""
+    chain, rng = ur5.chain, np.random.default_rng(24)
+    restarted = 0
+    for _ in range(60):
+        T = chain.fk(sample_q(chain, rng))
+        r = ur5.solve([build_term("free_axis", target=T, axis=[1, 0, 0]),
+                       build_term("posture", weight=0.01)], chain.mid)
+        assert r.success, r.reason
+        T_q = chain.fk(r.q)
+        assert np.linalg.norm(T_q[:3, 3] - T[:3, 3]) <= 2e-5
+        assert np.arccos(np.clip(T_q[:3, 0] @ T[:3, 0], -1, 1)) <= 1e-4 + 1e-12
+        restarted += r.restarts >= 2
+        if restarted == 2:
+            break
+    assert restarted == 2
