@@ -69,6 +69,22 @@ def _role(env: dict, tmp: str, *args, stdout=subprocess.DEVNULL):
                                 bufsize=1)
 
 
+def _first_answer(listener, limit: float) -> bool:
+    """Wait up to ``limit`` [s] for the listener role's ``first`` line (its first ik_result):
+    a sign that the targets reach the node and its answers come back, whatever discovery
+    takes under the machine's load; False if it ended or the time ran out."""
+    got = threading.Event()
+
+    def read():
+        for line in listener.stdout:
+            if line.strip() == "first":
+                got.set()
+        # the role's other output, if any, is read to its end, so it never blocks on a pipe
+
+    threading.Thread(target=read, daemon=True).start()
+    return got.wait(limit)
+
+
 def _end(proc, sig=signal.SIGINT, limit: float = 30.0) -> int:
     """Send ``sig``, wait up to ``limit`` [s] for the process to end, then SIGKILL it; its
     exit code (never raises: every process ends, whatever the load)."""
@@ -169,7 +185,8 @@ def run(args) -> dict:
     node_log = open(os.path.join(tmp, "node_stderr.log"), "w+", encoding="utf-8")
     node = _start_node(env, node_log, args.node_executor)
     change, wait_ready, close_ros = _parameter_changer(args.domain)
-    listener = _role(env, tmp, "results", os.path.join(tmp, "results.npz"))
+    listener = _role(env, tmp, "results", os.path.join(tmp, "results.npz"),
+                     stdout=subprocess.PIPE)
     callers, kills, params, rss = [], [], [], []
     publisher = None
     try:
@@ -178,7 +195,10 @@ def run(args) -> dict:
         publisher = _role(env, tmp, "targets", os.path.join(tmp, "targets.npy"), "--rate",
                           str(args.rate))
         callers.append(Caller(env, tmp, args.call_rate))
-        time.sleep(args.warmup)  # discovery, the first solves (numba), under the same load
+        if not _first_answer(listener, args.ready_timeout):
+            raise RuntimeError(f"no ik_result reached the listener within {args.ready_timeout:g}"
+                               f" s of the first target (discovery, or the node is not up)")
+        time.sleep(args.warmup)  # the first solves (numba), under the same load
         rss.append((0.0, rss_kib(node.pid)))
         start = time.monotonic()
         info["start_ns"] = time.time_ns()
@@ -237,9 +257,12 @@ def main(argv=None) -> int:
     parser.add_argument("--kills", type=int, default=1,
                         help="how many times the caller is SIGKILLed mid-call and restarted "
                         "(evenly spread over the run)")
+    parser.add_argument("--ready-timeout", type=float, default=120.0,
+                        help="longest wait for the first answer to reach the listener before "
+                             "the warm-up [s]")
     parser.add_argument("--warmup", type=float, default=10.0,
-                        help="seconds of load before the measurement starts [s] (discovery, "
-                        "the first solves; not counted)")
+                        help="seconds of load before the measurement starts, once the first "
+                        "answer has come back [s] (the first solves; not counted)")
     parser.add_argument("--domain", type=int, default=(os.getpid() % 100) + 100,
                         help="ROS domain id for this run")
     parser.add_argument("--node-executor", choices=("node", "multi", "single"), default="node",

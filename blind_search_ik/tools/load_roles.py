@@ -115,7 +115,8 @@ def run_targets(out: str, rate: float) -> None:
 
 
 def run_results(out: str) -> None:
-    """Record every ik_result (stamp, receipt, code) and the flags until shut down."""
+    """Record every ik_result (stamp, receipt, code) and the flags until shut down; print
+    ``first`` on stdout when the first ik_result arrives."""
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile
     from std_msgs.msg import Bool
@@ -128,9 +129,14 @@ def run_results(out: str) -> None:
         sys.exit(f"load results: the interface package does not import ({why})")
     node = rclpy.create_node("load_results")
     got, flags = [], [0, 0]
-    node.create_subscription(result_type, "ik_result",
-                             lambda data: got.append((*result_fields(data), time.time_ns())),
-                             QoSProfile(depth=1000), raw=True)
+
+    def on_result(data):
+        got.append((*result_fields(data), time.time_ns()))
+        if len(got) == 1:  # the tool waits for this line: targets -> node -> answers is live
+            print("first", flush=True)
+
+    node.create_subscription(result_type, "ik_result", on_result, QoSProfile(depth=1000),
+                             raw=True)
     node.create_subscription(Bool, "ik_error", lambda m: flags.__setitem__(
         int(m.data), flags[int(m.data)] + 1), QoSProfile(depth=1000))
     executor = SingleThreadedExecutor()
