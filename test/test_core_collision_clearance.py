@@ -133,3 +133,30 @@ def test_the_exact_violation_on_the_proxies_near_pairs_is_coals_over_all_pairs(a
         np.testing.assert_allclose(
             [checker.exact_violation(x, margin) for x in q[:40]],
             [max(0.0, margin - checker.verify(x).distance) for x in q[:40]], atol=1e-12)
+
+
+CUBE_SLIDER = """<robot name="cube_slider">
+  <link name="base"/>
+  <link name="cube"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision>
+  </link>
+  <joint name="x" type="prismatic"><parent link="base"/><child link="cube"/>
+    <axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+def test_coal_measures_only_the_shapes_its_collision_test_finds_within_the_margin():
+    g = load_geometry(CUBE_SLIDER)
+    chain = g.model.chain("base", "cube")
+    wall = load_obstacles({"wall": {"type": "box", "size": [0.1, 0.1, 0.1],
+                                    "xyz": [0.2, 0, 0]}})
+    checker = CollisionChecker(g, chain, MARGIN, wall)
+    exact = checker.exact
+    # the cube at x, the wall's face at 0.15: exactly 0.1 - x apart; the cube's proxy is
+    # one sphere of radius sqrt(3) * 0.05 at x, 0.15 - x - 0.0866 from the wall
+    for x, violation, tests, distances in ((-0.2, 0.0, 0, 0),      # the proxies clear it
+                                           (0.06, 0.0, 1, 0),      # proxies 0.0034: coal's test
+                                           (0.095, 0.005, 1, 1)):  # 0.005 apart: measured
+        before = exact.tests, exact.distances
+        assert checker.exact_violation(np.array([x])) == pytest.approx(violation, abs=1e-9)
+        assert (exact.tests - before[0], exact.distances - before[1]) == (tests, distances)
+        assert checker.verify(np.array([x])).distance == pytest.approx(0.1 - x, abs=1e-9)

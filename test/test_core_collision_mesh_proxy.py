@@ -1,5 +1,5 @@
-"""Mesh sphere proxies (slabs) cover every triangle; the compiled form's link-pair
-table bounds each link's spheres."""
+"""Mesh sphere proxies (slabs) cover every triangle; the compiled form's body table
+bounds each link's spheres and its groups cover every pair."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,9 @@ import trimesh
 
 from blind_search_ik.core.collision.checker import CollisionChecker
 from blind_search_ik.core.collision.geometry import load_geometry
-from blind_search_ik.core.collision.kernels import GROUP, HEADER, pack
+from blind_search_ik.core.collision.kernels import BODY, HEADER, PRIMITIVE, SPHERE, group_keys, \
+    pack
+from blind_search_ik.core.collision.scene import load_obstacles
 from blind_search_ik.core.collision.spheres import mesh_spheres
 from collision_helpers import ARM4, ARM4_POSITIONS
 
@@ -57,30 +59,52 @@ def test_a_long_cylinder_mesh_gets_ten_slab_spheres_of_its_slab_radius():
                                np.repeat([0.02, 0.06, 0.10, 0.14, 0.18], 2), atol=1e-9)
 
 
-def test_the_link_pair_table_bounds_each_links_spheres():
+def test_the_body_table_bounds_each_links_spheres_and_the_groups_cover_every_pair():
     g = load_geometry(ARM4)
     chain = g.model.chain("base_link", "tool")
-    checker = CollisionChecker(g, chain, 0.02, (), ARM4_POSITIONS)
+    table = load_obstacles({"table": {"type": "box", "size": [0.6, 1.0, 0.04],
+                                      "xyz": [0.55, 0, 0.3]}})
+    checker = CollisionChecker(g, chain, 0.02, table, ARM4_POSITIONS)
     proxy = checker.proxy
     frame, centers = proxy.link_frame_centers(chain)
     p = pack(proxy, chain)
-    S, SP, SO, O = (int(x) for x in p[1:5])
-    gb = HEADER + 5 * S + 2 * SP + 2 * SO + 16 * O
-    rows = p[gb + 1:].reshape(-1, GROUP)
-    assert int(p[gb]) == len(rows) == len(np.unique(proxy.ss_group))
-    assert rows[0, 0] == 0 and rows[-1, 1] == SP
-    np.testing.assert_array_equal(rows[1:, 0], rows[:-1, 1])  # consecutive runs
-    for row in rows:
-        start, end = int(row[0]), int(row[1])
-        for side, spheres in ((2, proxy.ia[start:end]), (7, proxy.ib[start:end])):
-            assert np.all(frame[spheres] == row[side])
-            reach = np.linalg.norm(centers[spheres] - row[side + 1:side + 4], axis=1) \
-                + proxy.s_radius[spheres]
-            assert np.all(reach <= row[side + 4] + 1e-12)
-        na, nb = int(row[12]), int(row[13])
-        assert end - start == na * nb
-        np.testing.assert_array_equal(proxy.ia[start:end], np.repeat(proxy.ia[start:end:nb], nb))
-        np.testing.assert_array_equal(proxy.ib[start:end], np.tile(proxy.ib[start:start + nb], na))
+    S, NB, O, G, H, M = (int(x) for x in p[1:7])
+    assert S == len(proxy.s_radius) and O == len(proxy.o_kind)
+    bb = HEADER + SPHERE * S
+    bodies = p[bb:bb + BODY * NB].reshape(NB, BODY)
+    assert bodies[0, 1] == 0 and bodies[-1, 2] == S
+    np.testing.assert_array_equal(bodies[1:, 1], bodies[:-1, 2])  # consecutive runs
+    assert M == int(np.max(bodies[:, 2] - bodies[:, 1]))
+    for row in bodies:
+        spheres = np.arange(int(row[1]), int(row[2]))
+        assert len(np.unique(proxy.s_body[spheres])) == 1
+        assert np.all(frame[spheres] == row[0])
+        reach = np.linalg.norm(centers[spheres] - row[3:6], axis=1) + proxy.s_radius[spheres]
+        assert np.all(reach <= row[6] + 1e-12)
+    gb = bb + BODY * NB + PRIMITIVE * O
+    pairs = p[gb:gb + 2 * G].reshape(G, 2).astype(int)
+    prims = p[gb + 2 * G:].reshape(H, 2).astype(int)
+    link_of = [proxy.bodies.links[proxy.s_body[int(r[1])]] for r in bodies]
+    keys = group_keys(proxy, chain)
+    assert len(keys) == G + H
+    # every sphere pair of the numpy form is in one link-pair group, and nothing else
+    ss = {(int(a), int(b)) for a, b in zip(proxy.ia, proxy.ib)}
+    grouped = {(i, j) for a, b in pairs for i in range(*bodies[a, 1:3].astype(int))
+               for j in range(*bodies[b, 1:3].astype(int))}
+    assert grouped == ss and G == len(set(proxy.ss_group.tolist()))
+    assert keys[:G] == [("pair", proxy.link_pairs[k])
+                                     for k in dict.fromkeys(proxy.ss_group.tolist())]
+    for (a, b), (kind, key) in zip(pairs, keys[:G]):
+        assert kind == "pair" and set(key) == {link_of[a], link_of[b]}
+    so = {(int(s), int(o)) for s, o in zip(proxy.so_s, proxy.so_o)}
+    grouped = {(i, o) for a, o in prims for i in range(*bodies[a, 1:3].astype(int))}
+    assert grouped == so and H == len({(proxy.s_body[s], o) for s, o in so})
+    first = len(proxy.o_kind) - 1  # the table, after the fixed links' shapes
+    for (a, o), (kind, key) in zip(prims, keys[G:]):
+        if o == first:
+            assert (kind, key) == ("obstacle", (link_of[a], 0))
+        else:
+            assert kind == "pair" and link_of[a] in key
 
 
 def test_a_cutoff_keeps_the_clearance_exact_below_it():

@@ -134,7 +134,10 @@ def with_clearance(goal, T_base_target, checker, position_only: bool = False):
         T = np.asarray(T_base_target, dtype=float)
         goal = Goal([build_term("position", point=T[:3, 3]) if position_only
                      else build_term("pose", target=T)])
-    return Goal(list(goal.terms) + [build_term("clearance", checker=checker)])
+    term = checker.__dict__.get("_clearance_term")
+    if term is None:  # one term per checker: built and validated once, bound per solve
+        term = checker._clearance_term = build_term("clearance", checker=checker)
+    return Goal(list(goal.terms) + [term])
 
 
 def failure_refusal(checker, result) -> str:

@@ -131,12 +131,15 @@ class CollisionChecker:
         d, a, b = self.exact.closest(q)
         return Verdict(bool(d >= self.margin), float(d), a, b, self.margin)
 
-    def exact_violation(self, q, margin: float | None = None) -> float:
+    def exact_violation(self, q, margin: float | None = None, T_links=None) -> float:
         """``max(0, margin - exact distance)`` [m] of ``q: (n,)``, with coal only on the
         pairs the proxies find closer than ``margin`` (default ``collision_margin``): the
-        others are at least that far exactly."""
+        others are at least that far exactly. Of those, coal measures only the shapes its
+        collision test finds within the margin (the verdict and the violation are the same
+        as measuring every pair). ``T_links (L, 4, 4)``: the chain's link frames at ``q``,
+        when known."""
         margin = self.margin if margin is None else float(margin)
-        pairs, obstacles = self.proxy.near_pairs(q, margin)
+        pairs, obstacles = self.proxy.near_pairs(q, margin, T_links)
         if not pairs and not obstacles:
             return 0.0
-        return max(0.0, margin - self.exact.closest(q, pairs, obstacles)[0])
+        return max(0.0, margin - self.exact.closest(q, pairs, obstacles, below=margin)[0])

@@ -9,6 +9,8 @@ proxy clearance is never above the exact one for separated bodies.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from . import distances as sd
@@ -172,9 +174,18 @@ class ProxyClearance:
             best = np.minimum(best, self.primitive_distances(c).min(1))
         return best - self.margin
 
-    def near_pairs(self, q, below: float) -> tuple:
+    def near_pairs(self, q, below: float, T_links=None) -> tuple:
         """``(n,)`` -> ``(link pairs, (link, obstacle index) pairs)`` whose proxy distance
-        is below ``below`` [m]: the only ones that can be closer than that exactly."""
+        is below ``below`` [m]: the only ones that can be closer than that exactly.
+
+        With numba loaded, by the compiled broad phase (``T_links (L, 4, 4)``: the chain's
+        link frames at ``q``, when known), else :meth:`near_pairs_all`."""
+        if "numba" in sys.modules:
+            return self._near_pairs_compiled(q, below, T_links)
+        return self.near_pairs_all(q, below)
+
+    def near_pairs_all(self, q, below: float) -> tuple:
+        """:meth:`near_pairs` on every sphere pair (numpy)."""
         c = self.centers(np.asarray(q, dtype=float)[None])
         pairs, obstacles = set(), set()
         if len(self.ia):
@@ -187,6 +198,22 @@ class ProxyClearance:
                 else:
                     obstacles.add((self.bodies.links[self.s_body[self.so_s[k]]],
                                    int(self.so_o[k]) - len(self._link_prims)))
+        return sorted(pairs), sorted(obstacles)
+
+    def _near_pairs_compiled(self, q, below: float, T_links=None) -> tuple:
+        from .compiled import near_groups
+        from .kernels import group_keys, pack
+
+        chain = self.bodies.chain
+        params, keys = pack(self, chain), group_keys(self, chain)
+        if T_links is None:
+            T_links = chain.fk_links(np.asarray(q, dtype=float)[None])[0]
+        flags = np.zeros(len(keys), dtype=np.bool_)
+        near_groups(np.ascontiguousarray(T_links, dtype=float), params, float(below), flags)
+        pairs, obstacles = set(), set()
+        for k in np.flatnonzero(flags).tolist():
+            kind, key = keys[k]
+            (pairs if kind == "pair" else obstacles).add(key)
         return sorted(pairs), sorted(obstacles)
 
     def closest(self, q) -> tuple:

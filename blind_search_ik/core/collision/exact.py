@@ -10,6 +10,10 @@ import numpy as np
 
 from .bodies import Bodies
 
+# [m] added to the security margin of the collision test that skips far pairs: a pair
+# within this of the bound is measured, so coal's test tolerance never decides a verdict
+PAD = 1e-4
+
 
 def coal_geometry(shape):
     """The coal collision geometry of a :class:`Shape` (in the shape frame)."""
@@ -55,6 +59,7 @@ class ExactChecker:
         self._geoms = {name: [(coal_geometry(s), s.T_frame_shape) for s in shapes.get(name, ())]
                        for name in bodies.links}
         self.link_pairs = [tuple(p) for p in link_pairs]
+        self.tests = self.distances = 0  # coal calls made: collision tests, distances
         self.set_obstacles(obstacles)
 
     def set_obstacles(self, obstacles) -> None:
@@ -62,11 +67,20 @@ class ExactChecker:
         self.obstacles = list(obstacles)
         self._obst = [(coal_geometry(o.shape), o.shape.T_frame_shape) for o in self.obstacles]
 
-    @staticmethod
-    def _distance(ga, Ta, gb, Tb) -> float:
+    def _distance(self, ga, Ta, gb, Tb, below: float = np.inf) -> float:
+        """Exact signed distance [m] of two shapes; ``inf`` when ``below`` is finite and
+        coal's collision test finds them at least ``below`` apart."""
         import coal
 
         ta, tb = _transform(Ta), _transform(Tb)
+        if below < np.inf:
+            request = coal.CollisionRequest()
+            request.security_margin = float(below) + PAD
+            request.enable_contact = False
+            self.tests += 1
+            if coal.collide(ga, ta, gb, tb, request, coal.CollisionResult()) == 0:
+                return np.inf
+        self.distances += 1
         result = coal.DistanceResult()
         d = coal.distance(ga, ta, gb, tb, coal.DistanceRequest(), result)
         if d > 0.0:  # BVH models report 0 or a lower bound when they touch: ask collide
@@ -75,19 +89,23 @@ class ExactChecker:
                 return min(0.0, float(d))
         return float(d)
 
-    def _body_distance(self, geoms_a, T_a, geoms_b, T_b) -> float:
-        return min((self._distance(ga, T_a @ Ta, gb, T_b @ Tb)
+    def _body_distance(self, geoms_a, T_a, geoms_b, T_b, below: float = np.inf) -> float:
+        return min((self._distance(ga, T_a @ Ta, gb, T_b @ Tb, below)
                     for ga, Ta in geoms_a for gb, Tb in geoms_b), default=np.inf)
 
-    def closest(self, q, link_pairs=None, link_obstacles=None) -> tuple:
+    def closest(self, q, link_pairs=None, link_obstacles=None, below: float = np.inf) -> tuple:
         """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest checked pair or
         obstacle (``(inf, "", "")`` when nothing is checked); only the given link pairs
-        and ``(link, obstacle index)`` pairs when given."""
+        and ``(link, obstacle index)`` pairs when given.
+
+        With a finite ``below`` [m], only distances below it are measured: coal's
+        collision test with a security margin of ``below`` (plus :data:`PAD`) skips
+        every pair of shapes farther apart (``(inf, "", "")`` when none is nearer)."""
         T = self.bodies.poses(np.asarray(q, dtype=float)[None])[0]
         best = (np.inf, "", "")
         for a, b in self.link_pairs if link_pairs is None else link_pairs:
             d = self._body_distance(self._geoms[a], T[self._index[a]], self._geoms[b],
-                                    T[self._index[b]])
+                                    T[self._index[b]], below)
             if d < best[0]:
                 best = (d, a, b)
         if link_obstacles is None:
@@ -96,7 +114,7 @@ class ExactChecker:
                               for o in range(len(self.obstacles))]
         for name, o in link_obstacles:
             d = self._body_distance(self._geoms[name], T[self._index[name]], [self._obst[o]],
-                                    np.eye(4))
+                                    np.eye(4), below)
             if d < best[0]:
                 best = (d, name, self.obstacles[o].name)
         return best

@@ -39,6 +39,8 @@ class ClearanceTerm(Term):
         super().__init__(name=name, link=None, weight=weight, checker=checker, margin=margin)
         self.checker = checker
         self.margin = checker.margin if margin is None else float(margin)
+        self._cache = {}  # the link frames read, compiled_form's parameters: kept for the
+        # bound copies, which share this dict
 
     def default_tolerances(self, ctx) -> list:
         return [0.0]
@@ -50,12 +52,17 @@ class ClearanceTerm(Term):
                              f"{chain.base_link} -> {chain.tip_link} {list(chain.joint_names)}, "
                              f"not {ctx.chain.base_link} -> {ctx.chain.tip_link}")
         self._frame, self._centers = self.checker.proxy.link_frame_centers(ctx.chain)
+        found = self._cache.get("links")
+        if found is None or found[0] is not self._frame:  # once per chain and scene
+            found = self._cache["links"] = (self._frame,
+                                             np.unique(self._frame[self._frame >= 0]).tolist())
+        self._links = found[1]
         # proxy clearance is (distance - checker margin); this term's is (distance - margin)
         self._shift = self.checker.margin - self.margin
 
     def links_read(self) -> list:
         """Every link frame that carries a proxy sphere."""
-        return sorted({int(f) for f in self._frame if f >= 0})
+        return list(self._links)
 
     def _proxy_centers(self, T_links: np.ndarray) -> np.ndarray:
         c = np.broadcast_to(self._centers, (len(T_links),) + self._centers.shape).copy()
@@ -77,7 +84,8 @@ class ClearanceTerm(Term):
             proxy = self.checker.proxy.clearance_of_centers(self._proxy_centers(T_links))
         out = np.maximum(0.0, -(proxy + self._shift))
         if len(q) == 1 and out[0] > 0.0:  # the proxies may be too cautious: coal decides
-            out[0] = self.checker.exact_violation(np.asarray(q[0], dtype=float), self.margin)
+            out[0] = self.checker.exact_violation(np.asarray(q[0], dtype=float), self.margin,
+                                                  T_links[0])
         return out[:, None]
 
     def compiled(self):
@@ -90,10 +98,14 @@ class ClearanceTerm(Term):
         frames of ``T`` must be computed)."""
         from ..collision.kernels import pack
 
-        packed = pack(self.checker.proxy, self.ctx.chain).copy()
-        packed[0] = self.margin  # the header's margin: this term's
-        params = np.concatenate([self.scales, packed])
-        return _kernel(), params
+        packed = pack(self.checker.proxy, self.ctx.chain)  # one array until the scene changes
+        key = (self.margin, float(self.scales[0]))
+        found = self._cache.get(key)
+        if found is None or found[0] is not packed:
+            params = np.concatenate([self.scales, packed])
+            params[1] = self.margin  # the header's margin: this term's
+            found = self._cache[key] = (packed, params)
+        return _kernel(), found[1]
 
 
 @functools.lru_cache(maxsize=None)

@@ -152,12 +152,20 @@ class BoundGoal:
         term = self._pose_term()
         if term is None:
             return None
-        form = term.classic() if len(self.hard) > 1 else None
-        if form is not None:
-            changes = dict(form[1])
-            changes.setdefault("orientation_tolerance", float(term.ctx.orientation_tolerance))
-            return self.toward(form[2], changes)
+        if len(self.hard) > 1 and term.classic() is not None:
+            return self.given()
         return self.toward(term.nearest_pose(T_links_seed[term.index]))
+
+    def given(self):
+        """:meth:`nearest` where it needs no link frames: a tip pose or position term
+        (its kernel form) beside check-only terms; else None."""
+        term = self._pose_term()
+        form = term.classic() if term is not None and len(self.hard) > 1 else None
+        if form is None:
+            return None
+        changes = dict(form[1])
+        changes.setdefault("orientation_tolerance", float(term.ctx.orientation_tolerance))
+        return self.toward(form[2], changes)
 
     def _pose_term(self):
         """The one hard term that is not check-only, or None."""

@@ -113,7 +113,8 @@ def nearest(solver, bound, q_seed):
 def report(solver, bound, q: np.ndarray, seed: np.ndarray):
     """``BoundGoal.report(q, seed)`` from the terms' compiled forms (one compiled call),
     or from numpy when a term has no compiled form or a soft term's value is not its
-    cost over its weight (:meth:`Term.value_from_cost`)."""
+    cost over its weight (:meth:`Term.value_from_cost`). A check-only term its compiled
+    form finds unmet is tested by its own numpy form (the clearance: coal)."""
     forms = forms_of(bound) if solver.backend.kernels is not None else None
     if forms is None:
         return bound.report(q, seed)
@@ -122,6 +123,7 @@ def report(solver, bound, q: np.ndarray, seed: np.ndarray):
     values_at(*forms, *chain_args(solver, bound), np.array(q, dtype=float),
               np.array(seed, dtype=float), E, costs)
     errors, unmet, at, E = {}, [], 0, E.tolist()
+    T_links = None
     for t, cost in zip(bound.terms, costs.tolist()):
         if not t.hard:
             value = t.value_from_cost(cost)
@@ -129,6 +131,11 @@ def report(solver, bound, q: np.ndarray, seed: np.ndarray):
                 return bound.report(q, seed)
             errors[t.name] = value
             continue
+        if t.check_only and not t.met(np.array(E[at:at + len(t.parts)])):
+            # its compiled form is cautious (the clearance's proxies): its own test decides
+            if T_links is None:
+                T_links = bound.chain.fk_links(np.asarray(q, dtype=float)[None])
+            E[at:at + len(t.parts)] = t.errors(T_links, np.asarray(q, dtype=float)[None])[0].tolist()
         single = len(t.parts) == 1
         for (suffix, unit), tol in zip(t.parts, t.tolerances.tolist()):
             value = E[at]

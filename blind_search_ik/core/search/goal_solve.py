@@ -54,10 +54,10 @@ def solve_goal(solver, goal, q_seed=None, extra_seeds=None) -> SearchResult:
         q_start = starts[int(np.argmin(bound.evaluate(starts, q0)[0]))]
     else:
         q_start = q0
-    near = None
     checks = any(t.check_only for t in bound.hard)  # the pose kernels first (clearance)
-    if checks or (len(bound.hard) == 1 and
-                  type(bound.hard[0]).nearest_pose is not Term.nearest_pose):
+    near = bound.given() if checks else None  # a tip pose: no link frames needed
+    if near is None and (checks or (len(bound.hard) == 1 and
+                                    type(bound.hard[0]).nearest_pose is not Term.nearest_pose)):
         near = bound.nearest(solver.chain.fk_links(q_start[None])[0])
     return _goal_search(solver, bound, seed, q0, q_start, clamped, near, t0)
 

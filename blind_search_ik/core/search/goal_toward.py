@@ -25,14 +25,17 @@ def toward(solver, bound, near, q_start, budget: Budget, q0, t0, clamped) -> Sea
     within half the budget; success by the goal's own test. ``q0``: the clamped seed."""
     cfg = solver.config
     T, changes, q_pref = near
-    kernels = toward_solver(solver, changes, q_pref)
+    given = bound.hard[0].fields.get("target")  # meets the term too
+    # the nearest pose is the given one (a pose and a check-only term): its descent with
+    # the kernels' restarts at once (without them, a missed first descent was run again)
+    attempt = 1 if given is not None and np.array_equal(T, given) else 0
+    kernels = toward_solver(solver, changes, q_pref, cfg.restarts if attempt else 0)
     result = kernels.solve(T, q_start)
     budget.left -= result.iterations
     budget.used += result.iterations
     ok, errors, _ = report(solver, bound, result.q, q0)
-    rng, attempt, half = None, 0, max(1, cfg.max_iterations // 2)
-    given = bound.hard[0].fields.get("target")  # meets the term too
-    if not ok and given is not None:  # then the given pose, with the kernels' restarts
+    rng, half = None, max(1, cfg.max_iterations // 2)
+    if not ok and given is not None and not attempt:  # the given pose, with restarts
         attempt = 1
         result = toward_solver(solver, changes, q_pref, cfg.restarts).solve(given, q_start)
         budget.left -= result.iterations
@@ -91,9 +94,10 @@ def toward_solver(solver, changes: dict, q_pref, restarts: int = 0):
 
 
 def report(solver, bound, q, seed):
-    """``bound.report(q, seed)``, from the terms' compiled forms when it can (not with a
-    check-only term: its own test of one configuration decides, coal for the clearance)."""
-    if solver.backend.kernels is None or any(t.check_only for t in bound.hard):
+    """``bound.report(q, seed)``, from the terms' compiled forms when it can (a check-only
+    term its compiled form finds unmet: its own test of one configuration decides, coal
+    for the clearance)."""
+    if solver.backend.kernels is None:
         return bound.report(q, seed)
     from .goal_fast import report as compiled_report
     return compiled_report(solver, bound, q, seed)
