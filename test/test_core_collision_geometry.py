@@ -107,3 +107,13 @@ def test_sphere_proxies_cover_their_shape(shape):
     centers, radii = shape_spheres(shape)
     inside = (np.linalg.norm(p[:, None] - centers[None], axis=-1) <= radii + 1e-12).any(1)
     assert inside.all()
+
+
+def test_link_poses_from_the_chains_link_frames_are_those_from_the_joints():
+    g = load_geometry(ARM4)
+    chain = g.model.chain("base_link", "tool")
+    bodies = Bodies(g.model, chain, sorted(g.shapes), ARM4_POSITIONS)
+    assert 0 < bodies.moving.sum() < len(bodies.links)  # moving and fixed links both
+    for q in np.random.default_rng(3).uniform(chain.lower, chain.upper, (20, chain.n)):
+        np.testing.assert_allclose(bodies.poses_from_links(chain.fk_links(q[None])[0]),
+                                   bodies.poses(q[None])[0], atol=1e-12)

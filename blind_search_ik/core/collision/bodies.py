@@ -43,6 +43,13 @@ class Bodies:
         self.moving = self.frame >= 0
         self.T_frame_link = np.array(T_frame_link).reshape(-1, 4, 4)
         self._kernel = chain.kernel(np.arange(len(chain.element_names)))
+        # per moving link: the chain link frame that follows its element, and the fixed
+        # transform from that frame to the link (for poses_from_links)
+        follows = [int(np.flatnonzero(chain.link_element == e)[0])
+                   for e in self.frame[self.moving]]
+        self._follows = np.array(follows, dtype=np.int64)
+        self._T_follow_link = np.linalg.inv(chain.link_offset[self._follows]) @ \
+            self.T_frame_link[self.moving] if follows else np.zeros((0, 4, 4))
 
     def _attach(self, model: RobotModel, link: str, elements: dict):
         T = np.eye(4)
@@ -81,6 +88,22 @@ class Bodies:
             frames = self.element_frames(q)
             out[:, self.moving] = frames[:, self.frame[self.moving]] @ \
                 self.T_frame_link[self.moving]
+        return out
+
+
+    def poses_from_links(self, T_links: np.ndarray) -> np.ndarray:
+        """:meth:`poses` of one configuration from the chain's link frames at it.
+
+        Args:
+            T_links: ``(L, 4, 4)`` ``chain.fk_links`` of the configuration (the frames
+                the moving links follow must be computed).
+
+        Returns:
+            ``(links, 4, 4)`` link poses in the base frame.
+        """
+        out = self.T_frame_link.copy()
+        if len(self._follows):
+            out[self.moving] = T_links[self._follows] @ self._T_follow_link
         return out
 
 

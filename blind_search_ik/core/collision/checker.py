@@ -142,4 +142,4 @@ class CollisionChecker:
         pairs, obstacles = self.proxy.near_pairs(q, margin, T_links)
         if not pairs and not obstacles:
             return 0.0
-        return max(0.0, margin - self.exact.closest(q, pairs, obstacles, below=margin)[0])
+        return max(0.0, margin - self.exact.closest(q, pairs, obstacles, margin, T_links)[0])

@@ -93,15 +93,18 @@ class ExactChecker:
         return min((self._distance(ga, T_a @ Ta, gb, T_b @ Tb, below)
                     for ga, Ta in geoms_a for gb, Tb in geoms_b), default=np.inf)
 
-    def closest(self, q, link_pairs=None, link_obstacles=None, below: float = np.inf) -> tuple:
+    def closest(self, q, link_pairs=None, link_obstacles=None, below: float = np.inf,
+                T_links=None) -> tuple:
         """``(n,)`` -> ``(distance [m], body a, body b)`` of the closest checked pair or
         obstacle (``(inf, "", "")`` when nothing is checked); only the given link pairs
         and ``(link, obstacle index)`` pairs when given.
 
         With a finite ``below`` [m], only distances below it are measured: coal's
         collision test with a security margin of ``below`` (plus :data:`PAD`) skips
-        every pair of shapes farther apart (``(inf, "", "")`` when none is nearer)."""
-        T = self.bodies.poses(np.asarray(q, dtype=float)[None])[0]
+        every pair of shapes farther apart (``(inf, "", "")`` when none is nearer).
+        ``T_links (L, 4, 4)``: the chain's link frames at ``q``, when known."""
+        T = self.bodies.poses(np.asarray(q, dtype=float)[None])[0] if T_links is None else \
+            self.bodies.poses_from_links(T_links)
         best = (np.inf, "", "")
         for a, b in self.link_pairs if link_pairs is None else link_pairs:
             d = self._body_distance(self._geoms[a], T[self._index[a]], self._geoms[b],

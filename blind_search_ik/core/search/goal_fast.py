@@ -120,10 +120,12 @@ def report(solver, bound, q: np.ndarray, seed: np.ndarray):
         return bound.report(q, seed)
     E = np.empty(int(forms[3][-1]))
     costs = np.empty(len(bound.terms))
-    values_at(*forms, *chain_args(solver, bound), np.array(q, dtype=float),
-              np.array(seed, dtype=float), E, costs)
+    args = chain_args(solver, bound)
+    q = np.array(q, dtype=float)
+    T_links = np.zeros((len(args[3]), 4, 4))
+    links_at(*args, q, T_links)  # the frames the terms read (zeros elsewhere)
+    values_of(*forms, T_links, q, np.array(seed, dtype=float), E, costs)
     errors, unmet, at, E = {}, [], 0, E.tolist()
-    T_links = None
     for t, cost in zip(bound.terms, costs.tolist()):
         if not t.hard:
             value = t.value_from_cost(cost)
@@ -133,9 +135,7 @@ def report(solver, bound, q: np.ndarray, seed: np.ndarray):
             continue
         if t.check_only and not t.met(np.array(E[at:at + len(t.parts)])):
             # its compiled form is cautious (the clearance's proxies): its own test decides
-            if T_links is None:
-                T_links = bound.chain.fk_links(np.asarray(q, dtype=float)[None])
-            E[at:at + len(t.parts)] = t.errors(T_links, np.asarray(q, dtype=float)[None])[0].tolist()
+            E[at:at + len(t.parts)] = t.errors(T_links[None], q[None])[0].tolist()
         single = len(t.parts) == 1
         for (suffix, unit), tol in zip(t.parts, t.tolerances.tolist()):
             value = E[at]
@@ -165,10 +165,8 @@ def links_at(G, ew, src, link_el, link_off, needed, q, T):
 
 
 @njit(cache=True, nogil=True)
-def values_at(fns, params, poffs, eoffs, hard, G, ew, src, link_el, link_off, needed, q, seed,
-              E, costs):
-    """Each term's cost at ``q`` into ``costs``, the hard errors into ``E``."""
-    T = np.zeros((link_el.shape[0], 4, 4))
-    links_at(G, ew, src, link_el, link_off, needed, q, T)
+def values_of(fns, params, poffs, eoffs, hard, T, q, seed, E, costs):
+    """Each term's cost at ``q`` (its link frames ``T (L, 4, 4)``) into ``costs``, the hard
+    errors into ``E``."""
     for i in range(len(fns)):
         costs[i] = fns[i](T, q, seed, params[poffs[i]:poffs[i + 1]], E[eoffs[i]:eoffs[i + 1]])
