@@ -81,12 +81,12 @@ def run_scene(arm, scene, margin, count, seed) -> dict:
         res[mode][1].append(hit)
         res[mode][2].append(dt)
 
-    for T, q0 in zip(goals, seeds):
+    def run_tracik(T, q0):
         (q, _), dt = _timed(lambda: tracik.solve(T, q0, "far"))
         ok = pose_ok(chain, q, T)
-        hit = ok and not checker.verify(q).ok
-        add("tracik", ok, hit, dt)
+        add("tracik", ok, ok and not checker.verify(q).ok, dt)
 
+    def run_retry(T, q0):
         def fix():
             q, _ = tracik.solve(T, q0, "far")
             for k in range(RETRIES):
@@ -97,13 +97,19 @@ def run_scene(arm, scene, margin, count, seed) -> dict:
             return False
         ok, dt = _timed(fix)
         add("tracik_retry", ok, None, dt)
-        goal = Goal([build_term("pose", target=T), term])
+
+    def run_ours(T, q0, goal, mode):
         r, dt = _timed(lambda: solver.solve(goal, q0))
         ok = bool(r.success) and pose_ok(chain, r.q, T)
-        add("ours_on", ok, ok and not checker.verify(r.q).ok, dt)
-        r, dt = _timed(lambda: solver.solve(T, q0))
-        ok = bool(r.success) and pose_ok(chain, r.q, T)
-        add("ours_off", ok, ok and not checker.verify(r.q).ok, dt)
+        add(mode, ok, ok and not checker.verify(r.q).ok, dt)
+
+    runs = {"tracik": run_tracik, "tracik_retry": run_retry,
+            "ours_on": lambda T, q0: run_ours(T, q0, Goal([build_term("pose", target=T), term]),
+                                              "ours_on"),
+            "ours_off": lambda T, q0: run_ours(T, q0, T, "ours_off")}
+    for k, (T, q0) in enumerate(zip(goals, seeds)):
+        for mode in MODES[k % len(MODES):] + MODES[:k % len(MODES)]:  # rotating order
+            runs[mode](T, q0)
     rows = {m: _summary(*res[m]) for m in MODES}
     for m in MODES:
         r = rows[m]

@@ -160,3 +160,24 @@ def test_coal_measures_only_the_shapes_its_collision_test_finds_within_the_margi
         assert checker.exact_violation(np.array([x])) == pytest.approx(violation, abs=1e-9)
         assert (exact.tests - before[0], exact.distances - before[1]) == (tests, distances)
         assert checker.verify(np.array([x])).distance == pytest.approx(0.1 - x, abs=1e-9)
+
+
+def test_a_mesh_is_tested_on_its_convex_hull_before_its_triangles(tmp_path):
+    write_binary_stl(tmp_path / "cube.stl", CUBE_VERTICES * 0.2, CUBE_FACES)
+    g = load_geometry(urdf_with_mesh("cube.stl"), mesh_path=[tmp_path], ament_prefix_path="")
+    chain = g.model.chain("base", "arm")
+    wall = load_obstacles({"wall": {"type": "box", "size": [0.2, 0.2, 0.2],
+                                    "xyz": [0.33, 0, 0.5]}})
+    checker = CollisionChecker(g, chain, MARGIN, wall)
+    exact = checker.exact
+    # the mesh cube (edge 0.2) at (0, 0, 0.5) turning about z, the wall's face at x = 0.23:
+    # 0.13 apart face to face, its edge 0.23 - 0.1 * sqrt(2) = 0.0886 away at 45 degrees
+    for q, distance in ((0.0, 0.13), (np.pi / 4, 0.23 - 0.1 * np.sqrt(2))):
+        assert checker.proxy.near_pairs(np.array([q]), 0.2) == ([], [("arm", 0)])
+        before = exact.tests, exact.distances  # within 0.2: the hull, the BVH, the distance
+        assert exact.closest(np.array([q]), [], [("arm", 0)], below=0.2)[0] == \
+            pytest.approx(distance, abs=1e-6)
+        assert (exact.tests - before[0], exact.distances - before[1]) == (2, 1)
+        before = exact.tests, exact.distances  # beyond 0.05: the hull's test decides
+        assert exact.closest(np.array([q]), [], [("arm", 0)], below=0.05)[0] == np.inf
+        assert (exact.tests - before[0], exact.distances - before[1]) == (1, 0)

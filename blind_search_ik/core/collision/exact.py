@@ -1,7 +1,9 @@
 """The exact check, with coal (the pinocchio team's maintained FCL successor).
 
 Primitives are coal primitives (exact signed distances); meshes are coal BVH models
-of their triangles. No distance code of our own is involved.
+of their triangles. No distance code of our own is involved. Where only distances below
+a bound matter, coal's collision test with that security margin skips the pairs farther
+apart, on a mesh's convex hull first (which contains the mesh).
 """
 
 from __future__ import annotations
@@ -37,6 +39,21 @@ def coal_geometry(shape):
     return model
 
 
+def _entry(shape) -> list:
+    """``[coal geometry, T_frame_shape, convex hull]`` of a shape: a primitive is its own
+    hull; a mesh's is built on first use (:func:`_hull`)."""
+    geometry = coal_geometry(shape)
+    return [geometry, shape.T_frame_shape, None if shape.kind == "mesh" else geometry]
+
+
+def _hull(entry: list):
+    """The convex hull of an :func:`_entry` (it contains the shape)."""
+    if entry[2] is None:
+        entry[0].buildConvexHull(False, "Qt")
+        entry[2] = entry[0].convex
+    return entry[2]
+
+
 def _transform(T: np.ndarray):
     import coal
 
@@ -56,27 +73,43 @@ class ExactChecker:
     def __init__(self, bodies: Bodies, shapes: dict, link_pairs, obstacles=()):
         self.bodies = bodies
         self._index = {name: i for i, name in enumerate(bodies.links)}
-        self._geoms = {name: [(coal_geometry(s), s.T_frame_shape) for s in shapes.get(name, ())]
-                       for name in bodies.links}
+        self._geoms = {name: [_entry(s) for s in shapes.get(name, ())] for name in bodies.links}
         self.link_pairs = [tuple(p) for p in link_pairs]
         self.tests = self.distances = 0  # coal calls made: collision tests, distances
+        self._requests = {}  # security margin -> coal's collision request
         self.set_obstacles(obstacles)
 
     def set_obstacles(self, obstacles) -> None:
         """Replace the obstacles."""
         self.obstacles = list(obstacles)
-        self._obst = [(coal_geometry(o.shape), o.shape.T_frame_shape) for o in self.obstacles]
+        self._obst = [_entry(o.shape) for o in self.obstacles]
 
-    def _distance(self, ga, Ta, gb, Tb, below: float = np.inf) -> float:
-        """Exact signed distance [m] of two shapes; ``inf`` when ``below`` is finite and
-        coal's collision test finds them at least ``below`` apart."""
-        import coal
+    def _request(self, below: float):
+        """coal's collision request at the security margin ``below`` + :data:`PAD`."""
+        request = self._requests.get(below)
+        if request is None:
+            import coal
 
-        ta, tb = _transform(Ta), _transform(Tb)
-        if below < np.inf:
             request = coal.CollisionRequest()
             request.security_margin = float(below) + PAD
             request.enable_contact = False
+            self._requests[below] = request
+        return request
+
+    def _distance(self, ea, Ta, eb, Tb, below: float = np.inf) -> float:
+        """Exact signed distance [m] of two shapes (:func:`_entry`); ``inf`` when ``below``
+        is finite and coal's collision test finds them at least ``below`` apart."""
+        import coal
+
+        ga, gb = ea[0], eb[0]
+        ta, tb = _transform(Ta), _transform(Tb)
+        if below < np.inf:
+            request = self._request(below)
+            ha, hb = _hull(ea), _hull(eb)
+            if ha is not ga or hb is not gb:  # a mesh: its convex hull first (it holds it)
+                self.tests += 1
+                if coal.collide(ha, ta, hb, tb, request, coal.CollisionResult()) == 0:
+                    return np.inf
             self.tests += 1
             if coal.collide(ga, ta, gb, tb, request, coal.CollisionResult()) == 0:
                 return np.inf
@@ -90,8 +123,8 @@ class ExactChecker:
         return float(d)
 
     def _body_distance(self, geoms_a, T_a, geoms_b, T_b, below: float = np.inf) -> float:
-        return min((self._distance(ga, T_a @ Ta, gb, T_b @ Tb, below)
-                    for ga, Ta in geoms_a for gb, Tb in geoms_b), default=np.inf)
+        return min((self._distance(ea, T_a @ ea[1], eb, T_b @ eb[1], below)
+                    for ea in geoms_a for eb in geoms_b), default=np.inf)
 
     def closest(self, q, link_pairs=None, link_obstacles=None, below: float = np.inf,
                 T_links=None) -> tuple:

@@ -133,7 +133,8 @@ def report(solver, bound, q: np.ndarray, seed: np.ndarray):
                 return bound.report(q, seed)
             errors[t.name] = value
             continue
-        if t.check_only and not t.met(np.array(E[at:at + len(t.parts)])):
+        if t.check_only and not all(e <= tol for e, tol in zip(E[at:at + len(t.parts)],
+                                                               t.tolerances.tolist())):
             # its compiled form is cautious (the clearance's proxies): its own test decides
             E[at:at + len(t.parts)] = t.errors(T_links[None], q[None])[0].tolist()
         single = len(t.parts) == 1
