@@ -144,7 +144,11 @@ CUBE_SLIDER = """<robot name="cube_slider">
 </robot>"""
 
 
-def test_coal_measures_only_the_shapes_its_collision_test_finds_within_the_margin():
+def _calls(exact):
+    return exact.tests, exact.distances, exact.bounds, exact.kept_hits
+
+
+def test_coal_measures_only_the_pairs_it_cannot_prove_beyond_the_margin():
     g = load_geometry(CUBE_SLIDER)
     chain = g.model.chain("base", "cube")
     wall = load_obstacles({"wall": {"type": "box", "size": [0.1, 0.1, 0.1],
@@ -152,13 +156,15 @@ def test_coal_measures_only_the_shapes_its_collision_test_finds_within_the_margi
     checker = CollisionChecker(g, chain, MARGIN, wall)
     exact = checker.exact
     # the cube at x, the wall's face at 0.15: exactly 0.1 - x apart; the cube's proxy is
-    # one sphere of radius sqrt(3) * 0.05 at x, 0.15 - x - 0.0866 from the wall
-    for x, violation, tests, distances in ((-0.2, 0.0, 0, 0),      # the proxies clear it
-                                           (0.06, 0.0, 1, 0),      # proxies 0.0034: coal's test
-                                           (0.095, 0.005, 1, 1)):  # 0.005 apart: measured
-        before = exact.tests, exact.distances
+    # one sphere of radius sqrt(3) * 0.05 at x, 0.15 - x - 0.0866 from the wall. Calls:
+    # (collision tests, distances, primitive or hull distances, kept distances used)
+    for x, violation, calls in ((-0.2, 0.0, (0, 0, 0, 0)),    # the proxies clear it
+                                (0.06, 0.0, (0, 0, 1, 0)),    # 0.04 apart: kept
+                                (0.095, 0.005, (0, 0, 1, 0)),  # 0.005: 0.035 from the kept
+                                (0.065, 0.0, (0, 0, 0, 1))):  # 0.005 from the kept: apart
+        before = _calls(exact)
         assert checker.exact_violation(np.array([x])) == pytest.approx(violation, abs=1e-9)
-        assert (exact.tests - before[0], exact.distances - before[1]) == (tests, distances)
+        assert tuple(np.subtract(_calls(exact), before)) == calls
         assert checker.verify(np.array([x])).distance == pytest.approx(0.1 - x, abs=1e-9)
 
 
@@ -174,10 +180,15 @@ def test_a_mesh_is_tested_on_its_convex_hull_before_its_triangles(tmp_path):
     # 0.13 apart face to face, its edge 0.23 - 0.1 * sqrt(2) = 0.0886 away at 45 degrees
     for q, distance in ((0.0, 0.13), (np.pi / 4, 0.23 - 0.1 * np.sqrt(2))):
         assert checker.proxy.near_pairs(np.array([q]), 0.2) == ([], [("arm", 0)])
-        before = exact.tests, exact.distances  # within 0.2: the hull, the BVH, the distance
+        before = _calls(exact)  # within 0.2: the hull, the triangles' test, their distance
         assert exact.closest(np.array([q]), [], [("arm", 0)], below=0.2)[0] == \
             pytest.approx(distance, abs=1e-6)
-        assert (exact.tests - before[0], exact.distances - before[1]) == (2, 1)
-        before = exact.tests, exact.distances  # beyond 0.05: the hull's test decides
+        assert tuple(np.subtract(_calls(exact), before)) == (1, 1, 1, 0)
+        before = _calls(exact)  # beyond 0.05: the hull's distance decides, and is kept
         assert exact.closest(np.array([q]), [], [("arm", 0)], below=0.05)[0] == np.inf
-        assert (exact.tests - before[0], exact.distances - before[1]) == (1, 0)
+        assert tuple(np.subtract(_calls(exact), before)) == (0, 0, 1, 0)
+    # 0.01 rad on: no point of the cube (radius 0.173) moves 2 mm, the kept 0.0886 holds
+    before = _calls(exact)
+    assert exact.closest(np.array([np.pi / 4 + 0.01]), [], [("arm", 0)], below=0.05)[0] == \
+        np.inf
+    assert tuple(np.subtract(_calls(exact), before)) == (0, 0, 0, 1)
