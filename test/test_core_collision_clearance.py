@@ -192,3 +192,29 @@ def test_a_mesh_is_tested_on_its_convex_hull_before_its_triangles(tmp_path):
     assert exact.closest(np.array([np.pi / 4 + 0.01]), [], [("arm", 0)], below=0.05)[0] == \
         np.inf
     assert tuple(np.subtract(_calls(exact), before)) == (0, 0, 0, 1)
+
+
+def test_the_check_within_the_margin_gives_the_full_checks_verdict(arm):
+    checker, chain = arm
+    exact = checker.exact
+    q = np.random.default_rng(13).uniform(chain.lower, chain.upper, (150, chain.n))
+    counts = [exact.distances]
+    full = [checker.verify(x) for x in q]
+    counts.append(exact.distances)
+    within = [checker.verify_within(x) for x in q]
+    counts.append(exact.distances)
+    assert counts[2] - counts[1] < 0.5 * (counts[1] - counts[0])  # under half the distances
+    assert sum(not v.ok for v in full) >= 10 and sum(v.ok for v in full) >= 10
+    for f, w in zip(full, within):
+        assert w.ok == f.ok
+        if not f.ok:  # too close: the same pair and distance
+            assert (w.body_a, w.body_b) == (f.body_a, f.body_b)
+            assert w.distance == pytest.approx(f.distance, abs=1e-9)
+        else:
+            assert w.distance == np.inf or w.distance >= MARGIN
+    wide = [checker.verify_within(x, 0.05) for x in q]
+    for f, w in zip(full, wide):
+        assert (w.distance == pytest.approx(f.distance, abs=1e-9)) if f.distance < 0.05 \
+            else w.distance >= 0.05
+    with pytest.raises(ValueError, match="at least collision_margin"):
+        checker.verify_within(q[0], 0.5 * MARGIN)

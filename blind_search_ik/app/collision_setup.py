@@ -119,7 +119,7 @@ def answer_refusal(checker, q) -> str:
     """Why an answer ``q (n,)`` must not be commanded (the exact check), or ``""``."""
     if checker is None:
         return ""
-    verdict = checker.verify(q)
+    verdict = checker.verify_within(q)  # the closest pair named where it is too close
     return "" if verdict.ok else f"answer refused: {verdict.reason}; nothing moves"
 
 
@@ -165,12 +165,14 @@ def path_refusal(checker, q_from, q_to, step: float = PATH_STEP,
     if checker is None:
         return ""
     q_from, q_to = np.asarray(q_from, float), np.asarray(q_to, float)
-    start = checker.verify(q_from)  # already too close (an obstacle came): may only move away
-    floor = PATH_SHARE * checker.margin if start.ok else min(start.distance,
+    # exact only below the margin (the floor is under it): the verdicts, and the distances
+    # the floor is compared with, are those of the full check
+    start = checker.verify_within(q_from)  # already too close (an obstacle came): may only
+    floor = PATH_SHARE * checker.margin if start.ok else min(start.distance,  # move away
                                                               PATH_SHARE * checker.margin)
     k = max(1, int(math.ceil(float(np.max(np.abs(q_to - q_from), initial=0.0)) / step)))
     for s in np.linspace(0.0, 1.0, k + 1)[1:]:
-        verdict = checker.verify(q_from + s * (q_to - q_from))
+        verdict = checker.verify_within(q_from + s * (q_to - q_from))
         if verdict.distance < floor or (end_clear and s == 1.0 and not verdict.ok):
             return (f"answer refused: {verdict.reason} on the way there "
                     f"({100 * s:.0f} % of the motion); {ending}")

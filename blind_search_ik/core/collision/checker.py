@@ -131,6 +131,25 @@ class CollisionChecker:
         d, a, b = self.exact.closest(q)
         return Verdict(bool(d >= self.margin), float(d), a, b, self.margin)
 
+    def verify_within(self, q, below: float | None = None, T_links=None) -> Verdict:
+        """:meth:`verify` where only distances below ``below`` [m] (at least the margin,
+        its default) matter: coal only on the pairs the proxies find nearer, and of those
+        only the shapes it cannot prove farther. The same ``ok``, and below ``below`` the
+        same distance and bodies; ``distance`` is ``inf`` (``body_a``, ``body_b`` empty) when
+        nothing is nearer. ``T_links (L, 4, 4)``: the chain's link frames at ``q``."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.chain.n,):
+            raise ValueError(f"verify_within: expected q of shape ({self.chain.n},), got "
+                             f"{q.shape}")
+        below = self.margin if below is None else float(below)
+        if below < self.margin:
+            raise ValueError(f"verify_within: below {below!r} m must be at least "
+                             f"collision_margin {self.margin!r} m")
+        pairs, obstacles = self.proxy.near_pairs(q, below, T_links)
+        d, a, b = (np.inf, "", "") if not pairs and not obstacles else \
+            self.exact.closest(q, pairs, obstacles, below, T_links)
+        return Verdict(bool(d >= self.margin), float(d), a, b, self.margin)
+
     def exact_violation(self, q, margin: float | None = None, T_links=None) -> float:
         """``max(0, margin - exact distance)`` [m] of ``q: (n,)``, with coal only on the
         pairs the proxies find closer than ``margin`` (default ``collision_margin``): the
