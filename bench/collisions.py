@@ -8,7 +8,9 @@ Usage (the bench venv: pytracik and example-robot-data; see bench/README.md)::
 Arms and scenes: ``bench/collision_cases.py`` (Panda and UR5 with their STL collision
 meshes and SRDF pairs; the arm alone, and a table with two boxes). Targets are tip poses
 of random configurations the exact check (coal) finds at least ``collision_margin``
-clear; every solver gets the same random seed per target. Rows per arm and scene:
+clear; every solver gets the same random seed per target, the four in rotating order from
+target to target (as ``bench/run.py``: none always runs first, on the caches the others
+left). Rows per arm and scene:
 
 * ``tracik``: TRAC-IK alone (Speed, our time budget): success, share of answers in
   collision (exact check), time per solve;
