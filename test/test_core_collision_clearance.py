@@ -218,3 +218,19 @@ def test_the_check_within_the_margin_gives_the_full_checks_verdict(arm):
             else w.distance >= 0.05
     with pytest.raises(ValueError, match="at least collision_margin"):
         checker.verify_within(q[0], 0.5 * MARGIN)
+
+
+def test_a_flat_mesh_without_a_hull_is_checked_on_its_triangles(tmp_path):
+    triangle = np.array([[-0.1, -0.1, 0.0], [0.1, -0.1, 0.0], [0.0, 0.1, 0.0]])
+    write_binary_stl(tmp_path / "flat.stl", triangle, np.array([[0, 1, 2]]))
+    g = load_geometry(urdf_with_mesh("flat.stl"), mesh_path=[tmp_path], ament_prefix_path="")
+    chain = g.model.chain("base", "arm")
+    # the triangle at z = 0.5 turning about z; the box's top face 0.005 below it
+    box = load_obstacles({"box": {"type": "box", "size": [0.4, 0.4, 0.2],
+                                  "xyz": [0.0, 0.0, 0.395]}})
+    checker = CollisionChecker(g, chain, MARGIN, box)
+    for q in (0.0, 0.7):
+        full, within = checker.verify(np.array([q])), checker.verify_within(np.array([q]))
+        assert full.distance == pytest.approx(0.005, abs=1e-6)  # float32 STL
+        assert (within.ok, within.distance) == (full.ok, pytest.approx(full.distance))
+        assert not within.ok and (within.body_a, within.body_b) == ("arm", "box")

@@ -63,11 +63,15 @@ def _rigid_inverse(T: np.ndarray) -> np.ndarray:
 
 
 def _hull(entry: list):
-    """The convex hull of an :func:`_entry` (it contains the shape)."""
+    """The convex hull of an :func:`_entry` (it contains the shape), or None when qhull
+    cannot build one (a flat mesh)."""
     if entry[2] is None:
-        entry[0].buildConvexHull(False, "Qt")
-        entry[2] = entry[0].convex
-    return entry[2]
+        try:
+            entry[0].buildConvexHull(False, "Qt")
+            entry[2] = entry[0].convex or False
+        except (RuntimeError, ValueError):  # qhull's refusal (too few or flat points)
+            entry[2] = False
+    return entry[2] or None
 
 
 def _transform(T: np.ndarray):
@@ -133,13 +137,15 @@ class ExactChecker:
         ta, tb = _transform(Ta), _transform(Tb)
         if below < np.inf:
             ha, hb = _hull(ea), _hull(eb)
-            self.bounds += 1
-            d = coal.distance(ha, ta, hb, tb, coal.DistanceRequest(), coal.DistanceResult())
-            if d >= below + PAD:  # the hulls contain the shapes: at least as far apart
-                self._keep(key, X, float(d))
-                return np.inf
-            if ha is ga and hb is gb:  # primitives: that is their exact distance
-                return float(d)
+            if ha is not None and hb is not None:
+                self.bounds += 1
+                d = coal.distance(ha, ta, hb, tb, coal.DistanceRequest(),
+                                  coal.DistanceResult())
+                if d >= below + PAD:  # the hulls contain the shapes: at least as far apart
+                    self._keep(key, X, float(d))
+                    return np.inf
+                if ha is ga and hb is gb:  # primitives: that is their exact distance
+                    return float(d)
             self.tests += 1
             if coal.collide(ga, ta, gb, tb, self._request(below), coal.CollisionResult()) == 0:
                 return np.inf
