@@ -29,6 +29,9 @@ def rotvecs(M: np.ndarray) -> np.ndarray:
     return out
 
 
+_AXES = tuple(np.eye(3))  # the target frame's axes, as free_rotation gives them
+
+
 class AxisBoundsTerm(Term):
     """Errors: the length [m] of the part of ``d`` outside ``position_bounds`` and
     the length [rad] of the part of ``w`` outside ``rotation_bounds``."""
@@ -62,6 +65,15 @@ class AxisBoundsTerm(Term):
         if np.linalg.norm(w) > np.pi:  # outside the rotation vectors' ball: no such pose
             return None
         return target @ make_transform(rotvec_to_matrix(w), d)
+
+    def free_rotation(self):
+        """The target frame's axis ``k`` when the bounds free the rotation about ``k``
+        alone (no position bounds; the other rotation bounds zero)."""
+        rotation = self.fields["rotation_bounds"].tolist()  # plain floats: once per solve
+        if any(b > 0 for b in self.fields["position_bounds"].tolist()) or \
+                sum(b > 0 for b in rotation) != 1:
+            return None
+        return _AXES[[b > 0 for b in rotation].index(True)]
 
     def nearest_compiled(self):
         if self.link is not None and self.link != self.ctx.chain.tip_link:

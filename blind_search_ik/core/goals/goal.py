@@ -26,7 +26,7 @@ class Goal:
                 raise ValueError(f"goal: expected Term objects (spec.build_term), got "
                                  f"{type(t).__name__}")
         names = [t.name for t in terms]
-        repeated = sorted({n for n in names if names.count(n) > 1})
+        repeated = sorted({n for n in names if names.count(n) > 1}) if len(terms) > 1 else ()
         if repeated:
             raise ValueError(f"goal: term names must be unique, repeated: {repeated}; set "
                              "name= on one of them")
@@ -56,7 +56,12 @@ class Goal:
             ValueError: for a link that is not in the chain (listing its links) or a
                 ``q_ref`` of the wrong length.
         """
-        ctx = Context(chain, etol, orientation_tolerance, length, q_preferred, joint_scale)
+        return self.bind_in(Context(chain, etol, orientation_tolerance, length, q_preferred,
+                                    joint_scale))
+
+    def bind_in(self, ctx: Context) -> "BoundGoal":
+        """:meth:`bind` with the chain and settings of ``ctx`` (a solver keeps one)."""
+        chain = ctx.chain
         for t in self.terms:
             q_ref = t.fields.get("q_ref")
             if q_ref is not None and np.shape(q_ref) != (chain.n,):
@@ -149,7 +154,7 @@ class BoundGoal:
         terms have kernel forms; else None. Hard terms that are only tested on answers
         (``Term.check_only``, the clearance) are left to that test: then the one other hard
         term may also be a tip pose or position (its kernel form)."""
-        term = self._pose_term()
+        term = self.pose_term()
         if term is None:
             return None
         if len(self.hard) > 1 and term.classic() is not None:
@@ -159,7 +164,7 @@ class BoundGoal:
     def given(self):
         """:meth:`nearest` where it needs no link frames: a tip pose or position term
         (its kernel form) beside check-only terms; else None."""
-        term = self._pose_term()
+        term = self.pose_term()
         form = term.classic() if term is not None and len(self.hard) > 1 else None
         if form is None:
             return None
@@ -167,15 +172,16 @@ class BoundGoal:
         changes.setdefault("orientation_tolerance", float(term.ctx.orientation_tolerance))
         return self.toward(form[2], changes)
 
-    def _pose_term(self):
-        """The one hard term that is not check-only, or None."""
+    def pose_term(self):
+        """The one hard term that is not check-only (the one a nearest pose is for), or
+        None."""
         hard = [t for t in self.hard if not t.check_only]
         return hard[0] if len(hard) == 1 else None
 
     def toward(self, T, changes=None):
         """:meth:`nearest`'s answer for the nearest pose ``T (4, 4)`` (None: none);
         ``changes``: the kernels' settings for it (default: the term's tolerances)."""
-        term = self._pose_term()
+        term = self.pose_term()
         if T is None or term is None:
             return None
         if changes is None:
