@@ -133,3 +133,104 @@ def test_the_exact_violation_on_the_proxies_near_pairs_is_coals_over_all_pairs(a
         np.testing.assert_allclose(
             [checker.exact_violation(x, margin) for x in q[:40]],
             [max(0.0, margin - checker.verify(x).distance) for x in q[:40]], atol=1e-12)
+
+
+CUBE_SLIDER = """<robot name="cube_slider">
+  <link name="base"/>
+  <link name="cube"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision>
+  </link>
+  <joint name="x" type="prismatic"><parent link="base"/><child link="cube"/>
+    <axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+def _calls(exact):
+    return exact.tests, exact.distances, exact.bounds, exact.kept_hits
+
+
+def test_coal_measures_only_the_pairs_it_cannot_prove_beyond_the_margin():
+    g = load_geometry(CUBE_SLIDER)
+    chain = g.model.chain("base", "cube")
+    wall = load_obstacles({"wall": {"type": "box", "size": [0.1, 0.1, 0.1],
+                                    "xyz": [0.2, 0, 0]}})
+    checker = CollisionChecker(g, chain, MARGIN, wall)
+    exact = checker.exact
+    # the cube at x, the wall's face at 0.15: exactly 0.1 - x apart; the cube's proxy is
+    # one sphere of radius sqrt(3) * 0.05 at x, 0.15 - x - 0.0866 from the wall. Calls:
+    # (collision tests, distances, primitive or hull distances, kept distances used)
+    for x, violation, calls in ((-0.2, 0.0, (0, 0, 0, 0)),    # the proxies clear it
+                                (0.06, 0.0, (0, 0, 1, 0)),    # 0.04 apart: kept
+                                (0.095, 0.005, (0, 0, 1, 0)),  # 0.005: 0.035 from the kept
+                                (0.065, 0.0, (0, 0, 0, 1))):  # 0.005 from the kept: apart
+        before = _calls(exact)
+        assert checker.exact_violation(np.array([x])) == pytest.approx(violation, abs=1e-9)
+        assert tuple(np.subtract(_calls(exact), before)) == calls
+        assert checker.verify(np.array([x])).distance == pytest.approx(0.1 - x, abs=1e-9)
+
+
+def test_a_mesh_is_tested_on_its_convex_hull_before_its_triangles(tmp_path):
+    write_binary_stl(tmp_path / "cube.stl", CUBE_VERTICES * 0.2, CUBE_FACES)
+    g = load_geometry(urdf_with_mesh("cube.stl"), mesh_path=[tmp_path], ament_prefix_path="")
+    chain = g.model.chain("base", "arm")
+    wall = load_obstacles({"wall": {"type": "box", "size": [0.2, 0.2, 0.2],
+                                    "xyz": [0.33, 0, 0.5]}})
+    checker = CollisionChecker(g, chain, MARGIN, wall)
+    exact = checker.exact
+    # the mesh cube (edge 0.2) at (0, 0, 0.5) turning about z, the wall's face at x = 0.23:
+    # 0.13 apart face to face, its edge 0.23 - 0.1 * sqrt(2) = 0.0886 away at 45 degrees
+    for q, distance in ((0.0, 0.13), (np.pi / 4, 0.23 - 0.1 * np.sqrt(2))):
+        assert checker.proxy.near_pairs(np.array([q]), 0.2) == ([], [("arm", 0)])
+        before = _calls(exact)  # within 0.2: the hull, the triangles' test, their distance
+        assert exact.closest(np.array([q]), [], [("arm", 0)], below=0.2)[0] == \
+            pytest.approx(distance, abs=1e-6)
+        assert tuple(np.subtract(_calls(exact), before)) == (1, 1, 1, 0)
+        before = _calls(exact)  # beyond 0.05: the hull's distance decides, and is kept
+        assert exact.closest(np.array([q]), [], [("arm", 0)], below=0.05)[0] == np.inf
+        assert tuple(np.subtract(_calls(exact), before)) == (0, 0, 1, 0)
+    # 0.01 rad on: no point of the cube (radius 0.173) moves 2 mm, the kept 0.0886 holds
+    before = _calls(exact)
+    assert exact.closest(np.array([np.pi / 4 + 0.01]), [], [("arm", 0)], below=0.05)[0] == \
+        np.inf
+    assert tuple(np.subtract(_calls(exact), before)) == (0, 0, 0, 1)
+
+
+def test_the_check_within_the_margin_gives_the_full_checks_verdict(arm):
+    checker, chain = arm
+    exact = checker.exact
+    q = np.random.default_rng(13).uniform(chain.lower, chain.upper, (150, chain.n))
+    counts = [exact.distances]
+    full = [checker.verify(x) for x in q]
+    counts.append(exact.distances)
+    within = [checker.verify_within(x) for x in q]
+    counts.append(exact.distances)
+    assert counts[2] - counts[1] < 0.5 * (counts[1] - counts[0])  # under half the distances
+    assert sum(not v.ok for v in full) >= 10 and sum(v.ok for v in full) >= 10
+    for f, w in zip(full, within):
+        assert w.ok == f.ok
+        if not f.ok:  # too close: the same pair and distance
+            assert (w.body_a, w.body_b) == (f.body_a, f.body_b)
+            assert w.distance == pytest.approx(f.distance, abs=1e-9)
+        else:
+            assert w.distance == np.inf or w.distance >= MARGIN
+    wide = [checker.verify_within(x, 0.05) for x in q]
+    for f, w in zip(full, wide):
+        assert (w.distance == pytest.approx(f.distance, abs=1e-9)) if f.distance < 0.05 \
+            else w.distance >= 0.05
+    with pytest.raises(ValueError, match="at least collision_margin"):
+        checker.verify_within(q[0], 0.5 * MARGIN)
+
+
+def test_a_flat_mesh_without_a_hull_is_checked_on_its_triangles(tmp_path):
+    triangle = np.array([[-0.1, -0.1, 0.0], [0.1, -0.1, 0.0], [0.0, 0.1, 0.0]])
+    write_binary_stl(tmp_path / "flat.stl", triangle, np.array([[0, 1, 2]]))
+    g = load_geometry(urdf_with_mesh("flat.stl"), mesh_path=[tmp_path], ament_prefix_path="")
+    chain = g.model.chain("base", "arm")
+    # the triangle at z = 0.5 turning about z; the box's top face 0.005 below it
+    box = load_obstacles({"box": {"type": "box", "size": [0.4, 0.4, 0.2],
+                                  "xyz": [0.0, 0.0, 0.395]}})
+    checker = CollisionChecker(g, chain, MARGIN, box)
+    for q in (0.0, 0.7):
+        full, within = checker.verify(np.array([q])), checker.verify_within(np.array([q]))
+        assert full.distance == pytest.approx(0.005, abs=1e-6)  # float32 STL
+        assert (within.ok, within.distance) == (full.ok, pytest.approx(full.distance))
+        assert not within.ok and (within.body_a, within.body_b) == ("arm", "box")

@@ -191,9 +191,10 @@ def toward_solver(solver, changes: dict, q_pref, restarts: int = 0):
 
 
 def report(solver, bound, q, seed):
-    """``bound.report(q, seed)``, from the terms' compiled forms when it can (not with a
-    check-only term: its own test of one configuration decides, coal for the clearance)."""
-    if solver.backend.kernels is None or any(t.check_only for t in bound.hard):
+    """``bound.report(q, seed)``, from the terms' compiled forms when it can (a check-only
+    term its compiled form finds unmet: its own test of one configuration decides, coal
+    for the clearance)."""
+    if solver.backend.kernels is None:
         return bound.report(q, seed)
     from .goal_fast import report as compiled_report
     return compiled_report(solver, bound, q, seed)
