@@ -135,9 +135,13 @@ def test_a_servo_line_with_trajectory_output_stops_short(rig, coal_check):
     point of every message, its braking tail included, and the straight motion between two
     points keep the floor; the arm comes to rest short of the box."""
     chain = arm_chain()
+    # joint_states 30 s before they count as stale: on a loaded machine the mock
+    # controller's own thread can be starved past the default 1 s, and the run then brakes
+    # for that (FAILURE), not for the box
     r = rig(controller="trajectory", **dict(SCENE, collision_obstacles=f"{TABLE_YAML}\n"
                                             f"{BOX_YAML}"), mode="servo", position_only=True,
-            control_rate=RATE, acceleration_time=ACC_TIME, collision_slowdown_distance=SLOWDOWN)
+            control_rate=RATE, acceleration_time=ACC_TIME, collision_slowdown_distance=SLOWDOWN,
+            joint_states_timeout=30.0)
     stamp = r.send(chain.fk(FAR))
     flag = wait_done(r, stamp)
     assert_stopped_short(r, stamp, flag, "box")
