@@ -6,13 +6,12 @@ import numpy as np
 import pytest
 
 from blind_search_ik.core.collision.bodies import Bodies
-from blind_search_ik.core.collision.checker import CollisionChecker
 from blind_search_ik.core.collision.clearance import ProxyClearance
 from blind_search_ik.core.collision.compiled import clearance_counts, near_groups
 from blind_search_ik.core.collision.geometry import load_geometry
 from blind_search_ik.core.collision.kernels import group_keys, pack
 from blind_search_ik.core.collision.scene import load_obstacles
-from collision_helpers import ARM4, ARM4_POSITIONS
+from collision_helpers import ARM4_SCENE, arm4_checker
 
 MARGIN = 0.01
 _SPHERE = '<collision><origin xyz="{} 0 0"/><geometry><sphere radius="0.05"/></geometry>' \
@@ -102,13 +101,10 @@ def test_an_obstacle_touching_a_link_is_measured_on_that_link_only():
 
 @pytest.fixture(scope="module")
 def arm():
-    g = load_geometry(ARM4)
-    chain = g.model.chain("base_link", "tool")
-    scene = {"table": {"type": "box", "size": [0.6, 1.0, 0.04], "xyz": [0.55, 0, 0.3]},
-             "bin": {"type": "cylinder", "radius": 0.1, "length": 0.3, "xyz": [0, -0.5, 0.3]},
-             "ball": {"type": "sphere", "radius": 0.1, "xyz": [0.3, 0.4, 0.6]},
-             "floor": {"type": "plane", "xyz": [0, 0, 0]}}
-    return CollisionChecker(g, chain, MARGIN, load_obstacles(scene), ARM4_POSITIONS), chain
+    ball = {"type": "sphere", "radius": 0.1, "xyz": [0.3, 0.4, 0.6]}
+    scene = {"table": ARM4_SCENE["table"], "bin": ARM4_SCENE["bin"], "ball": ball,
+             "floor": ARM4_SCENE["floor"]}  # this order: the obstacles' indices
+    return arm4_checker(MARGIN, scene)
 
 
 def test_on_an_arm_the_broad_phase_gives_every_pairs_minimum_with_less_work(arm):

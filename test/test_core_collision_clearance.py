@@ -9,7 +9,7 @@ from blind_search_ik.core.collision.compiled import clearance_batch
 from blind_search_ik.core.collision.geometry import load_geometry
 from blind_search_ik.core.collision.kernels import pack
 from blind_search_ik.core.collision.scene import load_obstacles
-from collision_helpers import ARM4, ARM4_POSITIONS, CUBE_FACES, CUBE_VERTICES, PROBE, \
+from collision_helpers import ARM4_SCENE, PROBE, arm4_checker, mesh_cube_checker, \
     urdf_with_mesh, write_binary_stl
 
 MARGIN = 0.01
@@ -86,12 +86,7 @@ def test_the_numba_form_equals_the_numpy_form(probe):
 
 @pytest.fixture(scope="module")
 def arm():
-    g = load_geometry(ARM4)
-    chain = g.model.chain("base_link", "tool")
-    table = {"table": {"type": "box", "size": [0.6, 1.0, 0.04], "xyz": [0.55, 0, 0.3]},
-             "bin": {"type": "cylinder", "radius": 0.1, "length": 0.3, "xyz": [0, -0.5, 0.3]},
-             "floor": {"type": "plane", "xyz": [0, 0, 0]}}
-    return CollisionChecker(g, chain, MARGIN, load_obstacles(table), ARM4_POSITIONS), chain
+    return arm4_checker(MARGIN, ARM4_SCENE)
 
 
 def test_arm_proxies_are_never_above_the_exact_distance(arm):
@@ -108,12 +103,7 @@ def test_arm_proxies_are_never_above_the_exact_distance(arm):
 
 
 def test_a_mesh_link_is_checked_exactly_against_a_box(tmp_path):
-    write_binary_stl(tmp_path / "cube.stl", CUBE_VERTICES * 0.2, CUBE_FACES)
-    g = load_geometry(urdf_with_mesh("cube.stl"), mesh_path=[tmp_path], ament_prefix_path="")
-    chain = g.model.chain("base", "arm")
-    box = load_obstacles({"wall": {"type": "box", "size": [0.2, 0.2, 0.2],
-                                   "xyz": [0.5, 0, 0.5]}})
-    checker = CollisionChecker(g, chain, 0.0, box)
+    checker, chain = mesh_cube_checker(tmp_path, [0.5, 0, 0.5], 0.0)
     # the mesh cube (edge 0.2) at (0, 0, 0.5) turning about z; face to face 0.3 at q = 0,
     # its edge toward the wall at 45 degrees: 0.4 - 0.1 * sqrt(2)
     assert checker.verify(np.array([0.0])).distance == pytest.approx(0.3, abs=1e-6)  # float32 STL
@@ -169,12 +159,7 @@ def test_coal_measures_only_the_pairs_it_cannot_prove_beyond_the_margin():
 
 
 def test_a_mesh_is_tested_on_its_convex_hull_before_its_triangles(tmp_path):
-    write_binary_stl(tmp_path / "cube.stl", CUBE_VERTICES * 0.2, CUBE_FACES)
-    g = load_geometry(urdf_with_mesh("cube.stl"), mesh_path=[tmp_path], ament_prefix_path="")
-    chain = g.model.chain("base", "arm")
-    wall = load_obstacles({"wall": {"type": "box", "size": [0.2, 0.2, 0.2],
-                                    "xyz": [0.33, 0, 0.5]}})
-    checker = CollisionChecker(g, chain, MARGIN, wall)
+    checker, chain = mesh_cube_checker(tmp_path, [0.33, 0, 0.5], MARGIN)
     exact = checker.exact
     # the mesh cube (edge 0.2) at (0, 0, 0.5) turning about z, the wall's face at x = 0.23:
     # 0.13 apart face to face, its edge 0.23 - 0.1 * sqrt(2) = 0.0886 away at 45 degrees
