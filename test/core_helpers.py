@@ -1,6 +1,7 @@
 """Shared helpers for the core (ROS-free) tests."""
 
 import os
+import subprocess
 import sys
 
 import numpy as np
@@ -154,3 +155,18 @@ def ur5_controller(**values):
                        lambda ok, rejected, reason, vals: out["outcomes"].append((ok, reason)),
                        lambda level, text: None)
     return ctl, out
+
+
+def run_side_by_side(commands, env, timeout: float = 120.0) -> list:
+    """Run every command of ``commands`` at once (processes of their own: their start-up
+    and ROS discovery overlap), from IMPORT_ROOT with ``env``; return them done, as
+    CompletedProcess with text stdout and stderr, in the order of ``commands``. Give it
+    commands whose order does not matter."""
+    procs = [subprocess.Popen(cmd, env=env, cwd=IMPORT_ROOT, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for cmd in commands]
+    done = []
+    for proc in procs:
+        out, err = proc.communicate(timeout=timeout)
+        done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
+    return done
+

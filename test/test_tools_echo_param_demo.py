@@ -12,7 +12,7 @@ from sensor_msgs.msg import JointState
 from blind_search_ik.tools import echo
 from blind_search_ik.core.kinematics import make_transform
 
-from core_helpers import IMPORT_ROOT, package_env  # noqa: E402
+from core_helpers import IMPORT_ROOT, package_env, run_side_by_side  # noqa: E402
 from blind_search_ik.core.robots import TOOL_DOWN  # noqa: E402
 
 
@@ -116,14 +116,8 @@ def param_tools(domain_id, *calls):
     """Run one ``param`` tool per argument list of ``calls``, all at once (their start-up and
     discovery overlap), and return them done, in order; give them calls whose order does not
     matter (different parameters, or gets)."""
-    env = package_env(ROS_DOMAIN_ID=str(domain_id))
-    procs = [subprocess.Popen(_param_command(args), cwd=IMPORT_ROOT, env=env, text=True,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE) for args in calls]
-    done = []
-    for proc in procs:
-        out, err = proc.communicate(timeout=120)
-        done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
-    return done
+    return run_side_by_side([_param_command(args) for args in calls],
+                            package_env(ROS_DOMAIN_ID=str(domain_id)))
 
 
 def test_param_get_and_set_from_another_process(rig, ros):

@@ -11,7 +11,7 @@ import pytest
 
 from blind_search_ik.core.kinematics import make_transform, rpy_to_matrix
 from setpoint_checks import assert_reaches, setpoint_problems
-from core_helpers import IMPORT_ROOT, package_env, require_interfaces, skip_or_fail
+from core_helpers import IMPORT_ROOT, package_env, require_interfaces, run_side_by_side, skip_or_fail
 
 BIN = os.path.dirname(sys.executable)
 NODE = os.path.join(BIN, "blind_search_ik_node")
@@ -55,14 +55,7 @@ def ik_all(ros, calls, wait="20"):
     """Run one ``ik`` client per argument list of ``calls``, all at once (each its own
     process: their start-up and discovery overlap; the node answers them one by one), and
     return them done, in the order of ``calls``."""
-    procs = [subprocess.Popen(_ik_command(args, wait), env=_env(ros), cwd=IMPORT_ROOT,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for args in calls]
-    done = []
-    for proc in procs:
-        out, err = proc.communicate(timeout=120)
-        done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
-    return done
+    return run_side_by_side([_ik_command(args, wait) for args in calls], _env(ros))
 
 
 def test_ik_client_success_prints_the_joints(ros, node_process):
